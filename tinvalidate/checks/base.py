@@ -1,0 +1,115 @@
+"""The shape every check has: a stable code, a layer, parameters, prerequisites, ``run``."""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from ..context import MeshContext
+
+
+class Layer(str, Enum):
+    STRUCTURE = "structure"
+    MANIFOLD = "manifold"
+    TOPOLOGY = "topology"
+    GEOMETRY = "geometry"
+    FILTRATION = "filtration"
+    CROSSCHECK = "cross-check"
+    BOUNDARY = "boundary"
+
+
+LAYER_ORDER = [Layer.STRUCTURE, Layer.MANIFOLD, Layer.TOPOLOGY, Layer.GEOMETRY,
+               Layer.BOUNDARY, Layer.FILTRATION, Layer.CROSSCHECK]
+LAYER_PREFIX = {Layer.STRUCTURE: "S", Layer.MANIFOLD: "M", Layer.TOPOLOGY: "T",
+                Layer.GEOMETRY: "G", Layer.FILTRATION: "F", Layer.CROSSCHECK: "X",
+                Layer.BOUNDARY: "B"}
+
+
+class Severity(str, Enum):
+    ERROR = "error"
+    WARNING = "warning"
+    INFO = "info"
+
+
+class CheckParams(BaseModel):
+    """Parameters of a check, set per check in a rule file; unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+ElementKind = Literal["vertex", "edge", "face", "loop", "mesh"]
+
+
+@dataclass
+class FindingSet:
+    """All findings of one check as arrays; the engine lists the first N and counts all.
+
+    ``index`` holds positions (vertex, unique-edge, face or boundary-loop ids) into the
+    mesh; ``value`` an optional measure per finding; ``note`` an optional text per finding.
+    ``extra`` maps a name to an array of per-finding values written into each finding.
+    """
+
+    kind: ElementKind
+    index: np.ndarray
+    value: np.ndarray | None = None
+    note: list[str] | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(len(self.index))
+
+
+@dataclass
+class Outcome:
+    """What ``run`` returns: pass/fail, a message, measured values and the findings."""
+
+    passed: bool
+    message: str
+    measured: dict[str, Any] = field(default_factory=dict)
+    thresholds: dict[str, Any] = field(default_factory=dict)
+    findings: list[FindingSet] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+class SkipCheck(Exception):  # noqa: N818 - a control-flow signal, not an error
+    """Raised by ``run`` when the check cannot apply (missing optional input or library)."""
+
+
+class Check:
+    """Base class. Subclasses set the class attributes and implement ``run``.
+
+    The first paragraph of a subclass docstring is its summary; the whole docstring is
+    its reference entry (``tinvalidate checks --doc`` and the generated docs).
+    """
+
+    code: ClassVar[str]
+    name: ClassVar[str]
+    layer: ClassVar[Layer]
+    severity: ClassVar[Severity] = Severity.ERROR
+    requires: ClassVar[tuple[str, ...]] = ()
+    Params: ClassVar[type[CheckParams]] = CheckParams
+
+    def run(self, ctx: MeshContext, params: Any) -> Outcome:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @classmethod
+    def doc(cls) -> str:
+        return inspect.cleandoc(cls.__doc__ or "")
+
+    @classmethod
+    def summary(cls) -> str:
+        return cls.doc().split("\n\n")[0].replace("\n", " ")
+
+    @staticmethod
+    def count_outcome(findings: FindingSet, what: str, ok_msg: str | None = None,
+                      **measured: Any) -> Outcome:
+        """The common case: pass iff there are no findings."""
+        n = len(findings)
+        msg = ok_msg or f"no {what}" if n == 0 else f"{n} {what}"
+        return Outcome(n == 0, msg, {"count": n, **measured}, {"max_count": 0},
+                       [findings] if n else [])

@@ -1,0 +1,102 @@
+"""Manifold layer (M2xx): is the mesh a 2-manifold with boundary, consistently oriented?"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..context import MeshContext
+from ..topology import twin_pairs
+from .base import Check, CheckParams, FindingSet, Layer, Outcome
+
+_BASE = ("S101", "S102")
+
+
+class NonManifoldEdge(Check):
+    """An edge with more than two incident faces (a fin).
+
+    The value of each finding is the number of faces on the edge. A duplicate face makes
+    its edges non-manifold too (S103 names the duplicate).
+    """
+
+    code, name, layer = "M201", "non-manifold-edge", Layer.MANIFOLD
+    requires = _BASE
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        bad = np.flatnonzero(ctx.edge_face_count > 2)
+        fs = FindingSet("edge", bad, ctx.edge_face_count[bad])
+        return self.count_outcome(fs, "edges with more than two faces",
+                                  max_faces_on_edge=int(ctx.edge_face_count.max(initial=0)))
+
+
+class NonManifoldVertex(Check):
+    """A vertex whose faces form more than one fan (its link is not one cycle or one path).
+
+    Faces around a vertex are glued into fans across edges with exactly two faces; a
+    manifold vertex has exactly one fan (a cycle when interior, a simple path on the
+    boundary). A bowtie, where two fans meet at one vertex, gives 2. The value of each
+    finding is the number of fans. Vertices on a non-manifold edge are left to M201 (as
+    MeshLab counts them), so each defect is reported once.
+    """
+
+    code, name, layer = "M202", "non-manifold-vertex", Layer.MANIFOLD
+    requires = _BASE
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        fans = ctx.fans_per_vertex
+        bad = np.flatnonzero((fans > 1) & ~ctx.on_nonmanifold_edge)
+        fs = FindingSet("vertex", bad, fans[bad])
+        return self.count_outcome(fs, "vertices where several fans meet",
+                                  max_fans=int(fans.max(initial=0)))
+
+
+class InconsistentOrientation(Check):
+    """An interior edge traversed in the same direction by both of its faces.
+
+    With consistent orientation every interior edge is used once in each direction. The
+    findings are the edges; one flipped face in a mesh gives its (up to) three edges.
+    """
+
+    code, name, layer = "M203", "inconsistent-orientation", Layer.MANIFOLD
+    requires = _BASE
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        e2, h1, h2 = twin_pairs(ctx.incidence)
+        flat = ctx.faces.reshape(-1)
+        bad = np.sort(e2[flat[h1] == flat[h2]])
+        return self.count_outcome(FindingSet("edge", bad), "interior edges with both faces "
+                                  "in the same direction")
+
+
+class BoundaryLoop(Check):
+    """A boundary vertex on more than one boundary loop, or a boundary loop that does not
+    close.
+
+    Boundary edges (one face) are chained into loops through the vertex fans. A vertex
+    with more than two boundary edges is pinched: two loops (or one loop twice) touch
+    there; its value is the number of boundary edges. A loop that runs into a
+    non-manifold edge does not close; it is reported as a ``loop`` finding.
+    """
+
+    code, name, layer = "M204", "boundary-loop", Layer.MANIFOLD
+    requires = _BASE
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        b = ctx.boundary
+        pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
+        open_loops = np.flatnonzero(~b.closed)
+        findings = []
+        if len(pinched):
+            findings.append(FindingSet("vertex", pinched, b.vertex_boundary_degree[pinched],
+                                       note=["pinched boundary vertex"] * len(pinched)))
+        if len(open_loops):
+            findings.append(FindingSet("loop", open_loops,
+                                       note=["boundary loop does not close"] * len(open_loops)))
+        n = len(pinched) + len(open_loops)
+        msg = (f"{b.n_loops} boundary loops, all closed and simple" if n == 0 else
+               f"{len(pinched)} pinched boundary vertices, {len(open_loops)} open loops")
+        return Outcome(n == 0, msg, {"loops": b.n_loops, "pinched_vertices": len(pinched),
+                                     "open_loops": len(open_loops)}, {"max_count": 0},
+                       findings)
+
+
+CHECKS = [NonManifoldEdge, NonManifoldVertex, InconsistentOrientation, BoundaryLoop]

@@ -1,0 +1,158 @@
+"""Topology layer (T3xx): does the Euler accounting match the intended topology?"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from ..context import MeshContext
+from ..expected import ResolvedExpectation
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
+
+
+def _expected(ctx: MeshContext) -> ResolvedExpectation:
+    exp = ctx.options.get("expected")
+    return exp if exp is not None else ResolvedExpectation.resolve(None, "default")
+
+
+def _frac(x: Fraction) -> str:
+    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+
+
+class EulerResidual(Check):
+    """The topology checksum ``R_chi = |sum_v k(v) - chi_expected|`` with local Euler
+    curvature ``k(v) = 1 - d(v)/2 + t(v)/3``.
+
+    ``d(v)`` counts incident unique edges and ``t(v)`` incident faces. The sum equals
+    ``chi = V - E + F`` for any finite triangle complex (paper, Corollary 1), so it is
+    computed exactly in integers (``6 k = 6 - 3 d + 2 t``) and the residual is exactly 0 on
+    every mesh whose topology is the declared one. It only needs valid indices: on meshes
+    with duplicate faces, orphans or non-manifold parts it still measures (k duplicated
+    faces or k orphans give a residual of k, k missing interior facets too). It is a
+    checksum, not a validator: topology-preserving changes (diagonal flips) and cancelling
+    defects leave it at 0.
+    """
+
+    code, name, layer = "T301", "euler-residual", Layer.TOPOLOGY
+    requires = ("S101",)
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        exp = _expected(ctx)
+        residual = abs(ctx.sum_k - exp.chi)
+        measured = {"sum_k": _frac(ctx.sum_k), "chi": ctx.chi, "V": ctx.n_vertices,
+                    "E": ctx.n_edges, "F": ctx.n_faces, "residual": _frac(residual),
+                    "residual_value": float(residual)}
+        ok = residual == 0
+        msg = (f"sum k = {_frac(ctx.sum_k)} = chi, as expected ({exp.source})" if ok else
+               f"sum k = {_frac(ctx.sum_k)} but the expected chi is {exp.chi} "
+               f"({exp.source}): R_chi = {_frac(residual)}")
+        return Outcome(ok, msg, measured, {"chi_expected": exp.chi, "max_residual": 0})
+
+
+class ComponentCount(Check):
+    """Connected components (faces joined through shared vertices) against the expected
+    number.
+
+    Orphan vertices are not components here (S104 names them). Passes with the measured
+    count when the rule file declares only ``chi``.
+    """
+
+    code, name, layer = "T302", "component-count", Layer.TOPOLOGY
+    requires = ("S101",)
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        exp = _expected(ctx)
+        n = ctx.n_components
+        if exp.components is None:
+            return Outcome(True, f"{n} components (no expected count declared)",
+                           {"components": n})
+        ok = n == exp.components
+        msg = f"{n} components" + ("" if ok else f", expected {exp.components}")
+        return Outcome(ok, msg, {"components": n}, {"components_expected": exp.components})
+
+
+class HoleCount(Check):
+    """Holes (boundary loops beyond one per component with a boundary) against the
+    expected number.
+
+    On a planar patch every hole is one extra boundary loop. A missing interior facet
+    opens one, an island declared in a fort.14 is one.
+    """
+
+    code, name, layer = "T303", "hole-count", Layer.TOPOLOGY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        exp = _expected(ctx)
+        h, loops = ctx.n_holes, ctx.boundary.n_loops
+        measured = {"holes": h, "boundary_loops": loops}
+        if exp.holes is None:
+            return Outcome(True, f"{h} holes (no expected count declared)", measured)
+        ok = h == exp.holes
+        return Outcome(ok, f"{h} holes" + ("" if ok else f", expected {exp.holes}"),
+                       measured, {"holes_expected": exp.holes})
+
+
+class IntrinsicEuler(Check):
+    """The identity ``chi = 2C - L`` (C components, L boundary loops) that every planar
+    triangulated patch, and every closed sphere, satisfies.
+
+    Equivalently the genus ``(2C - L - chi) / 2`` is 0. It needs no declared topology:
+    duplicate faces, orphan vertices, handles and non-manifold pieces break it. Its limit:
+    a missing facet opens a new loop and keeps the identity (chi and L change together),
+    which is why T301 against the *declared* topology is still needed.
+    """
+
+    code, name, layer = "T304", "intrinsic-euler", Layer.TOPOLOGY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        c, loops, chi = ctx.n_components, ctx.boundary.n_loops, ctx.chi
+        defect = 2 * c - loops - chi
+        measured = {"components": c, "boundary_loops": loops, "chi": chi,
+                    "defect": defect, "genus": defect / 2}
+        ok = defect == 0
+        msg = (f"chi = 2C - L = {chi}" if ok else
+               f"chi = {chi} but 2C - L = {2 * c - loops} (defect {defect})")
+        return Outcome(ok, msg, measured, {"defect": 0})
+
+
+class ReferenceCurvatureDelta(Check):
+    """Per-vertex change of local Euler curvature against a reference mesh (``--reference``).
+
+    ``delta k(v) = k_mesh(v) - k_reference(v)`` on the same vertices (paper, eq. 17): the
+    vertices whose one-ring changed, each with its exact change; the changes sum to the
+    difference of chi. Ten removed vertex-disjoint interior faces change 30 vertices by
+    -1/3 each. Skipped without a reference mesh.
+    """
+
+    code, name, layer = "T305", "reference-delta-k", Layer.TOPOLOGY
+    requires = ("S101",)
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        ref = ctx.reference
+        if ref is None:
+            raise SkipCheck("no reference mesh given (--reference)")
+        if ref.n_vertices != ctx.n_vertices:
+            return Outcome(False, f"reference has {ref.n_vertices} vertices, the mesh "
+                           f"{ctx.n_vertices}: delta k needs the same vertices",
+                           {"reference_vertices": ref.n_vertices})
+        rctx = MeshContext(ref)
+        if not rctx.index_valid:
+            return Outcome(False, "reference mesh has face indices out of range")
+        delta6 = ctx.six_k - rctx.six_k
+        changed = np.flatnonzero(delta6)
+        total = Fraction(int(delta6.sum()), 6)
+        notes = [_frac(Fraction(int(x), 6)) for x in delta6[changed[:10000]]]
+        fs = FindingSet("vertex", changed, delta6[changed] / 6.0,
+                        note=notes + [""] * (len(changed) - len(notes)))
+        measured = {"changed_vertices": int(len(changed)), "sum_delta_k": _frac(total),
+                    "chi_difference": ctx.chi - rctx.chi}
+        msg = (f"{len(changed)} vertices changed k; the changes sum to {_frac(total)}"
+               if len(changed) else "no vertex changed k against the reference")
+        return Outcome(len(changed) == 0, msg, measured, {"max_changed": 0},
+                       [fs] if len(changed) else [])
+
+
+CHECKS = [EulerResidual, ComponentCount, HoleCount, IntrinsicEuler, ReferenceCurvatureDelta]

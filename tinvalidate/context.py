@@ -1,0 +1,160 @@
+"""Everything derived from a TriMesh, computed once on first use and shared by all checks."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import cached_property
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numpy as np
+
+from . import topology as topo
+from .mesh import TriMesh
+
+T = TypeVar("T")
+
+
+class MeshContext:
+    """Lazily derived, cached views of one mesh.
+
+    Topology properties assume valid indices (the engine runs S101 before any of them);
+    a check never recomputes what another already needed.
+    """
+
+    def __init__(self, mesh: TriMesh, reference: TriMesh | None = None,
+                 options: dict[str, Any] | None = None):
+        self.mesh = mesh
+        self.reference = reference
+        self.options: dict[str, Any] = dict(options or {})
+        self._cache: dict[str, Any] = {}
+
+    def cached(self, name: str, compute: Callable[[], T]) -> T:
+        """Memoise ``compute()`` under ``name``: how layer modules share derived data (plan-view
+        geometry, births, ...) without each adding a property here."""
+        if name not in self._cache:
+            self._cache[name] = compute()
+        return self._cache[name]
+
+    # --- sizes -------------------------------------------------------------------------
+    @property
+    def n_vertices(self) -> int:
+        return self.mesh.n_vertices
+
+    @property
+    def n_faces(self) -> int:
+        return self.mesh.n_faces
+
+    @cached_property
+    def faces(self) -> np.ndarray:
+        """Faces in the smallest safe integer type (int32 halves memory below 2^31)."""
+        f = self.mesh.faces
+        if self.n_vertices < 2**31 - 1 and f.size and f.min() >= 0:
+            return f.astype(np.int32)
+        return f
+
+    # --- structure ---------------------------------------------------------------------
+    @cached_property
+    def index_valid(self) -> bool:
+        f = self.mesh.faces
+        return f.size == 0 or (int(f.min()) >= 0 and int(f.max()) < self.n_vertices)
+
+    # --- edges -------------------------------------------------------------------------
+    @cached_property
+    def incidence(self) -> topo.EdgeIncidence:
+        return topo.edge_incidence(self.faces.astype(np.int64), self.n_vertices)
+
+    @property
+    def edges(self) -> np.ndarray:
+        return self.incidence.edges
+
+    @property
+    def edge_face_count(self) -> np.ndarray:
+        return self.incidence.face_count
+
+    @property
+    def n_edges(self) -> int:
+        return int(len(self.incidence.edges))
+
+    @cached_property
+    def degree(self) -> np.ndarray:
+        """d(v): incident unique edges."""
+        return topo.vertex_degrees(self.edges, self.n_vertices)
+
+    @cached_property
+    def face_count(self) -> np.ndarray:
+        """t(v): incident faces."""
+        return topo.vertex_face_counts(self.faces, self.n_vertices)
+
+    # --- Euler accounting (exact) -------------------------------------------------------
+    @cached_property
+    def six_k(self) -> np.ndarray:
+        """6 k(v) = 6 - 3 d(v) + 2 t(v), exact integers."""
+        return 6 - 3 * self.degree + 2 * self.face_count
+
+    @cached_property
+    def sum_k(self) -> Fraction:
+        return Fraction(int(self.six_k.sum()), 6)
+
+    @cached_property
+    def chi(self) -> int:
+        return self.n_vertices - self.n_edges + self.n_faces
+
+    # --- fans, boundary, components ----------------------------------------------------
+    @cached_property
+    def _fans(self) -> tuple[np.ndarray, np.ndarray]:
+        return topo.vertex_fans(self.faces, self.incidence, self.n_vertices)
+
+    @property
+    def fan_of_corner(self) -> np.ndarray:
+        return self._fans[0]
+
+    @property
+    def fans_per_vertex(self) -> np.ndarray:
+        return self._fans[1]
+
+    @cached_property
+    def on_nonmanifold_edge(self) -> np.ndarray:
+        bad = self.edges[self.edge_face_count > 2]
+        out = np.zeros(self.n_vertices, bool)
+        out[bad.reshape(-1)] = True
+        return out
+
+    @cached_property
+    def boundary(self) -> topo.BoundaryLoops:
+        return topo.boundary_loops(self.faces, self.incidence, self.fan_of_corner,
+                                   self.n_vertices)
+
+    @property
+    def boundary_edges(self) -> np.ndarray:
+        """(B, 2) vertex positions of the edges with exactly one face."""
+        return self.edges[self.boundary.edges]
+
+    @cached_property
+    def _components(self) -> tuple[int, np.ndarray]:
+        return topo.face_components(self.edges, self.faces, self.n_vertices)
+
+    @property
+    def n_components(self) -> int:
+        return self._components[0]
+
+    @property
+    def vertex_component(self) -> np.ndarray:
+        return self._components[1]
+
+    @cached_property
+    def components_with_boundary(self) -> int:
+        b = self.boundary
+        if b.n_loops == 0:
+            return 0
+        comp = self.vertex_component[self.boundary_edges[:, 0]]
+        return int(len(np.unique(comp)))
+
+    @cached_property
+    def n_holes(self) -> int:
+        """Boundary loops beyond one per component that has a boundary."""
+        return self.boundary.n_loops - self.components_with_boundary
+
+    # --- locations for findings --------------------------------------------------------
+    def xy(self, vertex_idx: np.ndarray) -> np.ndarray:
+        return self.mesh.vertices[np.asarray(vertex_idx, dtype=np.int64), :2]

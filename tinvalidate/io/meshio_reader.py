@@ -1,0 +1,34 @@
+"""Generic formats through meshio (ply, obj, off, stl, vtk, vtu, ...); triangles only."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import TriMesh
+
+
+def read_meshio(path: Path) -> TriMesh:
+    import meshio
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            m = meshio.read(str(path))
+    except Exception as exc:  # noqa: BLE001 - meshio raises many types; all are bad input
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"cannot read as {path.suffix or 'mesh'}: {msg}", str(path)) from None
+    others = sorted({c.type for c in m.cells if c.type not in ("triangle", "vertex", "line")})
+    if others:
+        raise InputError(f"only triangle meshes are supported; found cell types "
+                         f"{', '.join(others)}", str(path))
+    tris = [c.data for c in m.cells if c.type == "triangle"]
+    faces = np.concatenate(tris).astype(np.int64) if tris else np.zeros((0, 3), np.int64)
+    pts = np.asarray(m.points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] not in (2, 3):
+        raise InputError(f"points have shape {pts.shape}; expected (N, 2) or (N, 3)", str(path))
+    return TriMesh(pts, faces, source=str(path), format=path.suffix.lstrip(".").lower(),
+                   coordinates="unknown")

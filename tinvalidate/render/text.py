@@ -1,0 +1,74 @@
+"""Text for people: one line per check, failures first with their first findings."""
+
+from __future__ import annotations
+
+import io
+import os
+
+from rich.console import Console
+from rich.table import Table
+
+from ..report import CheckResult, Report
+
+_ORDER = {"error": 0, "fail": 1, "skipped": 3, "pass": 2}
+_STYLE = {"fail": "bold red", "error": "bold magenta", "pass": "green", "skipped": "yellow"}
+
+
+def summary_line(report: Report) -> str:
+    s = report.summary
+    parts = [f"{s.errors} error{'s' * (s.errors != 1)}",
+             f"{s.warnings} warning{'s' * (s.warnings != 1)}"]
+    if s.check_errors:
+        parts.append(f"{s.check_errors} check error{'s' * (s.check_errors != 1)}")
+    name = report.input.path or "mesh"
+    return f"{name}: {report.verdict} — {', '.join(parts)} ({report.rules.name})"
+
+
+def _status(c: CheckResult) -> str:
+    if c.status == "fail":
+        return c.severity.value.upper()
+    return c.status.upper()
+
+
+def _where(f) -> str:
+    lab = f.label if f.label is not None else (",".join(map(str, f.vertices)) or f.index)
+    loc = ""
+    if f.location and None not in f.location:
+        loc = f" at ({f.location[0]:.6g}, {f.location[1]:.6g})"
+    val = f" value={f.value}" if f.value is not None else ""
+    note = f" {f.note}" if f.note else ""
+    return f"{f.kind} {lab}{loc}{val}{note}"
+
+
+def render(report: Report, color: bool | None = None, width: int = 110,
+           max_listed: int = 5) -> str:
+    if color is None:
+        color = False
+    buf = io.StringIO()
+    con = Console(file=buf, force_terminal=color, no_color=not color or "NO_COLOR" in os.environ,
+                  width=width, highlight=False)
+    m = report.mesh
+    con.print(f"tinvalidate {report.tool.version} · {report.input.path} · rules "
+              f"{report.rules.name} · expected chi {report.expected.chi} "
+              f"({report.expected.source})")
+    con.print(f"V={m.vertices} E={m.edges} F={m.faces} boundary edges={m.boundary_edges} "
+              f"loops={m.boundary_loops} components={m.components} holes={m.holes} "
+              f"chi={m.chi} sum k={m.sum_k}")
+    tab = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
+    for col in ("status", "code", "name", "count", "message"):
+        tab.add_column(col, overflow="fold")
+    checks = sorted(report.all_checks(), key=lambda c: _ORDER[c.status])  # stable: layer order
+    for c in checks:
+        tab.add_row(f"[{_STYLE[c.status]}]{_status(c)}[/]", c.code, c.name,
+                    str(c.finding_count) if c.finding_count else "", c.message)
+    con.print(tab)
+    for c in checks:
+        if c.status != "fail" or not c.findings:
+            continue
+        con.print(f"[bold]{c.code} {c.name}[/]: first {min(max_listed, len(c.findings))} of "
+                  f"{c.finding_count}")
+        for f in c.findings[:max_listed]:
+            con.print(f"  - {_where(f)}")
+    style = "bold green" if report.ok else "bold red"
+    con.print(f"[{style}]{summary_line(report)}[/]")
+    return buf.getvalue()
