@@ -222,9 +222,14 @@ def validate(mesh: TriMesh | str | Path, rules: str | Path | RuleSet | dict | No
              expected: ExpectedTopology | dict | None = None, select: list[str] | None = None,
              ignore: list[str] | None = None, max_findings: int | None = None,
              options: dict[str, Any] | None = None,
+             geometry: dict[str, Any] | None = None,
              progress: ProgressHook | None = None) -> Report:
     """Validate a mesh (or a path / ``sample:`` name) against a rule set; the same Report
-    the CLI writes."""
+    the CLI writes.
+
+    ``geometry`` overrides the rule file's geometry options (``coordinates``, ``frame``,
+    ``mode``), as the command line's ``--coordinates/--frame/--geometry`` do.
+    """
     from .io import read_mesh
 
     if not isinstance(mesh, TriMesh):
@@ -234,6 +239,12 @@ def validate(mesh: TriMesh | str | Path, rules: str | Path | RuleSet | dict | No
     rs = load_rules(rules, select=select, ignore=ignore)
     if max_findings is not None:
         rs = rs.model_copy(update={"max_findings": max_findings})
+    if geometry:
+        from .rules import GeometryOptions
+
+        merged_geo = {**rs.geometry.model_dump(), **{k: v for k, v in geometry.items()
+                                                     if v is not None}}
+        rs = rs.model_copy(update={"geometry": GeometryOptions(**merged_geo)})
     if isinstance(expected, dict):
         expected = ExpectedTopology(**expected)
     opts = {"geometry": rs.geometry, **(options or {})}
