@@ -1,0 +1,382 @@
+"""Lower-star elevation filtrations of a TIN: exact ECCs, Betti curves, ensemble envelopes.
+
+The sublevel complex ``K_h`` holds every simplex whose highest vertex has ``z <= h`` (paper,
+eq. 14): a vertex is born at its elevation, an edge at the higher of its two ends, a face at
+the highest of its three corners. Every birth is therefore one of the vertex elevations, so
+the whole curve is a step function over the *distinct* elevations. Ranking the vertices once
+and counting births per rank with ``np.bincount`` gives ``chi(K_h) = V_h - E_h + F_h`` exactly
+(integers) at every step, with no per-threshold pass and no float sort of the edge and face
+births; any sample of the curve is a ``searchsorted`` lookup into it.
+
+``beta0`` comes from a minimum spanning forest of the vertex-edge graph weighted by edge
+birth (every minimum spanning forest has the same multiset of weights, so ties do not
+matter): ``beta0(h) = V_h - #(forest edges born <= h)``. ``beta1 = beta0 - chi`` holds
+because a sublevel complex of a 2-manifold patch with boundary has no 2-cycles; that
+assumption is checked (:func:`betti_refusal`) and beta1 is refused when it fails.
+
+The functions take a :class:`~tinvalidate.mesh.TriMesh` or a
+:class:`~tinvalidate.context.MeshContext` (whose cached edge incidence is reused).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+
+from .context import MeshContext
+from .mesh import TriMesh
+from .topology import twin_pairs
+
+MeshLike = TriMesh | MeshContext
+
+
+def as_context(mesh: MeshLike) -> MeshContext:
+    return mesh if isinstance(mesh, MeshContext) else MeshContext(mesh)
+
+
+# --- births and the exact step function ------------------------------------------------
+def births(z: np.ndarray, edges: np.ndarray, faces: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray]:
+    """Lower-star birth values ``(vertex z, edge max z, face max z)`` as float64 arrays."""
+    z = np.asarray(z, np.float64)
+    eb = np.maximum(z[edges[:, 0]], z[edges[:, 1]]) if len(edges) else np.zeros(0)
+    fb = z[faces].max(axis=1) if len(faces) else np.zeros(0)
+    return z.copy(), eb, fb
+
+
+@dataclass(frozen=True)
+class LowerStar:
+    """Birth ranks of a lower-star filtration.
+
+    ``values`` are the distinct finite vertex elevations, ascending; ``vertex_rank``,
+    ``edge_rank`` and ``face_rank`` index into them (``len(values)`` = never born, for
+    non-finite elevations). ``counts`` is ``(K, 3)``: vertices, edges and faces born at
+    each value.
+    """
+
+    values: np.ndarray
+    vertex_rank: np.ndarray
+    edge_rank: np.ndarray
+    face_rank: np.ndarray
+    edges: np.ndarray
+
+    @property
+    def n_levels(self) -> int:
+        return int(len(self.values))
+
+    def counts(self) -> np.ndarray:
+        k = self.n_levels
+        out = np.empty((k, 3), np.int64)
+        for j, r in enumerate((self.vertex_rank, self.edge_rank, self.face_rank)):
+            out[:, j] = np.bincount(r, minlength=k + 1)[:k]
+        return out
+
+
+def _ranks(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct finite values and the rank of each entry (``len(values)`` if not finite)."""
+    z = np.asarray(z, np.float64).reshape(-1)
+    fin = np.isfinite(z)
+    itype = np.int32 if len(z) < 2**31 - 1 else np.int64
+    if fin.all():
+        values, inv = np.unique(z, return_inverse=True)
+        return values, inv.astype(itype, copy=False).reshape(-1)
+    values, inv = np.unique(z[fin], return_inverse=True)
+    rank = np.full(len(z), len(values), itype)
+    rank[fin] = inv.reshape(-1)
+    return values, rank
+
+
+def lower_star(mesh: MeshLike) -> LowerStar:
+    """Birth ranks of every vertex, unique edge (``ctx.edges``) and face; cached per context."""
+    ctx = as_context(mesh)
+
+    def compute() -> LowerStar:
+        values, vr = _ranks(ctx.mesh.vertices[:, 2])
+        edges = ctx.edges
+        er = (np.maximum(vr[edges[:, 0]], vr[edges[:, 1]]) if len(edges)
+              else np.zeros(0, vr.dtype))
+        f = ctx.faces
+        fr = (np.maximum(np.maximum(vr[f[:, 0]], vr[f[:, 1]]), vr[f[:, 2]]) if len(f)
+              else np.zeros(0, vr.dtype))
+        return LowerStar(values, vr, er, fr, edges)
+
+    return ctx.cached("filtration.lower_star", compute)
+
+
+def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
+    """The ECC as a step function: ``(values, chi)`` with ``chi[k] = chi(K_h)`` for
+    ``values[k] <= h < values[k+1]`` (and 0 below ``values[0]``). Exact integers."""
+    ls = lower_star(mesh)
+    c = ls.counts()
+    return ls.values, np.cumsum(c[:, 0] - c[:, 1] + c[:, 2])
+
+
+def sample_step(values: np.ndarray, steps: np.ndarray, thresholds: np.ndarray,
+                below: int = 0) -> np.ndarray:
+    """Evaluate a right-continuous step function (``steps[k]`` on ``[values[k], values[k+1])``)
+    at ``thresholds`` (inclusive: ``h == values[k]`` already includes step ``k``)."""
+    th = np.asarray(thresholds, np.float64)
+    idx = np.searchsorted(values, th, side="right") - 1
+    out = np.where(idx >= 0, steps[np.clip(idx, 0, None)] if len(steps) else below, below)
+    return out.astype(np.asarray(steps).dtype if len(steps) else np.int64)
+
+
+def ecc(mesh: MeshLike, thresholds: np.ndarray | int = 401) -> np.ndarray:
+    """``chi(K_h)`` at each threshold ``h`` (sublevel sets ``z <= h``, inclusive), exact.
+
+    ``thresholds`` may be an array (any order) or a count ``n``: ``n`` evenly spaced values
+    over the mesh's own elevation range, as the paper uses (401).
+    """
+    values, chi = ecc_exact(mesh)
+    return sample_step(values, chi, threshold_grid(mesh, thresholds))
+
+
+def threshold_grid(mesh: MeshLike | np.ndarray, thresholds: np.ndarray | int) -> np.ndarray:
+    """An explicit threshold array, or ``n`` values ``linspace(min z, max z, n)``."""
+    if not np.isscalar(thresholds):
+        return np.asarray(thresholds, np.float64)
+    if isinstance(mesh, np.ndarray):
+        z = mesh
+    else:
+        z = as_context(mesh).mesh.vertices[:, 2]
+    z = np.asarray(z, np.float64)
+    z = z[np.isfinite(z)]
+    n = int(thresholds)  # type: ignore[arg-type]
+    if n < 1:
+        raise ValueError("the number of thresholds must be >= 1")
+    if len(z) == 0:
+        return np.zeros(0)
+    return np.linspace(float(z.min()), float(z.max()), n)
+
+
+# --- Betti curves ------------------------------------------------------------------------
+def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
+    """``(values, beta0)``: connected components of ``K_h`` at every distinct elevation.
+
+    Kruskal on the vertex-edge graph with weight ``rank + 1`` (scipy treats 0 as no edge):
+    the forest edges born at each rank merge two components each.
+    """
+    ctx = as_context(mesh)
+
+    def compute() -> tuple[np.ndarray, np.ndarray]:
+        ls = lower_star(ctx)
+        k, n = ls.n_levels, ctx.n_vertices
+        e = ls.edges
+        keep = (ls.edge_rank < k) & (e[:, 0] != e[:, 1]) if len(e) else np.zeros(0, bool)
+        nv = np.cumsum(np.bincount(ls.vertex_rank, minlength=k + 1)[:k])
+        if not keep.any():
+            return ls.values, nv
+        w = ls.edge_rank[keep].astype(np.float64) + 1.0
+        g = csr_matrix((w, (e[keep, 0], e[keep, 1])), shape=(n, n))
+        forest = minimum_spanning_tree(g, overwrite=True)
+        fr = forest.data.astype(np.int64) - 1
+        merged = np.cumsum(np.bincount(fr, minlength=k)[:k])
+        return ls.values, nv - merged
+
+    return ctx.cached("filtration.beta0", compute)
+
+
+def betti_refusal(mesh: MeshLike) -> str | None:
+    """Why ``beta1 = beta0 - chi`` would be wrong for this mesh, or None when it is valid.
+
+    The identity needs ``H2(K_h) = 0`` for every sublevel complex. A 2-cycle is a set of
+    faces covering each of its edges an even number of times; with at most two faces per
+    edge that is a whole edge-connected component of faces with no boundary edge. So it
+    fails exactly with an edge on more than two faces (M201; a duplicated interior face is
+    one, S103), or a closed component (a sphere, or a face and its duplicate alone).
+    """
+    ctx = as_context(mesh)
+
+    def compute() -> str | None:
+        fc = ctx.edge_face_count
+        n_bad = int(np.count_nonzero(fc > 2))
+        if n_bad:
+            return (f"{n_bad} edges have more than two faces (non-manifold or duplicated "
+                    "faces, M201/S103): a sublevel complex may hold a 2-cycle, so beta1 = "
+                    "beta0 - chi is not valid; beta1 is not reported")
+        nf = ctx.n_faces
+        if nf == 0:
+            return None
+        _, h1, h2 = twin_pairs(ctx.incidence)
+        g = csr_matrix((np.ones(len(h1), np.int8), (h1 // 3, h2 // 3)), shape=(nf, nf))
+        nc, lab = connected_components(g, directed=False)
+        inc = ctx.incidence
+        bh = inc.order[inc.first[fc == 1]]
+        has_boundary = np.zeros(nc, bool)
+        has_boundary[lab[bh // 3]] = True
+        closed = int(np.count_nonzero(~has_boundary))
+        if closed:
+            return (f"{closed} face components are closed surfaces (no boundary edge): "
+                    "their sublevel complexes can hold a 2-cycle, so beta1 = beta0 - chi "
+                    "is not valid; beta1 is not reported")
+        return None
+
+    return ctx.cached("filtration.betti_refusal", compute)
+
+
+@dataclass
+class Curves:
+    """Curves of one mesh sampled at ``thresholds``; ``beta1`` is None when refused."""
+
+    thresholds: np.ndarray
+    chi: np.ndarray
+    beta0: np.ndarray | None = None
+    beta1: np.ndarray | None = None
+    beta1_refused: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"thresholds": self.thresholds.tolist(), "chi": self.chi.tolist()}
+        if self.beta0 is not None:
+            d["beta0"] = self.beta0.tolist()
+        d["beta1"] = None if self.beta1 is None else self.beta1.tolist()
+        if self.beta1_refused:
+            d["beta1_refused"] = self.beta1_refused
+        return d
+
+
+def betti_curves(mesh: MeshLike, thresholds: np.ndarray | int = 401) -> Curves:
+    """chi, beta0 and (when :func:`betti_refusal` allows) beta1 at the thresholds."""
+    ctx = as_context(mesh)
+    th = threshold_grid(ctx, thresholds)
+    values, chi = ecc_exact(ctx)
+    c = sample_step(values, chi, th)
+    v0, b0 = beta0_exact(ctx)
+    b = sample_step(v0, b0, th)
+    why = betti_refusal(ctx)
+    return Curves(th, c, b, None if why else b - c, why)
+
+
+# --- ensembles ---------------------------------------------------------------------------
+@dataclass
+class Envelope:
+    """``U(h) = max_r chi_r(h) - min_r chi_r(h)`` over named member curves (paper, eq. 16)."""
+
+    thresholds: np.ndarray
+    members: dict[str, np.ndarray]
+    lower: np.ndarray = field(init=False)
+    upper: np.ndarray = field(init=False)
+    width: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        c = np.array(list(self.members.values()))
+        self.lower, self.upper = c.min(axis=0), c.max(axis=0)
+        self.width = self.upper - self.lower
+
+    @property
+    def mean(self) -> float:
+        return float(self.width.mean()) if len(self.width) else 0.0
+
+    @property
+    def max(self) -> int:
+        return int(self.width.max(initial=0))
+
+    @property
+    def argmax(self) -> float | None:
+        """Threshold of the widest point (the first one if several tie)."""
+        return float(self.thresholds[int(np.argmax(self.width))]) if len(self.width) else None
+
+    def pairwise_mad(self) -> dict[str, float]:
+        """Mean absolute ECC difference for each pair of members, keyed ``"a-b"``."""
+        return {f"{a}-{b}": float(np.abs(self.members[a] - self.members[b]).mean())
+                for a, b in itertools.combinations(self.members, 2)}
+
+    def outside(self, chi: np.ndarray) -> np.ndarray:
+        """How far ``chi`` lies outside ``[lower, upper]`` at each threshold (0 inside)."""
+        return np.maximum(np.maximum(chi - self.upper, self.lower - chi), 0)
+
+    def summary(self) -> dict[str, Any]:
+        return {"members": list(self.members), "mean": self.mean, "max": self.max,
+                "argmax": self.argmax, "pairwise_mad": self.pairwise_mad()}
+
+    def as_dict(self) -> dict[str, Any]:
+        return {**self.summary(), "thresholds": self.thresholds.tolist(),
+                "lower": self.lower.tolist(), "upper": self.upper.tolist(),
+                "width": self.width.tolist(),
+                "curves": {k: v.tolist() for k, v in self.members.items()}}
+
+
+def envelope(meshes: dict[str, MeshLike], thresholds: np.ndarray | int = 401) -> Envelope:
+    """Envelope of the ECCs of several triangulations at common thresholds (a count takes
+    the range of the first member)."""
+    if not meshes:
+        raise ValueError("an envelope needs at least one member")
+    first = next(iter(meshes.values()))
+    th = threshold_grid(first, thresholds)
+    return Envelope(th, {k: ecc(m, th) for k, m in meshes.items()})
+
+
+def grid_ensemble(z: np.ndarray, x: np.ndarray, y: np.ndarray, stride: int = 1,
+                  thresholds: np.ndarray | int = 401,
+                  rules: tuple[str, ...] | None = None) -> Envelope:
+    """The paper's ensemble: the four diagonal rules on the same (strided) raster, with
+    ``n`` thresholds over the strided array's own min..max."""
+    from .triangulate import RULES, grid_tin
+
+    zs = np.asarray(z)[::stride, ::stride]
+    th = threshold_grid(zs.astype(np.float64), thresholds)
+    members = {}
+    for r in rules or RULES:
+        v, f = grid_tin(z, x, y, r, stride)  # type: ignore[arg-type]
+        members[r] = ecc(TriMesh(v, f), th)
+    return Envelope(th, members)
+
+
+def resolution_sensitivity(z: np.ndarray, x: np.ndarray, y: np.ndarray,
+                           strides: tuple[int, ...] = (1, 2, 4, 8), rule: str = "adaptive",
+                           thresholds: np.ndarray | int = 401) -> dict[str, Any]:
+    """Normalised ECCs ``chi/V`` of one rule at several strides on one common threshold set
+    (a count spans the full unstrided range), with RMSE and MAE against the first stride,
+    both x 10^4 as the paper's Table 3 reports them."""
+    from .triangulate import grid_tin
+
+    th = threshold_grid(np.asarray(z, np.float64), thresholds)
+    curves: dict[int, np.ndarray] = {}
+    rows = []
+    for s in strides:
+        v, f = grid_tin(z, x, y, rule, s)  # type: ignore[arg-type]
+        curves[s] = ecc(TriMesh(v, f), th) / len(v)
+        d = curves[s] - curves[strides[0]]
+        rows.append({"stride": s, "vertices": len(v),
+                     "rmse_1e4": float(np.sqrt(np.mean(d ** 2)) * 1e4),
+                     "mae_1e4": float(np.mean(np.abs(d)) * 1e4)})
+    return {"rule": rule, "thresholds": th, "curves": curves, "table": rows}
+
+
+def curvature_sensitivity(a: MeshLike, b: MeshLike) -> dict[str, float]:
+    """How local Euler curvature ``k(v)`` moves between two triangulations of the same
+    vertices (paper, 4.2): changed fraction (%), RMSE and max absolute change."""
+    ca, cb = as_context(a), as_context(b)
+    if ca.n_vertices != cb.n_vertices:
+        raise ValueError("curvature sensitivity needs the same vertices in both meshes")
+    d = (ca.six_k - cb.six_k) / 6.0
+    return {"changed_percent": float(np.count_nonzero(d) / max(len(d), 1) * 100),
+            "rmse": float(np.sqrt(np.mean(d ** 2))) if len(d) else 0.0,
+            "max_abs": float(np.abs(d).max(initial=0.0))}
+
+
+def raster_source(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, str] | None:
+    """``(z, x, y, stride, rule)`` of the raster a grid TIN was built from, when known.
+
+    ``mesh.extras["raster"]`` either names a built-in sample (``name``) or carries the
+    arrays (``z``, ``x``, ``y``); the mesh must have exactly the strided raster's vertices.
+    """
+    info = mesh.extras.get("raster") if mesh.extras else None
+    if not isinstance(info, dict):
+        return None
+    if "z" in info:
+        z, x, y = (np.asarray(info[k]) for k in ("z", "x", "y"))
+    elif "name" in info:
+        from .samples import sample_raster
+
+        z, x, y = sample_raster(info["name"])
+    else:
+        return None
+    stride = int(info.get("stride", 1))
+    if z[::stride, ::stride].size != mesh.n_vertices:
+        return None
+    return z, x, y, stride, str(info.get("rule", "main"))
