@@ -1,25 +1,65 @@
-"""Renderers: one module per output format, each ``render(report) -> str``."""
+"""Renderers: one module per output format.
+
+Every module exposes ``render(report, *, mesh=None) -> str``; ``mesh`` is the TriMesh the
+report was made from, for renderers that draw it (html) or need the mesh to order a
+boundary loop (geojson). A module that can put several reports in one document (one JUnit
+file, one FeatureCollection, one stream of workflow commands) also exposes
+``render_many(items) -> str`` over ``(report, mesh)`` pairs; json and html cannot, so a run
+over several meshes writes one file each (``-o DIR/``).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from importlib import import_module
+from types import ModuleType
+from typing import Any
 
+from ..errors import InputError
 from ..report import Report
 
-
-def renderers() -> dict[str, Callable[[Report], str]]:
-    from . import json as json_r
-    from . import text
-
-    out: dict[str, Callable[[Report], str]] = {"text": text.render, "json": json_r.render}
-    for name in ("junit", "github", "geojson", "html"):
-        try:
-            mod = __import__(f"tinvalidate.render.{name}", fromlist=["render"])
-        except ModuleNotFoundError:
-            continue
-        out[name] = mod.render
-    return out
-
+FORMATS = ("text", "json", "junit", "github", "geojson", "html")
 
 SUFFIX_FORMAT = {".json": "json", ".txt": "text", ".xml": "junit", ".geojson": "geojson",
                  ".html": "html", ".htm": "html"}
+
+# File suffix written for each format when one report per mesh goes into a directory.
+FORMAT_SUFFIX = {"json": ".json", "text": ".txt", "junit": ".xml", "geojson": ".geojson",
+                 "html": ".html", "github": ".github.txt"}
+
+
+def _module(fmt: str) -> ModuleType:
+    if fmt not in FORMATS:
+        raise InputError(f"unknown format {fmt!r}; use one of {', '.join(FORMATS)}")
+    return import_module(f"tinvalidate.render.{fmt}")
+
+
+def renderers() -> dict[str, Callable[..., str]]:
+    """Format name -> ``render(report, *, mesh=None)`` for every format."""
+    return {name: _module(name).render for name in FORMATS}
+
+
+def render(fmt: str, report: Report, *, mesh: Any = None, color: bool = False) -> str:
+    """One report in one format (``color`` only matters to text)."""
+    if fmt == "text":
+        return _module("text").render(report, color=color)
+    return _module(fmt).render(report, mesh=mesh)
+
+
+def can_combine(fmt: str) -> bool:
+    """Whether several reports fit in one document of this format."""
+    return fmt == "text" or hasattr(_module(fmt), "render_many")
+
+
+def render_many(fmt: str, items: Sequence[tuple[Report, Any]], *, color: bool = False) -> str:
+    """Several reports in one document; InputError for formats holding exactly one."""
+    if len(items) == 1:
+        report, mesh = items[0]
+        return render(fmt, report, mesh=mesh, color=color)
+    if fmt == "text":
+        return "".join(render("text", r, color=color) for r, _ in items)
+    mod = _module(fmt)
+    if not hasattr(mod, "render_many"):
+        raise InputError(f"a {fmt} file holds one report; with several meshes write one per "
+                         "mesh with -o DIR/ (or -o 'DIR/{name}" + FORMAT_SUFFIX[fmt] + "')")
+    return mod.render_many(list(items))

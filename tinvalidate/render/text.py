@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
@@ -41,7 +42,9 @@ def _where(f) -> str:
 
 
 def render(report: Report, color: bool | None = None, width: int = 110,
-           max_listed: int = 5) -> str:
+           max_listed: int = 5, *, mesh: Any = None) -> str:
+    """A rich table, failures first; colourless unless ``color`` (the CLI decides from the
+    terminal and ``NO_COLOR``)."""
     if color is None:
         color = False
     buf = io.StringIO()

@@ -1,0 +1,71 @@
+"""GitHub Actions workflow commands: ``::error file=…,title=…::message`` lines, so a run
+annotates the mesh file in the job summary and the pull request.
+
+One annotation per failed check (GitHub shows at most 10 errors and 10 warnings per step,
+so one per finding would drop most of them): severity picks the command (error, warning,
+notice), the title names the check, the message gives the count and the first findings.
+A check that raised is an error; the summary line closes the stream as a notice.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from ..report import Report
+from .junit import where
+from .text import summary_line
+
+MAX_LISTED = 5
+_COMMAND = {"error": "error", "warning": "warning", "info": "notice"}
+
+
+def escape_data(s: str) -> str:
+    """Escape a workflow-command message (GitHub's toolkit ``escapeData``)."""
+    return s.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+def escape_property(s: str) -> str:
+    """Escape a workflow-command property value (GitHub's toolkit ``escapeProperty``)."""
+    return escape_data(s).replace(":", "%3A").replace(",", "%2C")
+
+
+def _command(cmd: str, message: str, **props: str | None) -> str:
+    ps = ",".join(f"{k}={escape_property(v)}" for k, v in props.items() if v)
+    return f"::{cmd}{' ' + ps if ps else ''}::{escape_data(message)}"
+
+
+def _file(report: Report) -> str | None:
+    """Only a real path can be annotated (``sample:`` names are not files)."""
+    p = report.input.path
+    return None if p is None or report.input.sha256 is None else p
+
+
+def _lines(report: Report) -> list[str]:
+    out: list[str] = []
+    path = _file(report)
+    for c in report.all_checks():
+        if c.status == "error":
+            out.append(_command("error", c.message, file=path,
+                                title=f"{c.code} {c.name}: check error"))
+        elif c.status == "fail":
+            msg = c.message
+            if c.finding_count:
+                msg += f" ({c.finding_count} findings)"
+                shown = c.findings[:MAX_LISTED]
+                msg += "\n" + "\n".join(f"- {where(f)}" for f in shown)
+                if c.finding_count > len(shown):
+                    msg += f"\n- … {c.finding_count - len(shown)} more"
+            out.append(_command(_COMMAND[c.severity.value], msg, file=path,
+                                title=f"{c.code} {c.name}"))
+    out.append(_command("notice" if report.ok else "error", summary_line(report), file=path,
+                        title=f"tinvalidate {report.verdict}"))
+    return out
+
+
+def render_many(items: Sequence[tuple[Report, Any]]) -> str:
+    return "".join("\n".join(_lines(r)) + "\n" for r, _ in items)
+
+
+def render(report: Report, *, mesh: Any = None) -> str:
+    return render_many([(report, mesh)])

@@ -1,0 +1,344 @@
+"""HTML: one self-contained page a person can read top to bottom.
+
+The verdict comes first, then the checks as a table with pass/fail badges (failures first,
+findings folded under each), a plan-view map of the mesh with the listed defects drawn on
+it, every histogram and curve the checks put in ``CheckResult.data`` (angle and quality
+histograms from the geometry layer, ECC/Betti/envelope curves from the filtration layer),
+and the inputs and rule set used. Figures are matplotlib PNGs embedded as base64 data URIs;
+a Content-Security-Policy forbids every network fetch, so the page renders the same from a
+CI artifact, an e-mail attachment or a laptop offline.
+
+``data`` is read defensively: ``{"counts": [...], "edges": [...]}`` (len(edges) ==
+len(counts) + 1) is a histogram; a mapping with a ``thresholds`` list and other lists of the
+same length is a family of curves over the thresholds. Anything else is shown as JSON.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from ..report import CheckResult, Report
+from .junit import where
+from .text import summary_line
+
+MAX_MAP_EDGES_FACES = 40_000  # draw the wireframe only below this many faces
+MAX_LISTED = 50
+_ORDER = {"error": 0, "fail": 1, "pass": 2, "skipped": 3}
+_SEV_COLOR = {"error": "#cf222e", "warning": "#bf8700", "info": "#0969da"}
+
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:0;
+color:#1f2328;background:#fff}
+main{max-width:1100px;margin:0 auto;padding:0 16px 48px}
+.verdict{padding:20px 24px;color:#fff;margin:0 0 16px}
+.verdict.PASS{background:#1a7f37}.verdict.FAIL{background:#cf222e}
+.verdict h1{margin:0;font-size:40px;letter-spacing:1px}
+.verdict p{margin:6px 0 0;font-size:16px}
+h2{border-bottom:1px solid #d0d7de;padding-bottom:4px;margin-top:32px}
+table{border-collapse:collapse;width:100%;font-size:14px}
+th,td{text-align:left;padding:4px 8px;border-bottom:1px solid #eaeef2;vertical-align:top}
+th{background:#f6f8fa}
+.badge{display:inline-block;min-width:64px;text-align:center;border-radius:10px;
+padding:1px 8px;font-size:12px;font-weight:600;color:#fff}
+.b-pass{background:#1a7f37}.b-error{background:#cf222e}.b-warning{background:#bf8700}
+.b-info{background:#0969da}.b-skipped{background:#8c959f}.b-check-error{background:#8250df}
+details{margin:2px 0}summary{cursor:pointer}
+code,pre{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:12px}
+pre{background:#f6f8fa;padding:8px;overflow:auto}
+figure{margin:12px 0}figcaption{font-size:13px;color:#59636e}
+img.fig{max-width:100%;height:auto;border:1px solid #eaeef2}
+.grid{display:flex;flex-wrap:wrap;gap:12px}.grid figure{flex:1 1 460px}
+"""
+
+# Marks the page once every embedded figure has decoded (tests read it; harmless otherwise).
+SCRIPT = """
+window.addEventListener('load', function () {
+  var imgs = Array.prototype.slice.call(document.querySelectorAll('img.fig'));
+  var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;
+  document.documentElement.setAttribute('data-figures', imgs.length);
+  document.documentElement.setAttribute('data-figures-ok', ok);
+});
+"""
+
+CSP = ("default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
+       "script-src 'unsafe-inline'")
+
+
+def _e(x: Any) -> str:
+    return html.escape("" if x is None else str(x))
+
+
+def _png(fig: Any) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figure(b64: str, caption: str, fig_id: str) -> str:
+    return (f'<figure id="{_e(fig_id)}"><img class="fig" alt="{_e(caption)}" '
+            f'src="data:image/png;base64,{b64}"><figcaption>{_e(caption)}</figcaption>'
+            "</figure>")
+
+
+def _badge(c: CheckResult) -> str:
+    if c.status == "fail":
+        return f'<span class="badge b-{c.severity.value}">{c.severity.value.upper()}</span>'
+    if c.status == "error":
+        return '<span class="badge b-check-error">CHECK ERROR</span>'
+    return f'<span class="badge b-{c.status}">{c.status.upper()}</span>'
+
+
+# --- data found in CheckResult.data ------------------------------------------------------
+def _numeric_list(x: Any) -> np.ndarray | None:
+    if not isinstance(x, (list, tuple)) or not x:
+        return None
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    return a if a.ndim == 1 else None
+
+
+def _histogram(d: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    if not isinstance(d, dict):
+        return None
+    counts, edges = _numeric_list(d.get("counts")), _numeric_list(d.get("edges"))
+    if counts is None or edges is None or len(edges) != len(counts) + 1:
+        return None
+    if not (np.isfinite(edges).all() and np.isfinite(counts).all()):
+        return None
+    return counts, edges
+
+
+def _curves(d: Any) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    if not isinstance(d, dict):
+        return None
+    t = _numeric_list(d.get("thresholds"))
+    if t is None:
+        return None
+    ys = {k: a for k, v in d.items() if k != "thresholds"
+          for a in [_numeric_list(v)] if a is not None and len(a) == len(t)}
+    return (t, ys) if ys else None
+
+
+def data_items(c: CheckResult) -> Iterator[tuple[str, str, Any]]:
+    """(kind, key, payload) for each plottable thing in a check's data, top level first."""
+    d = c.data
+    if _histogram(d):
+        yield "hist", "", _histogram(d)
+    if _curves(d):
+        yield "curves", "", _curves(d)
+    for k, v in d.items():
+        if _histogram(v):
+            yield "hist", k, _histogram(v)
+        elif _curves(v):
+            yield "curves", k, _curves(v)
+
+
+def _plot_hist(c: CheckResult, key: str, counts: np.ndarray, edges: np.ndarray) -> str:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2, 3.2))
+    ax = fig.add_subplot()
+    ax.stairs(counts, edges, fill=True, color="#54aeff", edgecolor="#0969da")
+    for name, v in c.thresholds.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and \
+                edges[0] <= v <= edges[-1]:
+            ax.axvline(v, color="#cf222e", ls="--", lw=1.2, label=f"{name} = {v:g}")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    ax.set_xlabel(key or c.name)
+    ax.set_ylabel("count")
+    ax.set_title(f"{c.code} {c.name}" + (f" — {key}" if key else ""), fontsize=10)
+    return _png(fig)
+
+
+def _plot_curves(c: CheckResult, key: str, t: np.ndarray, ys: dict[str, np.ndarray]) -> str:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2, 3.2))
+    ax = fig.add_subplot()
+    for name, y in ys.items():
+        ax.plot(t, y, lw=1.4, label=name, drawstyle="steps-post")
+    ax.legend(fontsize=8)
+    ax.set_xlabel("threshold")
+    ax.set_title(f"{c.code} {c.name}" + (f" — {key}" if key else ""), fontsize=10)
+    return _png(fig)
+
+
+# --- the map -------------------------------------------------------------------------------
+def _plan_map(report: Report, mesh: Any) -> str | None:
+    """Plan view of the mesh shaded by elevation, listed defects drawn per failing check."""
+    from matplotlib.collections import LineCollection, PolyCollection
+    from matplotlib.figure import Figure
+
+    v = np.asarray(mesh.vertices, dtype=float)
+    f = np.asarray(mesh.faces)
+    nv = len(v)
+    if nv == 0:
+        return None
+    ok_v = np.isfinite(v).all(axis=1)
+    good = (f >= 0).all(axis=1) & (f < nv).all(axis=1) if len(f) else np.zeros(0, bool)
+    f = f[good]
+    if len(f):
+        f = f[ok_v[f].all(axis=1)]
+    fig = Figure(figsize=(8.5, 7))
+    ax = fig.add_subplot()
+    x, y, z = v[:, 0], v[:, 1], v[:, 2]
+    if len(f):
+        drawn = False
+        if np.ptp(z[ok_v]) > 0:
+            try:
+                tpc = ax.tripcolor(x, y, f, np.where(ok_v, z, 0.0), shading="gouraud",
+                                   cmap="gist_earth", rasterized=True)
+                fig.colorbar(tpc, ax=ax, shrink=0.7, label="z")
+                drawn = True
+            except (ValueError, RuntimeError):
+                drawn = False
+        if not drawn:
+            ax.add_collection(PolyCollection(v[f][:, :, :2], facecolors="#d0d7de",
+                                             edgecolors="none", rasterized=True))
+        if len(f) <= MAX_MAP_EDGES_FACES:
+            segs = v[f][:, [0, 1, 1, 2, 2, 0], :2].reshape(-1, 2, 2)
+            ax.add_collection(LineCollection(segs, colors="#57606a", linewidths=0.15,
+                                             alpha=0.6, rasterized=True))
+    else:
+        ax.scatter(x[ok_v], y[ok_v], s=1, color="#57606a")
+    failing = [c for c in report.all_checks() if c.status == "fail" and c.findings]
+    import matplotlib as mpl
+
+    from .geojson import _LoopGeometry
+
+    loops = _LoopGeometry(mesh)
+    cmap = mpl.colormaps["tab10"]
+    n_marked = 0
+    for i, c in enumerate(failing):
+        col = cmap(i % 10)
+        faces, edges, pts = [], [], []
+        for fd in c.findings:
+            coords = [p for p in fd.coordinates if None not in p]
+            if not coords:
+                continue
+            if fd.kind == "face" and len(coords) == 3:
+                faces.append(coords)
+            elif fd.kind == "edge" and len(coords) == 2:
+                edges.append(coords)
+            elif fd.kind == "loop":
+                for w in loops.walks(fd.index) or []:
+                    edges.extend([w[j], w[j + 1]] for j in range(len(w) - 1))
+            if fd.location and None not in fd.location:
+                pts.append(fd.location)
+        if faces:
+            ax.add_collection(PolyCollection(faces, facecolors=col, edgecolors=col,
+                                             alpha=0.8, linewidths=1.0))
+        if edges:
+            ax.add_collection(LineCollection(edges, colors=[col], linewidths=2.0))
+        if pts:
+            p = np.asarray(pts, dtype=float)
+            ax.scatter(p[:, 0], p[:, 1], s=40, facecolors="none", edgecolors=[col],
+                       linewidths=1.5, zorder=5,
+                       label=f"{c.code} {c.name} ({c.finding_count})")
+            n_marked += len(p)
+    ax.autoscale_view()
+    if report.input.coordinates == "geographic" and ok_v.any():
+        lat = float(np.clip(np.nanmean(y[ok_v]), -89, 89))
+        ax.set_aspect(1.0 / np.cos(np.radians(lat)))
+        ax.set_xlabel("longitude")
+        ax.set_ylabel("latitude")
+    else:
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    if n_marked:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8,
+                  title="listed defects")
+    ax.set_title(f"{report.input.path}: plan view, {mesh.n_faces} faces", fontsize=10)
+    return _png(fig)
+
+
+# --- page ----------------------------------------------------------------------------------
+def _kv_table(rows: list[tuple[str, Any]]) -> str:
+    body = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in rows)
+    return f"<table class='kv'>{body}</table>"
+
+
+def _check_rows(report: Report) -> str:
+    rows = []
+    checks = sorted(report.all_checks(), key=lambda c: _ORDER[c.status])
+    for c in checks:
+        extra = []
+        if c.findings:
+            n = min(MAX_LISTED, len(c.findings))
+            items = "".join(f"<li><code>{_e(where(f))}</code></li>" for f in c.findings[:n])
+            extra.append(f"<details><summary>first {n} of {c.finding_count} findings"
+                         f"</summary><ul>{items}</ul></details>")
+        info = {k: v for k, v in (("thresholds", c.thresholds), ("measured", c.measured),
+                                  ("params", c.params)) if v}
+        if info:
+            extra.append("<details><summary>measured, thresholds, params</summary>"
+                         f"<pre>{_e(json.dumps(info, indent=1, default=str))}</pre></details>")
+        rows.append(
+            f"<tr class='check {c.status}' data-code='{_e(c.code)}'><td>{_badge(c)}</td>"
+            f"<td><code>{_e(c.code)}</code></td><td>{_e(c.name)}</td><td>{_e(c.layer)}</td>"
+            f"<td>{c.finding_count or ''}</td><td>{_e(c.message)}{''.join(extra)}</td></tr>")
+    return ("<table id='checks'><tr><th>status</th><th>code</th><th>name</th><th>layer</th>"
+            f"<th>count</th><th>message</th></tr>{''.join(rows)}</table>")
+
+
+def render(report: Report, *, mesh: Any = None) -> str:
+    s, m = report.summary, report.mesh
+    parts = [f"<section class='verdict {report.verdict}' id='verdict'>"
+             f"<h1>{report.verdict}</h1><p>{_e(summary_line(report))}</p>"
+             f"<p>{s.passed} passed · {s.errors} errors · {s.warnings} warnings · "
+             f"{s.infos} infos · {s.skipped} skipped · {s.check_errors} check errors</p>"
+             "</section>"]
+    parts.append("<h2>Mesh</h2>" + _kv_table([
+        ("vertices", m.vertices), ("faces", m.faces), ("edges", m.edges),
+        ("boundary edges", m.boundary_edges), ("boundary loops", m.boundary_loops),
+        ("components", m.components), ("holes", m.holes), ("Euler characteristic", m.chi),
+        ("sum of curvature k", m.sum_k),
+        ("expected", f"chi={report.expected.chi} components={report.expected.components} "
+                     f"holes={report.expected.holes} ({report.expected.source})")]))
+    parts.append("<h2>Checks</h2>" + _check_rows(report))
+    figs = []
+    if mesh is not None:
+        b64 = _plan_map(report, mesh)
+        if b64:
+            figs.append(_figure(b64, "Plan view with the listed defects of each failing "
+                                "check", "map"))
+    else:
+        figs.append("<p>No mesh was given to the renderer, so there is no map.</p>")
+    plots = []
+    for c in report.all_checks():
+        for kind, key, payload in data_items(c):
+            b64 = (_plot_hist(c, key, *payload) if kind == "hist"
+                   else _plot_curves(c, key, *payload))
+            label = "histogram" if kind == "hist" else "curves"
+            plots.append(_figure(b64, f"{c.code} {c.name} {key} {label}".replace("  ", " "),
+                                 f"fig-{c.code}-{key or kind}"))
+    parts.append("<h2>Map</h2>" + "".join(figs))
+    if plots:
+        parts.append("<h2>Distributions and curves</h2><div class='grid'>"
+                     + "".join(plots) + "</div>")
+    i, r = report.input, report.rules
+    parts.append("<h2>Inputs and rule set</h2>" + _kv_table([
+        ("file", i.path), ("format", i.format), ("sha256", i.sha256),
+        ("coordinates", i.coordinates), ("crs", i.crs), ("rules", r.name),
+        ("rule file", r.path), ("rule file sha256", r.sha256),
+        ("select", ", ".join(r.select) or "—"), ("ignore", ", ".join(r.ignore) or "—"),
+        ("tinvalidate", report.tool.version),
+        ("total time (s)", report.timings.get("total"))]))
+    body = "".join(parts)
+    return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+            f"<meta http-equiv='Content-Security-Policy' content=\"{CSP}\">"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            f"<title>tinvalidate {report.verdict}: {_e(i.path)}</title>"
+            f"<style>{CSS}</style><script>{SCRIPT}</script></head>"
+            f"<body><main>{body}</main></body></html>\n")
