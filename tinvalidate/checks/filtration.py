@@ -1,0 +1,209 @@
+"""Filtration layer (F5xx): how do sublevel topologies behave, and how much do they depend on
+connectivity?
+
+All three checks sample the exact lower-star ECC (``tinvalidate.filtration``) on ``thresholds``
+evenly spaced values over the mesh's own elevation range (401, as in the paper), sublevel sets
+inclusive (``z <= h``). Their limits are in Euler units, ``max(min_units, per_10k * V /
+10,000)``: the paper's valid benchmarks had envelope maxima of 7.20 (Jacksboro stride 2) and
+18.32 (topobathy) per 10,000 vertices, while small meshes have small absolute widths whose
+per-10k value explodes (topobathy at stride 8: 6 units = 333 per 10k), hence the floor.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field
+
+from .. import filtration as fl
+from ..context import MeshContext
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
+
+_REQ = ("S101", "S102", "S106")
+Ensemble = Literal["auto", "raster", "points"]
+
+
+def _limit(min_units: float, per_10k: float, n_vertices: int) -> float:
+    return max(float(min_units), float(per_10k) * n_vertices / 1e4)
+
+
+def _grid(ctx: MeshContext, n: int) -> np.ndarray:
+    if ctx.n_vertices == 0:
+        raise SkipCheck("the mesh has no vertices")
+    return ctx.cached(f"filtration.thresholds.{n}", lambda: fl.threshold_grid(ctx, n))
+
+
+def _alternatives(ctx: MeshContext, mode: Ensemble, n: int) -> tuple[dict[str, np.ndarray],
+                                                                       str, str]:
+    """ECCs of the alternative triangulations (not the mesh itself): (curves, kind, note)."""
+
+    def compute() -> tuple[dict[str, np.ndarray], str, str]:
+        th = _grid(ctx, n)
+        src = fl.raster_source(ctx.mesh) if mode in ("auto", "raster") else None
+        if src is not None:
+            z, x, y, stride, rule = src
+            env = fl.grid_ensemble(z, x, y, stride, th)
+            return (env.members, "raster", f"the four diagonal rules on the source raster "
+                    f"(stride {stride}; the mesh was built with rule {rule!r})")
+        if mode == "raster":
+            raise SkipCheck("ensemble: raster asked for, but the mesh carries no source "
+                            "raster (a grid TIN built from sample:, .npz, .asc)")
+        from ..alternatives import point_alternatives
+
+        alts = point_alternatives(ctx.mesh)
+        return ({a.name: fl.ecc(a.mesh, th) for a in alts}, "points",
+                "; ".join(f"{a.name}: {a.note}" for a in alts))
+
+    return ctx.cached(f"filtration.alternatives.{mode}.{n}", compute)
+
+
+def _curves(ctx: MeshContext, n: int) -> fl.Curves:
+    return ctx.cached(f"filtration.curves.{n}", lambda: fl.betti_curves(ctx, _grid(ctx, n)))
+
+
+class _Params(CheckParams):
+    thresholds: int = Field(401, ge=2, description="Evenly spaced thresholds over min..max z.")
+    ensemble: Ensemble = Field(
+        "auto", description="raster: the four diagonal rules on the source raster; points: "
+        "clipped Delaunay and Lawson-flipped triangulations of the mesh's own points; auto: "
+        "raster when the mesh has one, else points.")
+
+
+class EccEnvelope(Check):
+    """The ECC envelope width ``U(h) = max_r chi_r - min_r chi_r`` across plausible
+    triangulations of the mesh's vertices is larger than ``max(min_units, per_10k * V /
+    10,000)``.
+
+    The ensemble is the four diagonal rules of the source raster for a grid TIN, else the
+    mesh, its clipped plan-view Delaunay triangulation and its Lawson-flipped version (the
+    result says which). A wide envelope means that sublevel topology (and anything derived
+    from it) depends on diagonal choices more than the data support. Defaults (25 units, 25
+    per 10,000 vertices) pass the paper's valid benchmarks with margin (Jacksboro stride 1:
+    21; stride 2: 25 of a limit of 86.9; topobathy: 20 of 27.3). The result's data carries
+    the curves: thresholds, the mesh's chi, beta0 and beta1 (beta1 refused when a sublevel
+    complex could hold a 2-cycle: an edge on more than two faces or a closed component), and
+    the envelope (lower, upper, width, each member's curve).
+    """
+
+    code, name, layer = "F501", "ecc-envelope", Layer.FILTRATION
+    requires = _REQ
+
+    class Params(_Params):
+        min_units: float = Field(25.0, ge=0)
+        per_10k: float = Field(25.0, ge=0, description="Allowed width per 10,000 vertices.")
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds)
+        cur = _curves(ctx, p.thresholds)
+        members = dict(alts) if kind == "raster" else {"mesh": cur.chi, **alts}
+        env = fl.Envelope(cur.thresholds, members)
+        limit = _limit(p.min_units, p.per_10k, ctx.n_vertices)
+        ok = env.max <= limit
+        measured: dict[str, Any] = {
+            "ensemble": kind, "alternatives": note, "mean_width": round(env.mean, 6),
+            "max_width": env.max, "argmax": env.argmax,
+            "max_width_per_10k": round(env.max / max(ctx.n_vertices, 1) * 1e4, 6),
+            "pairwise_mad": {k: round(v, 6) for k, v in env.pairwise_mad().items()},
+            "beta1_refused": cur.beta1_refused}
+        msg = (f"envelope width max {env.max} at h={env.argmax:.6g} "
+               f"(mean {env.mean:.2f}, {kind} ensemble)" + ("" if ok else
+                                                             f" exceeds the limit {limit:g}"))
+        findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([env.max]),
+                                             note=[f"U(h) = {env.max} at h = {env.argmax}"])]
+        return Outcome(ok, msg, measured, {"max_width": limit}, findings,
+                       data={"curves": cur.as_dict(), "envelope": env.as_dict()})
+
+
+class EccOutsideEnvelope(Check):
+    """The mesh's own ECC leaves the envelope of plausible triangulations of its points by
+    more than ``max(min_units, per_10k * V / 10,000)`` Euler units at some threshold.
+
+    The envelope is spanned by the alternatives only (four diagonal rules of the source
+    raster, or the clipped Delaunay and the Lawson-flipped mesh), not by the mesh itself:
+    connectivity that no standard triangulation of the same points produces (bridging
+    edges, a scrambled patch), even when chi and every manifold check pass. A grid TIN built
+    by one of the four rules lies inside by construction; the real ADCIRC meshes of the test
+    suite leave the Delaunay/Lawson envelope by at most 1 unit, hence the defaults (2 units,
+    2 per 10,000 vertices). Findings: the mesh, with the worst threshold.
+    """
+
+    code, name, layer = "F502", "ecc-outside-envelope", Layer.FILTRATION
+    requires = _REQ
+
+    class Params(_Params):
+        min_units: float = Field(2.0, ge=0)
+        per_10k: float = Field(2.0, ge=0)
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds)
+        cur = _curves(ctx, p.thresholds)
+        env = fl.Envelope(cur.thresholds, dict(alts))
+        out = env.outside(cur.chi)
+        worst = int(out.max(initial=0))
+        at = float(cur.thresholds[int(np.argmax(out))]) if len(out) else None
+        limit = _limit(p.min_units, p.per_10k, ctx.n_vertices)
+        ok = worst <= limit
+        n_out = int(np.count_nonzero(out))
+        measured = {"ensemble": kind, "alternatives": note, "max_outside": worst,
+                    "argmax": at, "thresholds_outside": n_out,
+                    "mean_outside": round(float(out.mean()) if len(out) else 0.0, 6)}
+        msg = (f"ECC outside the {kind} envelope by at most {worst} "
+               f"({n_out} of {len(out)} thresholds outside)"
+               + ("" if ok else f" at h={at:.6g}, over the limit {limit:g}"))
+        findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([worst]),
+                                             note=[f"chi leaves the envelope by {worst} at "
+                                                   f"h = {at}"])]
+        return Outcome(ok, msg, measured, {"max_outside": limit}, findings,
+                       data={"thresholds": cur.thresholds.tolist(), "chi": cur.chi.tolist(),
+                             "lower": env.lower.tolist(), "upper": env.upper.tolist(),
+                             "outside": out.tolist()})
+
+
+class EccReference(Check):
+    """The ECC differs from a reference mesh's (``--reference``) by more than ``max_abs``
+    Euler units at some threshold.
+
+    Both curves are sampled on ``thresholds`` values spanning the union of the two elevation
+    ranges; the result reports the maximum and mean absolute difference and where the
+    maximum occurs. This is a regression comparison against a known-good mesh, so the
+    default tolerates no change (0); set ``max_abs`` to the expected triangulation envelope
+    (25 on the paper's Jacksboro stride-2 ensemble) to accept diagonal choices. Skipped
+    without a reference.
+    """
+
+    code, name, layer = "F503", "ecc-reference", Layer.FILTRATION
+    requires = _REQ
+
+    class Params(CheckParams):
+        thresholds: int = Field(401, ge=2)
+        max_abs: float = Field(0.0, ge=0)
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        ref = ctx.reference
+        if ref is None:
+            raise SkipCheck("no reference mesh given (--reference)")
+        rctx = MeshContext(ref)
+        if not rctx.index_valid:
+            return Outcome(False, "reference mesh has face indices out of range")
+        z = np.concatenate([ctx.mesh.vertices[:, 2], ref.vertices[:, 2]])
+        th = fl.threshold_grid(z, p.thresholds)
+        a, b = fl.ecc(ctx, th), fl.ecc(rctx, th)
+        d = np.abs(a - b)
+        worst = int(d.max(initial=0))
+        at = float(th[int(np.argmax(d))]) if len(d) else None
+        ok = worst <= p.max_abs
+        measured = {"max_abs_difference": worst, "argmax": at,
+                    "mean_abs_difference": round(float(d.mean()) if len(d) else 0.0, 6),
+                    "reference_vertices": ref.n_vertices}
+        msg = (f"ECC differs from the reference by at most {worst}"
+               + (f" (at h={at:.6g})" if worst else "") + ("" if ok else
+                                                          f", over the limit {p.max_abs:g}"))
+        findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([worst]),
+                                             note=[f"|chi - chi_ref| = {worst} at h = {at}"])]
+        return Outcome(ok, msg, measured, {"max_abs": p.max_abs}, findings,
+                       data={"thresholds": th.tolist(), "chi": a.tolist(),
+                             "chi_reference": b.tolist()})
+
+
+CHECKS = [EccEnvelope, EccOutsideEnvelope, EccReference]
