@@ -1,0 +1,405 @@
+"""Geometry layer (G4xx): are the elements well shaped, and is the plan view an embedding?
+
+All checks share one pass of per-face measures (``geometry.face_geometry``), cached on the
+context, in the frame the rule file's ``geometry:`` options choose (coordinates
+auto/projected/geographic, frame per-face/mean-latitude, mode plan/3d).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from .. import geometry as geo
+from ..context import MeshContext
+from ..topology import twin_pairs
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity
+
+_BASE = ("S101", "S106")
+_WORST = 10
+
+
+@dataclass
+class _Setup:
+    system: geo.CoordinateSystem
+    how: str
+    frame: geo.Frame
+    mode: str
+
+    def measured(self) -> dict:
+        return {"coordinates": self.system, "coordinates_source": self.how,
+                "frame": self.frame.describe(), "mode": self.mode}
+
+
+def _options(ctx: MeshContext) -> tuple[str, str, str]:
+    opt = ctx.options.get("geometry")
+    if opt is None:
+        return "auto", "per-face", "plan"
+    if isinstance(opt, dict):
+        return (opt.get("coordinates", "auto"), opt.get("frame", "per-face"),
+                opt.get("mode", "plan"))
+    return opt.coordinates, opt.frame, opt.mode
+
+
+def setup(ctx: MeshContext) -> _Setup:
+    """The resolved coordinate system and frame (cached)."""
+    def compute() -> _Setup:
+        coords, kind, mode = _options(ctx)
+        mesh = ctx.mesh
+        system, how = geo.resolve_coordinates(coords, mesh.coordinates, mesh.vertices)
+        lat0 = None
+        if system == "geographic" and kind == "mean-latitude":
+            lat0 = geo.mean_latitude(mesh.vertices, ctx.face_count > 0)
+        return _Setup(system, how, geo.Frame(system, kind, lat0), mode)  # type: ignore[arg-type]
+    return ctx.cached("geometry.setup", compute)
+
+
+def face_geometry(ctx: MeshContext) -> geo.FaceGeometry:
+    """Per-face measures of the mesh, computed once for all G4xx checks."""
+    def compute() -> geo.FaceGeometry:
+        s = setup(ctx)
+        return geo.face_geometry(ctx.mesh.vertices, ctx.faces, s.frame, s.mode)  # type: ignore[arg-type]
+    return ctx.cached("geometry.faces", compute)
+
+
+def repeated_index(ctx: MeshContext) -> np.ndarray | None:
+    """Faces with a repeated vertex index (S102's), or None when there are none."""
+    def compute() -> np.ndarray | None:
+        f = ctx.faces
+        bad = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+        return bad if bad.any() else None
+    return ctx.cached("geometry.repeated", compute)
+
+
+def _worst(ctx: MeshContext, measure: np.ndarray, largest: bool,
+           exclude: np.ndarray | None) -> list[dict]:
+    m = measure
+    if exclude is not None:
+        m = np.where(exclude, -np.inf if largest else np.inf, measure)
+    n = min(_WORST, len(m))
+    if n == 0:
+        return []
+    key = -m if largest else m
+    idx = np.argpartition(key, n - 1)[:n] if len(m) > n else np.arange(len(m))
+    idx = idx[np.argsort(key[idx], kind="stable")]
+    labels = ctx.mesh.face_label(idx)
+    return [{"face": int(i), "label": lab.item() if hasattr(lab, "item") else lab,
+             "value": float(m[i])} for i, lab in zip(idx.tolist(), labels, strict=True)
+            if np.isfinite(m[i])]
+
+
+class _ShapeCheck(Check):
+    """Shared run of G401-G403: threshold one per-face measure, report its distribution."""
+
+    layer = Layer.GEOMETRY
+    requires = _BASE
+    measure: str = ""
+    unit: str = ""
+    largest_is_worse: bool = False
+    hist_range: tuple[float, float] = (0.0, 1.0)
+
+    def threshold(self, p: CheckParams) -> tuple[str, float]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def extra_measured(self, g: geo.FaceGeometry, keep: np.ndarray | None) -> dict:
+        return {}
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        g = face_geometry(ctx)
+        s = setup(ctx)
+        values = getattr(g, self.measure)
+        rep = repeated_index(ctx)
+        vals = values if rep is None else values[~rep]
+        stats, hist = geo.summarize(vals, hist_range=self.hist_range)
+        name, limit = self.threshold(params)
+        bad_mask = values > limit if self.largest_is_worse else values < limit
+        if rep is not None:
+            bad_mask &= ~rep
+        bad = geo.worst_first(np.flatnonzero(bad_mask), values, self.largest_is_worse)
+        measured = {**stats, **self.extra_measured(g, None if rep is None else ~rep),
+                    "faces_below" if not self.largest_is_worse else "faces_above": len(bad),
+                    **s.measured()}
+        if rep is not None:
+            measured["excluded_repeated_index_faces"] = int(rep.sum())
+        data = {"histogram": {**hist, "measure": self.measure, "unit": self.unit},
+                "worst": _worst(ctx, values, self.largest_is_worse, rep)}
+        word = "above" if self.largest_is_worse else "below"
+        extreme = stats.get("max" if self.largest_is_worse else "min")
+        ext = f"{extreme:.6g}{self.unit}" if extreme is not None else "n/a"
+        msg = (f"{len(bad)} faces {word} {limit:g}{self.unit} "
+               f"({'max' if self.largest_is_worse else 'min'} {ext})" if len(bad) else
+               f"{'max' if self.largest_is_worse else 'min'} {self.label} {ext}, "
+               f"none {word} {limit:g}{self.unit}")
+        fs = FindingSet("face", bad, values[bad])
+        return Outcome(len(bad) == 0, msg, measured, {name: limit}, [fs] if len(bad) else [],
+                       data)
+
+    label = ""
+
+
+class MinAngle(_ShapeCheck):
+    """Smallest interior angle of each face, in plan view (degrees); faces below
+    ``min_deg`` fail.
+
+    Slivers pass every topology check (paper, section 4.6); this is the layer that sees
+    them. Angles come from ``atan2(4A, b^2 + c^2 - a^2)`` (no arccos, exact at 0 and 180
+    degrees) in the frame chosen by the ``geometry:`` options: projected coordinates as
+    they are, geographic ones in a local equirectangular frame per face (default) or at the
+    mean latitude (``frame: mean-latitude``, the paper's convention); ``mode: 3d`` measures
+    the 3-D triangles instead. Faces with a repeated vertex index are left to S102.
+    """
+
+    code, name = "G401", "min-angle"
+    measure, unit, label = "min_angle", " deg", "angle"
+    hist_range = (0.0, 60.0)
+
+    class Params(CheckParams):
+        min_deg: float = Field(10.0, ge=0, le=60, description="fail below this angle")
+
+    def threshold(self, p: Params) -> tuple[str, float]:  # type: ignore[override]
+        return "min_deg", p.min_deg
+
+
+class ShapeQuality(_ShapeCheck):
+    """Shape quality ``q = 4*sqrt(3)*A / (a^2 + b^2 + c^2)`` of each face (1 equilateral,
+    0 degenerate), plan view; faces below ``q_min`` fail.
+
+    This is the paper's Equation (13); other tools call other formulas "q", so the
+    radius ratio ``2r/R`` (inscribed over circumscribed radius, the oceanmesh/ADMESH
+    quality) is reported beside it in ``measured.radius_ratio`` for comparison with their
+    thresholds. Same frame and mode as G401.
+    """
+
+    code, name = "G402", "shape-quality"
+    measure, unit, label = "q", "", "q"
+    hist_range = (0.0, 1.0)
+
+    class Params(CheckParams):
+        q_min: float = Field(0.3, ge=0, le=1, description="fail below this q")
+
+    def threshold(self, p: Params) -> tuple[str, float]:  # type: ignore[override]
+        return "q_min", p.q_min
+
+    def extra_measured(self, g: geo.FaceGeometry, keep: np.ndarray | None) -> dict:
+        rr = g.radius_ratio if keep is None else g.radius_ratio[keep]
+        st, _ = geo.summarize(rr, hist_range=(0.0, 1.0))
+        return {"formula": "q = 4*sqrt(3)*A/(a^2+b^2+c^2)",
+                "radius_ratio": {"formula": "2r/R", **st}}
+
+
+class MaxAngle(_ShapeCheck):
+    """Largest interior angle of each face, in plan view (degrees); faces above
+    ``max_deg`` fail.
+
+    A cap (one angle near 180 degrees) can have no small angle worth noticing yet still
+    wreck a finite-element solution; SMS guidance keeps angles within 10 to 150 degrees.
+    Same frame and mode as G401.
+    """
+
+    code, name = "G403", "max-angle"
+    measure, unit, label = "max_angle", " deg", "angle"
+    largest_is_worse = True
+    hist_range = (60.0, 180.0)
+
+    class Params(CheckParams):
+        max_deg: float = Field(150.0, ge=60, le=180, description="fail above this angle")
+
+    def threshold(self, p: Params) -> tuple[str, float]:  # type: ignore[override]
+        return "max_deg", p.max_deg
+
+
+class ZeroArea(Check):
+    """Faces with zero plan-view area: three distinct vertices on one line.
+
+    Decided exactly (Shewchuk's orient2d filter, exact rational arithmetic for the
+    uncertain few), so a finding means the input coordinates are collinear, not merely
+    close. Faces that repeat a vertex index are S102's and are not counted here.
+    ``min_area`` (square frame units, metres for geographic input) widens the test to
+    faces whose area is at most that.
+    """
+
+    code, name, layer = "G404", "zero-area", Layer.GEOMETRY
+    requires = _BASE
+
+    class Params(CheckParams):
+        min_area: float = Field(0.0, ge=0, description="faces with |area| <= this fail "
+                                "(0: exactly collinear only)")
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        g = face_geometry(ctx)
+        zero = g.orient == 0
+        if p.min_area > 0:
+            zero |= np.abs(g.area) <= p.min_area
+        rep = repeated_index(ctx)
+        if rep is not None:
+            zero &= ~rep
+        bad = np.flatnonzero(zero)
+        fs = FindingSet("face", bad, np.abs(g.area[bad]))
+        return Check.count_outcome(fs, "faces with zero plan-view area",
+                                   exact_evaluations=g.exact_evaluations,
+                                   repeated_index_faces=0 if rep is None else int(rep.sum()),
+                                   **setup(ctx).measured())
+
+
+class InvertedFace(Check):
+    """Faces whose plan-view orientation disagrees with the mesh's dominant orientation.
+
+    ADCIRC and SCHISM abort on clockwise elements; a face dragged across its opposite edge
+    (a fold) shows up here even though its connectivity is consistent. The dominant
+    orientation (the one most faces have; counter-clockwise on a tie) is reported;
+    ``expected: counterclockwise`` or ``clockwise`` makes every face of the other
+    orientation a finding instead. Orientation is exact; geographic meshes are unwrapped
+    per face across the antimeridian first, so a mesh wrapping the globe does not report
+    folds at the seam. Zero-area faces are G404's.
+    """
+
+    code, name, layer = "G405", "inverted-face", Layer.GEOMETRY
+    requires = _BASE
+
+    class Params(CheckParams):
+        expected: Literal["dominant", "counterclockwise", "clockwise"] = "dominant"
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        g = face_geometry(ctx)
+        ccw = int(np.count_nonzero(g.orient > 0))
+        cw = int(np.count_nonzero(g.orient < 0))
+        dominant = "counterclockwise" if ccw >= cw else "clockwise"
+        want = dominant if p.expected == "dominant" else p.expected
+        wrong = -1 if want == "counterclockwise" else 1
+        bad = np.flatnonzero(g.orient == wrong)
+        fs = FindingSet("face", bad, g.area[bad])
+        measured = {"count": len(bad), "counterclockwise": ccw, "clockwise": cw,
+                    "zero": int(len(g.orient) - ccw - cw), "dominant": dominant,
+                    "expected": want, "antimeridian_unwrapped_faces": g.wrapped_faces,
+                    **setup(ctx).measured()}
+        msg = (f"all {ccw + cw} oriented faces {want} (dominant: {dominant})" if not len(bad)
+               else f"{len(bad)} faces not {want} (dominant: {dominant}; "
+               f"{ccw} counterclockwise, {cw} clockwise)")
+        return Outcome(len(bad) == 0, msg, measured, {"max_count": 0},
+                       [fs] if len(bad) else [])
+
+
+class PlanViewOverlap(Check):
+    """The plan view is an embedding: no two faces overlap when seen from above.
+
+    Certified exactly, not by sampling: on a consistently oriented manifold whose faces
+    all have the same nonzero orientation, the number of faces over a plan point equals
+    the winding number of the boundary around it, so when the boundary loops are simple,
+    disjoint rings (checked with shapely) and the winding just inside each ring is 0 or 1,
+    no point is covered twice. When the certificate does not apply (mixed orientation, a
+    fold, crossing boundaries, non-manifold input), every pair of faces with intersecting
+    bounding boxes (a shapely STRtree) is tested with an exact-zero separating-line test
+    and the overlapping faces are reported, each with one face it overlaps. That search is
+    skipped, and the check fails uncertified, above ``max_pairwise_faces``.
+    """
+
+    code, name, layer = "G406", "plan-view-overlap", Layer.GEOMETRY
+    requires = _BASE
+
+    class Params(CheckParams):
+        max_pairwise_faces: int = Field(2_000_000, ge=0, description="largest mesh on "
+                                        "which the pairwise overlap search runs")
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        g = face_geometry(ctx)
+        s = setup(ctx)
+        mesh = ctx.mesh
+        measured: dict = {**s.measured()}
+        faces = ctx.faces
+        flat = faces.reshape(-1)
+        rep = repeated_index(ctx)
+        cut = None
+        xy = mesh.vertices[:, :2]
+        if s.system == "geographic":
+            cut = geo.longitude_cut(mesh.vertices[:, 0])
+            if cut is not None:
+                xy = np.column_stack([np.mod(xy[:, 0] - cut, 360.0), xy[:, 1]])
+        if rep is not None:
+            cert = geo.EmbeddingCertificate(False, "faces with a repeated vertex index")
+        elif s.system == "geographic" and cut is None:
+            cert = geo.EmbeddingCertificate(False, "the mesh wraps all longitudes")
+        else:
+            inc = ctx.incidence
+            _, h1, h2 = twin_pairs(inc)
+            interior_ok = bool((ctx.edge_face_count <= 2).all() and
+                               not (flat[h1] == flat[h2]).any())
+            bedges = np.flatnonzero(inc.face_count == 1)
+            h = inc.order[inc.first[bedges]]
+            nxt = h - h % 3 + (h % 3 + 1) % 3
+            cert = geo.certify_embedding(xy, g.orient, flat[h].astype(np.int64),
+                                         flat[nxt].astype(np.int64), interior_ok)
+        measured.update({"certified": cert.certified, "certificate": cert.reason,
+                         "boundary_rings": cert.rings})
+        if cert.certified:
+            return Outcome(True, f"plan view is an embedding: {cert.reason}",
+                           {"count": 0, **measured}, {"max_count": 0})
+        if len(faces) > p.max_pairwise_faces:
+            measured["pairwise_search"] = "skipped"
+            return Outcome(False, f"plan view not certified ({cert.reason}); the pairwise "
+                           f"overlap search is skipped above {p.max_pairwise_faces} faces",
+                           {"count": None, **measured},
+                           {"max_pairwise_faces": p.max_pairwise_faces})
+        corners, _ = geo.corner_plan_coordinates(mesh.vertices, faces, s.system)
+        keep = g.orient != 0
+        if rep is not None:
+            keep &= ~rep
+        pa, pb = geo.overlapping_face_pairs(
+            corners, np.flatnonzero(keep),
+            period=360.0 if s.system == "geographic" and cut is None else None)
+        both = np.concatenate([pa, pb])
+        partner = np.concatenate([pb, pa])
+        bad, first, n_over = np.unique(both, return_index=True, return_counts=True)
+        fs = FindingSet("face", bad, n_over,
+                        extra={"overlaps_face": mesh.face_label(partner[first])})
+        measured.update({"pairwise_search": "done", "overlapping_pairs": len(pa)})
+        n = len(bad)
+        msg = (f"{n} faces overlap another in plan view ({len(pa)} pairs)" if n else
+               f"no two faces overlap in plan view (pairwise search; not certified by the "
+               f"boundary: {cert.reason})")
+        return Outcome(n == 0, msg, {"count": n, **measured}, {"max_count": 0},
+                       [fs] if n else [])
+
+
+class AreaRatio(Check):
+    """Neighbouring faces whose areas differ by more than ``max_ratio`` (SMS guidance: 2).
+
+    For each face, the largest ratio (>= 1) between its plan-view area and that of a face
+    across one of its interior edges; abrupt size changes hurt the accuracy of
+    finite-element solutions. A warning by default. Zero-area neighbours (G404) give an
+    infinite ratio and are counted, not summarised.
+    """
+
+    code, name, layer = "G407", "area-ratio", Layer.GEOMETRY
+    severity = Severity.WARNING
+    requires = _BASE
+
+    class Params(CheckParams):
+        max_ratio: float = Field(2.0, ge=1, description="fail above this neighbour ratio")
+
+    def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        g = face_geometry(ctx)
+        _, h1, h2 = twin_pairs(ctx.incidence)
+        ratio = geo.neighbour_area_ratio(g.area, h1, h2)
+        rep = repeated_index(ctx)
+        if rep is not None:
+            ratio[rep] = 1.0
+        stats, hist = geo.summarize(ratio)
+        bad = geo.worst_first(np.flatnonzero(ratio > p.max_ratio), ratio, largest=True)
+        measured = {**stats, "faces_above": len(bad),
+                    "infinite_ratio_faces": int(np.count_nonzero(np.isinf(ratio))),
+                    **setup(ctx).measured()}
+        fs = FindingSet("face", bad, ratio[bad])
+        msg = (f"{len(bad)} faces differ from a neighbour by more than x{p.max_ratio:g} in "
+               f"area (max x{stats.get('max', 1.0):.6g})" if len(bad) else
+               f"neighbour area ratio at most x{stats.get('max', 1.0):.6g}")
+        return Outcome(len(bad) == 0, msg, measured, {"max_ratio": p.max_ratio},
+                       [fs] if len(bad) else [],
+                       {"histogram": {**hist, "measure": "neighbour_area_ratio", "unit": ""},
+                        "worst": _worst(ctx, ratio, True, None)})
+
+
+CHECKS = [MinAngle, ShapeQuality, MaxAngle, ZeroArea, InvertedFace, PlanViewOverlap,
+          AreaRatio]

@@ -1,0 +1,537 @@
+"""Pure numpy kernels for element geometry: plan-view frames, angles, shape, orientation.
+
+Everything here works on plain arrays (``vertices (N, 3)``, ``faces (M, 3)``) and knows
+nothing of checks or reports. Faces are processed in blocks so the temporaries stay small
+(at 10 M faces a whole-array pass would allocate and return gigabytes, which costs more
+than the arithmetic on these machines, see PERFORMANCE.md).
+
+Frames. Projected coordinates are used as they are. Geographic coordinates (longitude,
+latitude in degrees) are mapped to a local equirectangular frame in metres: either each
+face at its own mean latitude (``per-face``, correct on ocean-basin meshes) or one frame at
+the mean latitude of the vertices (``mean-latitude``, the paper's convention). Longitudes
+are unwrapped per face (each vertex brought within 180 degrees of the face's first vertex),
+so faces across the antimeridian, in either the -180..180 or the 0..360 convention, are
+measured as the small triangles they are.
+
+Orientation is decided exactly: a floating-point determinant is accepted when it exceeds
+Shewchuk's error bound for orient2d, and the few uncertain faces are re-evaluated in exact
+rational arithmetic on the same (unwrapped) input coordinates. So "zero area" means the
+three input points are exactly collinear, and "inverted" is never a rounding artefact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Literal
+
+import numpy as np
+
+EARTH_RADIUS_M = 6371008.8  # mean Earth radius (IUGG), metres
+_DEG = np.pi / 180.0
+_K = EARTH_RADIUS_M * _DEG  # metres per degree of latitude
+_EPS = np.finfo(np.float64).eps / 2  # unit roundoff, as in Shewchuk's predicates
+_CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
+BLOCK = 1 << 19
+
+CoordinateSystem = Literal["projected", "geographic"]
+FrameKind = Literal["per-face", "mean-latitude"]
+
+
+# --- coordinates ------------------------------------------------------------------------
+def looks_geographic(vertices: np.ndarray) -> bool:
+    """Whether x/y fit longitude/latitude in degrees: |y| <= 90 and x within -180..360
+    spanning at most 360 degrees. A range test only: a projected mesh with all coordinates
+    that small is taken for geographic unless the rule file or command line says otherwise."""
+    if len(vertices) == 0:
+        return False
+    xy = vertices[:, :2]
+    fin = np.isfinite(xy).all(axis=1)
+    if not fin.any():
+        return False
+    x, y = xy[fin, 0], xy[fin, 1]
+    xmin, xmax = float(x.min()), float(x.max())
+    return (abs(float(y.min())) <= 90 and abs(float(y.max())) <= 90 and xmin >= -180
+            and xmax <= 360 and xmax - xmin <= 360)
+
+
+def resolve_coordinates(option: str, declared: str, vertices: np.ndarray) -> tuple[
+        CoordinateSystem, str]:
+    """(coordinate system, how it was decided): the rule/command-line option wins, then the
+    kind the reader declared (format or CRS), then the range test."""
+    if option in ("projected", "geographic"):
+        return option, "set by the rules/command line"  # type: ignore[return-value]
+    if declared in ("projected", "geographic"):
+        return declared, "declared by the input"  # type: ignore[return-value]
+    return ("geographic", "auto-detected from the coordinate range") if looks_geographic(
+        vertices) else ("projected", "auto-detected from the coordinate range")
+
+
+def mean_latitude(vertices: np.ndarray, used: np.ndarray | None = None) -> float:
+    """Mean latitude (degrees) of the vertices (only those with ``used`` True if given)."""
+    y = vertices[:, 1] if used is None else vertices[used, 1]
+    return float(y.mean()) if len(y) else 0.0
+
+
+@dataclass(frozen=True)
+class Frame:
+    """How vertex coordinates become plan-view metres (or the projected units)."""
+
+    system: CoordinateSystem = "projected"
+    kind: FrameKind = "per-face"
+    lat0: float | None = None  # degrees; mean-latitude frame only
+
+    def describe(self) -> str:
+        if self.system == "projected":
+            return "projected coordinates as given"
+        if self.kind == "mean-latitude":
+            return (f"equirectangular at the mean latitude {self.lat0:.6f} deg "
+                    f"(R = {EARTH_RADIUS_M} m)")
+        return f"equirectangular per face at its own mean latitude (R = {EARTH_RADIUS_M} m)"
+
+
+# --- per-face metrics -------------------------------------------------------------------
+@dataclass
+class FaceGeometry:
+    """Per-face measures. Angles in degrees; ``area`` is the signed plan-view area in the
+    frame's units squared (positive counter-clockwise), ``orient`` its exact sign."""
+
+    min_angle: np.ndarray
+    max_angle: np.ndarray
+    q: np.ndarray
+    radius_ratio: np.ndarray
+    area: np.ndarray
+    orient: np.ndarray  # int8: +1 ccw, -1 cw, 0 exactly collinear
+    wrapped_faces: int = 0  # faces unwrapped across the antimeridian
+    exact_evaluations: int = 0  # faces whose orientation needed exact arithmetic
+    mode: str = "plan"
+
+
+def _orient_exact(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> int:
+    fx, fy = Fraction(cx), Fraction(cy)
+    det = (Fraction(ax) - fx) * (Fraction(by) - fy) - (Fraction(ay) - fy) * (Fraction(bx) - fx)
+    return (det > 0) - (det < 0)
+
+
+def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: np.ndarray,
+                    out: FaceGeometry, s: slice) -> None:
+    """Angles, q and 2r/R from the squared edge lengths and |cross| = 2 * area."""
+    ssum = lu + lw + lv
+    lmin = np.minimum(np.minimum(lu, lw), lv)
+    lmax = np.maximum(np.maximum(lu, lw), lv)
+    four_a = 2.0 * cross_abs
+    # tan(angle opposite a) = 4 A / (b^2 + c^2 - a^2): no arccos, no sqrt, exact at 0 and 180
+    np.degrees(np.arctan2(four_a, ssum - 2.0 * lmin), out=out.min_angle[s])
+    np.degrees(np.arctan2(four_a, ssum - 2.0 * lmax), out=out.max_angle[s])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = (2.0 * np.sqrt(3.0)) * cross_abs / ssum  # 4 sqrt(3) A / (a^2 + b^2 + c^2)
+        # 2 r / R = 16 A^2 / ((a + b + c) a b c) = 4 cross^2 / ((a + b + c) a b c)
+        a, b, c = np.sqrt(lu), np.sqrt(lw), np.sqrt(lv)
+        rr = 4.0 * cross_abs * cross_abs / ((a + b + c) * (a * b * c))
+    out.q[s] = np.where(ssum > 0, q, 0.0)
+    out.radius_ratio[s] = np.where(np.isfinite(rr), np.minimum(rr, 1.0), 0.0)
+
+
+def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(),
+                  mode: Literal["plan", "3d"] = "plan", block: int = BLOCK) -> FaceGeometry:
+    """Per-face minimum/maximum angle, q, radius ratio, signed plan area and exact
+    orientation of a triangle list, in blocks of ``block`` faces.
+
+    ``mode="3d"`` measures angles, q and 2r/R on the 3-D triangles (x, y in the frame's
+    metres, z as given); area and orientation always stay plan-view.
+    """
+    m = len(faces)
+    out = FaceGeometry(*(np.empty(m) for _ in range(5)), np.empty(m, np.int8), mode=mode)
+    lon = vertices[:, 0]
+    lat = vertices[:, 1]
+    z = vertices[:, 2]
+    geo = frame.system == "geographic"
+    k_mean = _K * np.cos(frame.lat0 * _DEG) if geo and frame.kind == "mean-latitude" else None
+    uncertain: list[np.ndarray] = []
+    for start in range(0, m, block):
+        s = slice(start, min(start + block, m))
+        f = faces[s]
+        i0, i1, i2 = f[:, 0], f[:, 1], f[:, 2]
+        x0, x1, x2 = lon[i0], lon[i1], lon[i2]
+        y0, y1, y2 = lat[i0], lat[i1], lat[i2]
+        # corner 0 is the reference: u = p1 - p0, w = p2 - p0 (raw units)
+        ux, wx = x1 - x0, x2 - x0
+        uy, wy = y1 - y0, y2 - y0
+        if geo and (np.abs(ux).max(initial=0) > 180 or np.abs(wx).max(initial=0) > 180):
+            wrap = (np.abs(ux) > 180) | (np.abs(wx) > 180)
+            out.wrapped_faces += int(wrap.sum())
+            x1 = x1 - 360.0 * np.round(ux / 360.0)
+            x2 = x2 - 360.0 * np.round(wx / 360.0)
+            ux, wx = x1 - x0, x2 - x0
+        # exact orientation: Shewchuk's orient2d filter on the raw (unwrapped) coordinates
+        dl, dr = ux * wy, uy * wx
+        det = dl - dr
+        bound = _CCW_ERRBOUND_A * (np.abs(dl) + np.abs(dr))
+        o = np.sign(det).astype(np.int8)
+        unsure = np.abs(det) <= bound
+        unsure &= det != 0
+        if unsure.any():
+            idx = np.flatnonzero(unsure)
+            uncertain.append(idx + start)
+            for j in idx.tolist():
+                o[j] = _orient_exact(x1[j], y1[j], x2[j], y2[j], x0[j], y0[j])
+        out.orient[s] = o
+        # metric frame
+        if geo:
+            kx = (k_mean if k_mean is not None
+                  else _K * np.cos((y0 + y1 + y2) * (_DEG / 3.0)))
+            ux, wx = ux * kx, wx * kx
+            uy, wy = uy * _K, wy * _K
+        cross = ux * wy - uy * wx
+        cross_abs = np.abs(cross)
+        out.area[s] = np.where(o == 0, 0.0, 0.5 * cross_abs * o)
+        if mode == "3d":
+            zu, zw = z[i1] - z[i0], z[i2] - z[i0]
+            cy_ = uy * zw - zu * wy
+            cx_ = zu * wx - ux * zw
+            cross_abs = np.sqrt(cx_ * cx_ + cy_ * cy_ + cross * cross)
+            lu = ux * ux + uy * uy + zu * zu
+            lw = wx * wx + wy * wy + zw * zw
+            vx, vy, vz = wx - ux, wy - uy, zw - zu
+            lv = vx * vx + vy * vy + vz * vz
+        else:
+            lu = ux * ux + uy * uy
+            lw = wx * wx + wy * wy
+            vx, vy = wx - ux, wy - uy
+            lv = vx * vx + vy * vy
+        _shape_measures(lu, lw, lv, cross_abs, out, s)
+    out.exact_evaluations = int(sum(len(u) for u in uncertain))
+    return out
+
+
+def plan_coordinates(vertices: np.ndarray, frame: Frame, cut: float | None = None) -> np.ndarray:
+    """(N, 2) plan-view coordinates of the vertices in one global map (metres for
+    geographic: equirectangular at ``frame.lat0`` or the mean latitude, longitudes shifted
+    to start at the meridian ``cut``). Used where one consistent map of the whole mesh is
+    needed (the overlap test); orientation signs agree with the per-face frames."""
+    if frame.system == "projected":
+        return np.ascontiguousarray(vertices[:, :2])
+    lat0 = frame.lat0 if frame.lat0 is not None else mean_latitude(vertices)
+    lon = vertices[:, 0]
+    if cut is not None:
+        lon = np.mod(lon - cut, 360.0)
+    return np.column_stack([lon * (_K * np.cos(lat0 * _DEG)), vertices[:, 1] * _K])
+
+
+def longitude_cut(lon: np.ndarray) -> float | None:
+    """A meridian in the widest gap between the vertex longitudes (mod 360), or None if the
+    largest gap is under 1 degree (the mesh wraps the whole globe)."""
+    if len(lon) == 0:
+        return None
+    s = np.unique(np.mod(lon, 360.0))
+    gaps = np.diff(np.append(s, s[0] + 360.0))
+    i = int(np.argmax(gaps))
+    if gaps[i] < 1.0:
+        return None
+    return float(np.mod(s[i] + gaps[i] / 2.0, 360.0))
+
+
+# --- neighbours -------------------------------------------------------------------------
+def neighbour_area_ratio(area: np.ndarray, he1: np.ndarray, he2: np.ndarray) -> np.ndarray:
+    """Largest area ratio (>= 1) of each face to a face across one of its interior edges.
+
+    ``he1``/``he2`` are the two half-edges (``3 f + side``) of each interior edge. Faces
+    with zero area next to a nonzero one get ``inf``; faces without neighbours get 1.
+    """
+    a = np.abs(area)
+    a1, a2 = a[he1 // 3], a[he2 // 3]
+    hi, lo = np.maximum(a1, a2), np.minimum(a1, a2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = hi / lo
+    r[hi == 0] = 1.0
+    slot = np.ones(3 * len(area))
+    slot[he1] = r
+    slot[he2] = r
+    return slot.reshape(-1, 3).max(axis=1)
+
+
+# --- summaries --------------------------------------------------------------------------
+PERCENTILES = (1, 5, 50, 95, 99)
+
+
+def summarize(values: np.ndarray, bins: int = 64, fine: int = 4096,
+              percentiles: tuple[int, ...] = PERCENTILES,
+              hist_range: tuple[float, float] | None = None) -> tuple[dict, dict]:
+    """(statistics, histogram) of ``values`` (non-finite values ignored).
+
+    Statistics: count, min, max, mean and the percentiles, equal to ``np.percentile``
+    (linear interpolation) but found from one fine histogram pass plus a sort of the few
+    values in the bins that hold the wanted ranks, instead of sorting 10 M values.
+    Histogram: ``bins`` counts and ``bins + 1`` edges over ``hist_range`` (default
+    min..max); values outside the range are counted in the end bins. ``fine`` must be a
+    multiple of ``bins``.
+    """
+    v = values
+    if v.size and not np.isfinite(v.min() + v.max()):
+        v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return {"count": 0}, {"counts": [], "edges": []}
+    lo, hi = float(v.min()), float(v.max())
+    stats = {"count": n, "min": lo, "max": hi, "mean": float(v.mean(dtype=np.float64))}
+    hlo, hhi = hist_range if hist_range is not None else (lo, hi)
+    if hhi <= hlo:
+        hhi = hlo + 1.0
+    ranks = [p / 100.0 * (n - 1) for p in percentiles]
+    need = sorted({int(np.floor(r)) for r in ranks} | {min(int(np.floor(r)) + 1, n - 1)
+                                                         for r in ranks})
+    scale = fine / (hhi - hlo)
+    t = v - hlo
+    t *= scale
+    np.clip(t, 0, fine - 1, out=t)
+    b = t.astype(np.int32)
+    del t
+    fc = np.bincount(b, minlength=fine)
+    cum = np.cumsum(fc)
+    kb = np.searchsorted(cum, np.asarray(need), side="right")  # the bin holding rank k
+    want = np.zeros(fine, bool)
+    want[kb] = True
+    sel = want[b]
+    picked_b, picked_v = b[sel], v[sel]
+    order_stat = {}
+    for k, bb in zip(need, kb.tolist(), strict=True):
+        in_bin = np.sort(picked_v[picked_b == bb])
+        before = int(cum[bb - 1]) if bb > 0 else 0
+        order_stat[k] = float(in_bin[k - before])
+    counts = fc.reshape(bins, fine // bins).sum(axis=1)
+    for p, r in zip(percentiles, ranks, strict=True):
+        k = int(np.floor(r))
+        frac = r - k
+        a, b_ = order_stat[k], order_stat[min(k + 1, n - 1)]
+        stats[f"p{p}"] = float(a + (b_ - a) * frac) if frac else float(a)
+    edges = np.linspace(hlo, hhi, bins + 1)
+    return stats, {"counts": counts.astype(np.int64).tolist(), "edges": edges.tolist()}
+
+
+def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,
+                head: int = 1000) -> np.ndarray:
+    """``candidates`` (face positions) reordered worst first: fully sorted by ``measure``
+    when there are few, else the ``head`` worst sorted, then the rest in index order."""
+    if len(candidates) == 0:
+        return candidates
+    key = measure[candidates]
+    if largest:
+        key = -key
+    if len(candidates) <= max(head, 200_000):
+        return candidates[np.argsort(key, kind="stable")]
+    part = np.argpartition(key, head)[:head]
+    part = part[np.argsort(key[part], kind="stable")]
+    rest = np.ones(len(candidates), bool)
+    rest[part] = False
+    return np.concatenate([candidates[part], candidates[rest]])
+
+
+# --- plan-view embedding ----------------------------------------------------------------
+def corner_plan_coordinates(vertices: np.ndarray, faces: np.ndarray,
+                            system: CoordinateSystem) -> tuple[np.ndarray, float | None]:
+    """(M, 3, 2) plan coordinates of every face corner in one global map, and the cut
+    meridian used (geographic only).
+
+    Projected: x, y as given. Geographic: raw longitude/latitude (an affine change of the
+    equirectangular map, so overlap and orientation are the same), longitudes shifted to
+    start at a meridian in the widest longitude gap and each corner unwrapped to within
+    180 degrees of its face's first corner.
+    """
+    xy = vertices[:, :2]
+    c = xy[faces]
+    if system != "geographic":
+        return c, None
+    cut = longitude_cut(vertices[:, 0])
+    lon = np.mod(c[:, :, 0] - (cut if cut is not None else 180.0), 360.0)
+    d = lon - lon[:, :1]
+    lon = lon - 360.0 * np.round(d / 360.0)
+    return np.stack([lon, c[:, :, 1]], axis=2), cut
+
+
+def _cycle_order(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For a permutation made of cycles: (cycle label = smallest member, position of each
+    element counted from that smallest member), by pointer doubling."""
+    n = len(succ)
+    lab = np.arange(n)
+    nxt = succ.copy()
+    rounds = max(1, int(np.ceil(np.log2(max(n, 2)))))
+    for _ in range(rounds):
+        np.minimum(lab, lab[nxt], out=lab)
+        nxt = nxt[nxt]
+    # break each cycle just before its root and rank by distance to the break
+    term = succ[np.arange(n)] == lab
+    nxt = np.where(term, np.arange(n), succ)
+    dist = np.where(term, 0, 1)
+    for _ in range(rounds):
+        dist = dist + dist[nxt]
+        nxt = nxt[nxt]
+    size = np.bincount(lab, minlength=n)
+    return lab, size[lab] - 1 - dist
+
+
+@dataclass
+class EmbeddingCertificate:
+    """The outcome of the exact plan-view embedding test."""
+
+    certified: bool
+    reason: str
+    rings: int = 0
+    ring_winding: np.ndarray | None = None  # winding number just inside each ring
+
+
+def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
+                      he_end: np.ndarray, interior_ok: bool) -> EmbeddingCertificate:
+    """Exact certificate that the plan view is an embedding (no two faces overlap).
+
+    Argument: for a consistently oriented 2-manifold mapped linearly face by face, the
+    number of faces covering a plan point ``y`` equals the winding number of the image of
+    the boundary around ``y`` (interior edges cancel). If every face has the same (nonzero)
+    orientation and the boundary loops are simple, pairwise disjoint rings, that winding
+    number is constant between rings and changes by each ring's orientation across it; so
+    the cover count is 0 or 1 everywhere iff just inside each ring the sum of the
+    orientations of the rings containing it (itself included) is 0 or 1. Rings are checked
+    with shapely (simplicity, disjointness, containment).
+
+    ``xy`` is one global plan map of the vertices, ``orient`` the exact face orientations,
+    ``he_start``/``he_end`` the vertex positions of the boundary half-edges in face order;
+    ``interior_ok`` says every interior edge has two faces of opposite direction (and no
+    edge has more than two).
+    """
+    import shapely
+
+    if not interior_ok:
+        return EmbeddingCertificate(False, "the mesh is not a consistently oriented manifold")
+    if len(orient) and (orient == 0).any():
+        return EmbeddingCertificate(False, "some faces have zero area")
+    sign = int(orient[0]) if len(orient) else 1
+    if len(orient) and (orient != sign).any():
+        return EmbeddingCertificate(False, "faces have both orientations")
+    nb = len(he_start)
+    if nb == 0:
+        return EmbeddingCertificate(False, "no boundary: a closed surface cannot be embedded "
+                                    "in the plan view")
+    n_vertices = len(xy)
+    out_of = np.full(n_vertices, -1, np.int64)
+    out_deg = np.bincount(he_start, minlength=n_vertices)
+    in_deg = np.bincount(he_end, minlength=n_vertices)
+    if (out_deg > 1).any() or (in_deg != out_deg).any():
+        return EmbeddingCertificate(False, "boundary vertices are not on exactly one loop")
+    out_of[he_start] = np.arange(nb)
+    succ = out_of[he_end]
+    lab, pos = _cycle_order(succ)
+    order = np.lexsort((pos, lab))
+    ring_of = lab[order]
+    starts = np.flatnonzero(np.append(True, ring_of[1:] != ring_of[:-1]))
+    n_rings = len(starts)
+    pts = xy[he_start[order]]
+    ring_idx = np.repeat(np.arange(n_rings), np.diff(np.append(starts, nb)))
+    sizes = np.bincount(ring_idx)
+    if (sizes < 3).any():
+        return EmbeddingCertificate(False, "a boundary loop has fewer than 3 edges", n_rings)
+    rings = shapely.linearrings(pts, indices=ring_idx)
+    if not shapely.is_simple(rings).all():
+        return EmbeddingCertificate(False, "a boundary loop crosses itself in plan view",
+                                    n_rings)
+    tree = shapely.STRtree(rings)
+    a, b = tree.query(rings, predicate="intersects")
+    if (a != b).any():
+        return EmbeddingCertificate(False, "two boundary loops touch or cross in plan view",
+                                    n_rings)
+    # ring orientation (shoelace), relative to the faces' orientation
+    x, y = pts[:, 0], pts[:, 1]
+    nxt = np.arange(nb) + 1
+    ends = np.append(starts[1:], nb) - 1
+    nxt[ends] = starts
+    ring_area2 = np.bincount(ring_idx, weights=x * y[nxt] - x[nxt] * y, minlength=n_rings)
+    ring_sign = np.sign(ring_area2).astype(np.int64) * sign
+    polys = shapely.polygons(rings)
+    first = shapely.points(pts[starts])
+    pi, pj = shapely.STRtree(polys).query(first, predicate="within")
+    keep = pi != pj
+    winding = ring_sign + np.bincount(pi[keep], weights=ring_sign[pj[keep]],
+                                      minlength=n_rings).astype(np.int64)
+    if not np.isin(winding, (0, 1)).all():
+        bad = int(np.count_nonzero(~np.isin(winding, (0, 1))))
+        return EmbeddingCertificate(False, f"{bad} boundary loops enclose a region covered "
+                                    "more than once (or negatively)", n_rings, winding)
+    return EmbeddingCertificate(True, f"consistently oriented faces inside {n_rings} simple, "
+                                "disjoint boundary loops: every plan point is covered at "
+                                "most once", n_rings, winding)
+
+
+def _orient_pts(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def triangles_overlap(t1: np.ndarray, t2: np.ndarray) -> np.ndarray:
+    """Whether the interiors of triangle pairs intersect; ``t1``, ``t2`` are (P, 3, 2).
+
+    Separating-line test: two triangles have disjoint interiors iff the line of some edge
+    of one has the other triangle in its closed opposite half-plane. Shared vertices give
+    exact zeros, so triangles that only share an edge or vertex do not overlap. Zero-area
+    triangles have no interior and never overlap.
+    """
+    p = len(t1)
+    separated = np.zeros(p, bool)
+    for tri, other in ((t1, t2), (t2, t1)):
+        ax, ay = tri[:, :, 0], tri[:, :, 1]
+        area = _orient_pts(ax[:, 0], ay[:, 0], ax[:, 1], ay[:, 1], ax[:, 2], ay[:, 2])
+        s = np.sign(area)
+        separated |= s == 0
+        for k in range(3):
+            i, j = k, (k + 1) % 3
+            # other's vertices relative to edge (i, j) of tri, signed so inside is positive
+            o = np.stack([_orient_pts(ax[:, i], ay[:, i], ax[:, j], ay[:, j],
+                                      other[:, m, 0], other[:, m, 1]) for m in range(3)], 1)
+            o *= s[:, None]
+            separated |= (o <= 0).all(axis=1)
+    return ~separated
+
+
+def overlapping_face_pairs(corners: np.ndarray, candidates: np.ndarray | None = None,
+                           period: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """All pairs (i < j) of faces whose plan-view interiors intersect.
+
+    Candidate pairs come from a shapely STRtree of the face bounding boxes (``candidates``
+    restricts the faces considered); each is then decided by ``triangles_overlap``. With
+    ``period`` (360 for a geographic mesh that wraps the globe), faces reaching past
+    ``x = period`` or below 0 are also tested shifted by one period, so faces are compared
+    across the seam.
+    """
+    import shapely
+
+    ids = np.arange(len(corners)) if candidates is None else np.asarray(candidates)
+    c = corners[ids]
+    if period is not None and len(c):
+        xs = c[:, :, 0]
+        hi_dup = np.flatnonzero(xs.max(axis=1) > period)
+        lo_dup = np.flatnonzero(xs.min(axis=1) < 0)
+        shift = np.zeros((1, 1, 2))
+        extra = []
+        for sel, d in ((hi_dup, -period), (lo_dup, period)):
+            if len(sel):
+                shift[0, 0, 0] = d
+                extra.append((sel, c[sel] + shift))
+        if extra:
+            c = np.concatenate([c] + [e[1] for e in extra])
+            ids = np.concatenate([ids] + [ids[e[0]] for e in extra])
+    lo, hi = c.min(axis=1), c.max(axis=1)
+    boxes = shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])
+    tree = shapely.STRtree(boxes)
+    a, b = tree.query(boxes)
+    m = ids[a] < ids[b]
+    a, b = a[m], b[m]
+    out_a, out_b = [], []
+    chunk = 1 << 20
+    for s in range(0, len(a), chunk):
+        aa, bb = a[s:s + chunk], b[s:s + chunk]
+        hit = triangles_overlap(c[aa], c[bb])
+        out_a.append(ids[aa[hit]])
+        out_b.append(ids[bb[hit]])
+    if not out_a:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    pa, pb = np.concatenate(out_a), np.concatenate(out_b)
+    if period is not None and len(pa):
+        key = np.unique(pa.astype(np.int64) * (int(ids.max()) + 1) + pb)
+        pa, pb = key // (int(ids.max()) + 1), key % (int(ids.max()) + 1)
+    return pa, pb
