@@ -1,4 +1,17 @@
-"""ADCIRC fort.14 / .grd: nodes and triangular elements (boundary sections: formats issue)."""
+"""ADCIRC ``fort.14`` / ``.grd`` and SCHISM ``hgrid.gr3`` / ``.gr3``: nodes, elements and
+the boundary sections.
+
+Layout (ADCIRC fort.14 manual): title; ``NE NP``; NP lines ``JN X Y DP``; NE lines
+``JE NHY N1 N2 N3`` (SCHISM also ``JE 4 N1 N2 N3 N4``); then optionally ``NOPE``, ``NETA``
+and NOPE open segments (``NVDLL [IBTYPEE]`` and NVDLL node lines), ``NBOU``, ``NVEL`` and
+NBOU land segments (``NVELL IBTYPE`` and NVELL lines whose columns depend on IBTYPE:
+node only; 3/13/23 ``node BARLANHT BARLANCFSP``; 4/24/64 ``node IBCONN BARINHT BARINCFSB
+BARINCFSP``; 5/25 those plus ``PIPEHT PIPECOEF PIPEDIAM``). Text after ``!`` or ``=`` on
+a line is a comment. Node numbers are labels, elements and boundaries refer to them.
+
+Depth is positive down in both formats, so the mesh gets ``z = -depth`` (elevation,
+positive up) and ``extras["z"] = "-depth"`` says so.
+"""
 
 from __future__ import annotations
 
@@ -6,95 +19,238 @@ from pathlib import Path
 
 import numpy as np
 
+from ..boundaries import EXTRA_COLUMNS, PAIRED_TYPES, BoundaryDeclarations, BoundarySegment
 from ..errors import InputError
 from ..mesh import TriMesh
+from ._text import LineFile, first_bad_row
 
 
-def _ints(tok: list[str], path: str, line: int, what: str) -> list[int]:
-    try:
-        return [int(t) for t in tok]
-    except ValueError:
-        raise InputError(f"{what}: expected integers, got {' '.join(tok)!r}", path,
-                         line) from None
-
-
-def read_adcirc(path: Path) -> TriMesh:
-    """Read a fort.14. Node numbers are labels; elements refer to them by label.
-
-    Depth is positive down in ADCIRC, so ``z = -depth`` (elevation, positive up).
-    """
-    sp = str(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror or exc}", sp) from None
-    lines = text.splitlines()
-    if len(lines) < 2:
-        raise InputError("truncated: no NE NP line", sp, len(lines) + 1)
-    head = lines[1].split()
-    if len(head) < 2:
-        raise InputError("expected 'NE NP' (element and node counts)", sp, 2)
-    ne, np_ = _ints(head[:2], sp, 2, "NE NP")
-    if ne < 0 or np_ < 0:
-        raise InputError("negative element or node count", sp, 2)
-    if 2 + np_ + ne > len(lines):
-        raise InputError(f"declares {np_} nodes and {ne} elements but the file has only "
-                         f"{len(lines)} lines", sp, 2)
-    nodes = _table(lines, 2, np_, 4, sp, "node", float)
-    elems = _table(lines, 2 + np_, ne, 5, sp, "element", float)
-    labels = nodes[:, 0].astype(np.int64)
+def _label_index(labels: np.ndarray, path: str, first_line: int) -> tuple[np.ndarray,
+                                                                          np.ndarray]:
+    """(sorted labels, positions in sort order); duplicate labels are an InputError."""
     order = np.argsort(labels, kind="stable")
     sl = labels[order]
-    if np.any(sl[1:] == sl[:-1]):
-        dup = sl[1:][sl[1:] == sl[:-1]][0]
-        first = np.flatnonzero(labels == dup)[1]
-        raise InputError(f"duplicate node number {dup}", sp, 3 + int(first))
-    if np.any(elems[:, 1] != 3):
-        bad = int(np.flatnonzero(elems[:, 1] != 3)[0])
-        raise InputError(f"element {int(elems[bad, 0])} has {int(elems[bad, 1])} nodes; only "
-                         "triangles are supported", sp, 3 + np_ + bad)
-    conn = elems[:, 2:5].astype(np.int64)
-    pos = np.searchsorted(sl, conn)
-    pos = np.clip(pos, 0, len(sl) - 1)
-    found = sl[pos] == conn if len(sl) else np.zeros(conn.shape, bool)
-    if not np.all(found):
-        r = int(np.flatnonzero(~found.all(axis=1))[0])
-        missing = int(conn[r][~found[r]][0])
-        raise InputError(f"element {int(elems[r, 0])} refers to node {missing}, which is not "
-                         "defined", sp, 3 + np_ + r)
-    faces = order[pos]
-    verts = np.column_stack([nodes[:, 1], nodes[:, 2], -nodes[:, 3]])
-    geographic = bool(len(verts)) and bool(np.all(np.abs(verts[:, 0]) <= 360)
-                                           and np.all(np.abs(verts[:, 1]) <= 90))
-    return TriMesh(verts, faces, labels, elems[:, 0].astype(np.int64), source=sp,
-                   format="adcirc", coordinates="geographic" if geographic else "projected",
-                   extras={"title": lines[0].strip(), "z": "-depth"})
+    dup = first_bad_row(sl[1:] == sl[:-1])
+    if dup is not None:
+        lab = sl[dup + 1]
+        second = int(np.flatnonzero(labels == lab)[1])
+        first = int(np.flatnonzero(labels == lab)[0])
+        raise InputError(f"duplicate node number {lab} (first defined at line "
+                         f"{first_line + first})", path, first_line + second)
+    return sl, order
 
 
-def _table(lines: list[str], start: int, n: int, ncol: int, path: str, what: str,
-           dtype: type) -> np.ndarray:
-    """Parse ``n`` lines of at least ``ncol`` numeric columns, vectorised."""
-    if n == 0:
-        return np.zeros((0, ncol))
-    block = lines[start:start + n]
-    toks = [ln.split() for ln in block]
-    lens = np.fromiter((len(t) for t in toks), dtype=np.int64, count=n)
-    if np.any(lens < ncol):
-        i = int(np.flatnonzero(lens < ncol)[0])
-        raise InputError(f"{what} line has {lens[i]} fields, expected {ncol}", path,
-                         start + i + 1)
-    flat = [x for t in toks for x in t[:ncol]]
-    try:
-        arr = np.array(flat, dtype=np.float64).reshape(n, ncol)
-    except ValueError:
-        for i, t in enumerate(toks):
-            try:
-                [float(x) for x in t[:ncol]]
-            except ValueError:
-                raise InputError(f"{what} line has a non-numeric field: {' '.join(t)!r}",
-                                 path, start + i + 1) from None
-        raise
-    if not np.all(np.isfinite(arr[:, :1])):
-        i = int(np.flatnonzero(~np.isfinite(arr[:, 0]))[0])
-        raise InputError(f"{what} number is not finite", path, start + i + 1)
-    return arr
+def lookup(labels_sorted: np.ndarray, order: np.ndarray, refs: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray]:
+    """Positions of node labels ``refs`` and a mask of the ones that exist."""
+    if len(labels_sorted) == 0:
+        return np.zeros(refs.shape, np.int64), np.zeros(refs.shape, bool)
+    pos = np.clip(np.searchsorted(labels_sorted, refs), 0, len(labels_sorted) - 1)
+    found = labels_sorted[pos] == refs
+    return order[pos], found
+
+
+def _integral(a: np.ndarray) -> np.ndarray:
+    return np.isfinite(a) & (a == np.round(a)) & (np.abs(a) < 2**62)
+
+
+def split_quads(vertices: np.ndarray, quads: np.ndarray) -> np.ndarray:
+    """Two triangles per quad ``(a, b, c, d)`` along its shorter diagonal (plan view),
+    keeping the quad's winding: ``a-c`` gives (a, b, c), (a, c, d); ``b-d`` (a, b, d),
+    (b, c, d)."""
+    xy = vertices[:, :2]
+    ac = np.hypot(*(xy[quads[:, 0]] - xy[quads[:, 2]]).T)
+    bd = np.hypot(*(xy[quads[:, 1]] - xy[quads[:, 3]]).T)
+    use_ac = (ac <= bd)[:, None]
+    t1 = np.where(use_ac, quads[:, [0, 1, 2]], quads[:, [0, 1, 3]])
+    t2 = np.where(use_ac, quads[:, [0, 2, 3]], quads[:, [1, 2, 3]])
+    out = np.empty((2 * len(quads), 3), np.int64)
+    out[0::2], out[1::2] = t1, t2
+    return out
+
+
+def read_adcirc(path: Path, split_quads_: bool = False, fmt: str = "adcirc") -> TriMesh:
+    """Read a fort.14 / gr3 (see the module docstring); every defect is an InputError."""
+    with LineFile(path) as lf:
+        return _read(lf, split_quads_, fmt)
+
+
+def _read(lf: LineFile, want_split: bool, fmt: str) -> TriMesh:
+    sp = lf.path
+    if lf.n_lines == 0 or lf.blank_from(0) is None:
+        raise InputError("empty file: no title line and no 'NE NP' line", sp, 1)
+    if lf.n_lines < 2:
+        raise InputError("truncated: file ends after the title; expected 'NE NP'", sp, 2)
+    ne, n_p = lf.ints(1, 2, "'NE NP' (element and node counts)")
+    if ne < 0 or n_p < 0:
+        raise InputError(f"negative count in 'NE NP': {ne} {n_p}", sp, 2)
+    if ne == 0 or n_p == 0:
+        raise InputError(f"empty mesh: declares {ne} elements and {n_p} nodes", sp, 2)
+    avail = lf.n_lines - 2
+    if n_p + ne > avail:
+        raise InputError(f"declares {n_p} nodes and {ne} elements ({n_p + ne} lines) but "
+                         f"only {avail} lines follow the header: truncated file or wrong "
+                         "counts", sp, 2)
+    nodes, _ = lf.table(2, n_p, 4, 4, "node")
+    bad = first_bad_row(~_integral(nodes[:, 0]))
+    if bad is not None:
+        raise InputError(f"node number {lf.fields(2 + bad)[0]!r} is not an integer", sp,
+                         3 + bad)
+    bad = first_bad_row(~np.all(np.isfinite(nodes[:, 1:4]), axis=1))
+    if bad is not None:
+        raise InputError(f"node {int(nodes[bad, 0])} has a non-finite coordinate or depth",
+                         sp, 3 + bad)
+    labels = nodes[:, 0].astype(np.int64)
+    sl, order = _label_index(labels, sp, 3)
+    e0 = 2 + n_p
+    elems, counts = lf.table(e0, ne, 5, 6, "element")
+    cols_needed = np.where(elems[:, 1] == 4, 6, 5)
+    ok_int = np.all(_integral(np.where(np.arange(6) < cols_needed[:, None], elems, 0)),
+                    axis=1)
+    bad = first_bad_row(~ok_int)
+    if bad is not None:
+        hint = (f" (a node line? NP on line 2 declares {n_p} nodes)" if bad == 0 else "")
+        raise InputError(f"element line has a non-integer field: "
+                         f"{lf.text(e0 + bad).strip()!r}{hint}", sp, e0 + bad + 1)
+    nhy = elems[:, 1].astype(np.int64)
+    bad = first_bad_row((nhy != 3) & (nhy != 4))
+    if bad is not None:
+        raise InputError(f"element {int(elems[bad, 0])} has {nhy[bad]} nodes; only "
+                         "triangles (3) and, split on request, quadrilaterals (4) are "
+                         "supported", sp, e0 + bad + 1)
+    bad = first_bad_row((nhy == 4) & (counts < 6))
+    if bad is not None:
+        raise InputError(f"element {int(elems[bad, 0])} declares 4 nodes but lists "
+                         f"{counts[bad] - 2}", sp, e0 + bad + 1)
+    quad = nhy == 4
+    if quad.any() and not want_split:
+        i = int(np.flatnonzero(quad)[0])
+        raise InputError(f"element {int(elems[i, 0])} is a quadrilateral ({int(quad.sum())} "
+                         "in the file); only triangles are validated: use --split-quads to "
+                         "split each along its shorter diagonal", sp, e0 + i + 1)
+    conn = np.where(quad[:, None], elems[:, 2:6], np.column_stack(
+        [elems[:, 2:5], elems[:, 2]])).astype(np.int64)
+    pos, found = lookup(sl, order, conn)
+    bad = first_bad_row(~found.all(axis=1))
+    if bad is not None:
+        missing = int(conn[bad][~found[bad]][0])
+        raise InputError(f"element {int(elems[bad, 0])} refers to node {missing}, which is "
+                         "not defined", sp, e0 + bad + 1)
+    elabels = elems[:, 0].astype(np.int64)
+    z = -nodes[:, 3]
+    verts = np.column_stack([nodes[:, 1], nodes[:, 2], z])
+    if quad.any():
+        tri = pos[~quad, :3]
+        qs = split_quads(verts, pos[quad])
+        faces = np.vstack([tri, qs])
+        flab = np.concatenate([elabels[~quad], np.repeat(elabels[quad], 2)])
+    else:
+        faces, flab = pos[:, :3], elabels
+    bline = e0 + ne
+    decl = _boundaries(lf, bline, sl, order)
+    geographic = bool(np.all(np.abs(verts[:, 0]) <= 360) and np.all(np.abs(verts[:, 1]) <= 90))
+    extras: dict = {"title": lf.text(0).strip(), "z": "-depth",
+                    "quads_split": int(quad.sum())}
+    if decl is not None:
+        extras["boundaries"] = decl
+    return TriMesh(verts, faces, labels, flab, source=sp, format=fmt,
+                   coordinates="geographic" if geographic else "projected", extras=extras)
+
+
+def _count_line(lf: LineFile, i: int, what: str) -> int:
+    (n,) = lf.ints(i, 1, what)
+    k = len(lf.fields(i))
+    if k >= 4:
+        raise InputError(f"expected {what}, got a line of {k} fields "
+                         f"{lf.text(i).strip()!r}: more elements or nodes in the file than "
+                         "'NE NP' (line 2) declares?", lf.path, i + 1)
+    if n < 0:
+        raise InputError(f"{what} is negative ({n})", lf.path, i + 1)
+    return n
+
+
+def _fail_fast(lf: LineFile, i: int, n: int, what: str, header: int) -> None:
+    if i + n > lf.n_lines:
+        raise InputError(f"{what} declares {n} nodes but only {max(lf.n_lines - i, 0)} lines "
+                         "follow: truncated file or wrong count", lf.path, header + 1)
+
+
+def _boundaries(lf: LineFile, i: int, sl: np.ndarray,
+                order: np.ndarray) -> BoundaryDeclarations | None:
+    """Parse the open and land sections from line ``i``; None when the file ends first."""
+    sp = lf.path
+    i = lf.blank_from(i) if i < lf.n_lines else None
+    if i is None:
+        return None
+    nope = _count_line(lf, i, "NOPE (number of open boundaries)")
+    neta_line = i + 1
+    neta = _count_line(lf, i + 1, "NETA (total open boundary nodes)")
+    i += 2
+    if nope > lf.n_lines - i:
+        raise InputError(f"NOPE declares {nope} open boundaries but only {lf.n_lines - i} "
+                         "lines follow", sp, neta_line)
+    opens = []
+    for k in range(nope):
+        (n,) = lf.ints(i, 1, f"NVDLL of open boundary {k + 1}")
+        tok = lf.fields(i)
+        ib = int(tok[1]) if len(tok) > 1 and tok[1].lstrip("-").isdigit() else None
+        if n < 0:
+            raise InputError(f"open boundary {k + 1} has a negative node count", sp, i + 1)
+        _fail_fast(lf, i + 1, n, f"open boundary {k + 1}", i)
+        nodes = _segment_nodes(lf, i + 1, n, 1, f"open boundary {k + 1}", sl, order)[0]
+        opens.append(BoundarySegment("open", k + 1, ib, nodes, i + 1))
+        i += 1 + n
+    if lf.blank_from(i) is None:
+        raise InputError("truncated: file ends where NBOU (number of land boundaries) was "
+                         "expected", sp, lf.n_lines + 1)
+    nbou = _count_line(lf, i, "NBOU (number of land boundaries)")
+    nvel_line = i + 1
+    nvel = _count_line(lf, i + 1, "NVEL (total land boundary nodes)")
+    i += 2
+    if nbou > lf.n_lines - i:
+        raise InputError(f"NBOU declares {nbou} land boundaries but only {lf.n_lines - i} "
+                         "lines follow", sp, nvel_line)
+    lands = []
+    for k in range(nbou):
+        n, ib = lf.ints(i, 2, f"'NVELL IBTYPE' of land boundary {k + 1}")
+        if n < 0:
+            raise InputError(f"land boundary {k + 1} has a negative node count", sp, i + 1)
+        _fail_fast(lf, i + 1, n, f"land boundary {k + 1}", i)
+        extra = EXTRA_COLUMNS.get(ib, ())
+        nodes, vals = _segment_nodes(lf, i + 1, n, 1 + len(extra), f"land boundary {k + 1} "
+                                     f"(IBTYPE {ib})", sl, order)
+        values = {name: vals[:, j + 1] for j, name in enumerate(extra)}
+        paired = None
+        if ib in PAIRED_TYPES:
+            refs = vals[:, 1]
+            paired = _resolve(lf, i + 1, refs, f"land boundary {k + 1} IBCONN", sl, order)
+            values.pop("IBCONN")
+        lands.append(BoundarySegment("land", k + 1, ib, nodes, i + 1, paired, values))
+        i += 1 + n
+    rest = lf.blank_from(i)
+    return BoundaryDeclarations(opens, lands, neta, nvel, neta_line + 1, nvel_line + 1,
+                                None if rest is None else rest + 1)
+
+
+def _segment_nodes(lf: LineFile, first: int, n: int, ncols: int, what: str,
+                   sl: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    vals, _ = lf.table(first, n, ncols, ncols, f"{what} node")
+    bad = first_bad_row(~np.all(np.isfinite(vals), axis=1))
+    if bad is not None:
+        raise InputError(f"{what}: non-finite value", lf.path, first + bad + 1)
+    return _resolve(lf, first, vals[:, 0], what, sl, order), vals
+
+
+def _resolve(lf: LineFile, first: int, refs: np.ndarray, what: str, sl: np.ndarray,
+             order: np.ndarray) -> np.ndarray:
+    bad = first_bad_row(~_integral(refs))
+    if bad is not None:
+        raise InputError(f"{what}: node number {lf.fields(first + bad)[0]!r} is not an "
+                         "integer", lf.path, first + bad + 1)
+    r = refs.astype(np.int64)
+    pos, found = lookup(sl, order, r)
+    bad = first_bad_row(~found)
+    if bad is not None:
+        raise InputError(f"{what} refers to node {r[bad]}, which is not defined", lf.path,
+                         first + bad + 1)
+    return pos

@@ -1,0 +1,288 @@
+"""Boundary-declaration layer (B7xx): does the boundary section of a coastal mesh describe
+the mesh it comes with?
+
+ADCIRC and SCHISM read the open and land boundaries from the fort.14 / hgrid.gr3 and abort
+(or silently misbehave) when they do not follow the mesh boundary. These checks compare the
+declarations (``TriMesh.extras["boundaries"]``, see :mod:`tinvalidate.boundaries`) with the
+boundary loops the core traced (``ctx.boundary``). Every check but B704 is skipped on a mesh
+without a boundary section.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..boundaries import (ISLAND_TYPES, BoundaryDeclarations, classify_groups, declarations,
+                          segment_edges)
+from ..context import MeshContext
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
+
+
+def _decl(ctx: MeshContext) -> BoundaryDeclarations:
+    d = declarations(ctx.mesh)
+    if d is None:
+        raise SkipCheck("the mesh has no boundary declarations (fort.14 / gr3 boundary "
+                        "section)")
+    return d
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """Declared pairs matched against the mesh edges (computed once for B701/B703/B705)."""
+
+    pairs: np.ndarray  # (P, 2) declared vertex pairs, lo <= hi
+    owner: np.ndarray  # (P,) segment index (into decl.segments) of each pair
+    edge_id: np.ndarray  # (P,) unique-edge id of the pair, -1 where the nodes share no edge
+    on_boundary: np.ndarray  # (P,) the pair is a mesh boundary edge
+    bpos: np.ndarray  # (P,) position of the pair in ctx.boundary.edges (-1 if not boundary)
+    cover: np.ndarray  # (B,) declared pairs on each mesh boundary edge
+
+
+def coverage(ctx: MeshContext) -> Coverage:
+    def compute() -> Coverage:
+        decl = _decl(ctx)
+        pairs, owner = segment_edges(decl)
+        n = max(ctx.n_vertices, 1)
+        keys = ctx.edges[:, 0].astype(np.int64) * n + ctx.edges[:, 1]
+        pk = pairs[:, 0] * n + pairs[:, 1]
+        pos = np.clip(np.searchsorted(keys, pk), 0, max(len(keys) - 1, 0))
+        is_edge = (keys[pos] == pk) if len(keys) else np.zeros(len(pk), bool)
+        edge_id = np.where(is_edge, pos, -1)
+        b = ctx.boundary
+        bmap = np.full(ctx.n_edges, -1, np.int64)
+        bmap[b.edges] = np.arange(len(b.edges))
+        bpos = np.where(is_edge, bmap[np.maximum(edge_id, 0)], -1)
+        on_b = bpos >= 0
+        cover = np.bincount(bpos[on_b], minlength=len(b.edges))
+        return Coverage(pairs, owner, edge_id, on_b, bpos, cover)
+
+    return ctx.cached("boundary.coverage", compute)
+
+
+def _names(decl: BoundaryDeclarations, seg_idx: np.ndarray) -> list[str]:
+    segs = decl.segments
+    return [segs[int(i)].name for i in seg_idx]
+
+
+class BoundaryCoverage(Check):
+    """Every mesh boundary edge is covered by exactly one declared boundary segment, and the
+    declared segments run along mesh boundary edges.
+
+    Findings: boundary edges no open or land segment covers (ADCIRC/SCHISM would treat them
+    by a default they do not report), edges covered twice, consecutive declared nodes that
+    share no mesh edge or share an interior edge, and declared nodes that are not on the mesh
+    boundary at all (SCHISM's "Illegal bnd node"). Island segments close on themselves;
+    barrier pairs (4/24/64/5/25) declare both faces.
+    """
+
+    code, name, layer = "B701", "boundary-coverage", Layer.BOUNDARY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        decl = _decl(ctx)
+        cv = coverage(ctx)
+        b = ctx.boundary
+        sets: list[FindingSet] = []
+        unc = np.flatnonzero(cv.cover == 0)
+        if len(unc):
+            sets.append(FindingSet("edge", b.edges[unc], note=[
+                "boundary edge not covered by any declared segment"] * len(unc)))
+        dbl = np.flatnonzero(cv.cover > 1)
+        if len(dbl):
+            owners = [_names(decl, np.unique(cv.owner[cv.bpos == i])) for i in dbl[:1000]]
+            notes = [f"covered {cv.cover[i]} times: " + ", ".join(o)
+                     for i, o in zip(dbl, owners)]
+            notes += ["covered more than once"] * (len(dbl) - len(notes))
+            sets.append(FindingSet("edge", b.edges[dbl], cv.cover[dbl].astype(float), notes))
+        interior = np.flatnonzero((cv.edge_id >= 0) & ~cv.on_boundary)
+        if len(interior):
+            sets.append(FindingSet("edge", cv.edge_id[interior], note=[
+                f"{n} runs along an interior edge" for n in _names(decl, cv.owner[interior])]))
+        apart = np.flatnonzero(cv.edge_id < 0)
+        if len(apart):
+            sets.append(FindingSet("vertex", cv.pairs[apart, 0], note=[
+                f"{n}: consecutive nodes {a} and {c} share no mesh edge" for n, a, c in zip(
+                    _names(decl, cv.owner[apart]),
+                    ctx.mesh.vertex_label(cv.pairs[apart, 0]).tolist(),
+                    ctx.mesh.vertex_label(cv.pairs[apart, 1]).tolist())]))
+        seg_nodes = [np.concatenate([s.nodes] + ([s.paired] if s.paired is not None else []))
+                     for s in decl.segments]
+        node_owner = np.repeat(np.arange(len(seg_nodes)), [len(s) for s in seg_nodes])
+        allnodes = np.concatenate(seg_nodes) if seg_nodes else np.zeros(0, np.int64)
+        off = b.vertex_boundary_degree[allnodes] == 0
+        if off.any():
+            sets.append(FindingSet("vertex", allnodes[off], note=[
+                f"{n}: node is not on the mesh boundary (SCHISM: Illegal bnd node)"
+                for n in _names(decl, node_owner[off])]))
+        measured = {"boundary_edges": int(len(b.edges)), "uncovered": int(len(unc)),
+                    "multiply_covered": int(len(dbl)), "interior_pairs": int(len(interior)),
+                    "non_adjacent_pairs": int(len(apart)), "off_boundary_nodes": int(off.sum()),
+                    "declared_pairs": int(len(cv.pairs))}
+        n = sum(len(s) for s in sets)
+        parts = [f"{v} {k.replace('_', ' ')}" for k, v in measured.items()
+                 if k not in ("boundary_edges", "declared_pairs") and v]
+        msg = (f"all {len(b.edges)} boundary edges covered exactly once by the "
+               f"{len(decl.segments)} declared segments" if n == 0 else "; ".join(parts))
+        return Outcome(n == 0, msg, measured, {"max_count": 0}, sets)
+
+
+class BoundaryCounts(Check):
+    """The header totals of the boundary section match its node lists: NETA is the number
+    of open boundary nodes, NVEL the number of land boundary nodes.
+
+    Barrier pairs (IBTYPE 4/24/64/5/25) count twice in NVEL, as ADCIRC counts them. A file
+    whose lines go on after the last declared land boundary (NBOU too small) is reported too.
+    SCHISM aborts on these ("nvel_global /= total # of land bnd nodes").
+    """
+
+    code, name, layer = "B702", "boundary-counts", Layer.BOUNDARY
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        d = _decl(ctx)
+        notes, lines = [], []
+        neta, nvel = d.counted_neta(), d.counted_nvel()
+        if neta != d.neta:
+            notes.append(f"NETA declares {d.neta} open boundary nodes, the {len(d.open)} "
+                         f"open segments list {neta}")
+            lines.append(d.neta_line)
+        if nvel != d.nvel:
+            single = sum(len(s.nodes) for s in d.land)
+            hint = (" (barrier pairs counted once)" if single == d.nvel else "")
+            notes.append(f"NVEL declares {d.nvel} land boundary nodes, the {len(d.land)} "
+                         f"land segments list {nvel}{hint}")
+            lines.append(d.nvel_line)
+        if d.trailing_line is not None:
+            notes.append(f"data continues at line {d.trailing_line} after the last declared "
+                         f"land boundary (NBOU = {len(d.land)} too small?)")
+            lines.append(d.trailing_line)
+        measured = {"NETA": d.neta, "open_nodes": neta, "NVEL": d.nvel, "land_nodes": nvel}
+        if not notes:
+            return Outcome(True, f"NETA = {neta} and NVEL = {nvel} match the node lists",
+                           measured)
+        fs = FindingSet("mesh", np.zeros(len(notes), np.int64), note=notes,
+                        extra={"line": np.array(lines)})
+        return Outcome(False, "; ".join(notes), measured, {"max_count": 0}, [fs])
+
+
+class LoopedOpenBoundary(Check):
+    """An open boundary that closes on itself: its first and last node are the same, or it
+    alone covers a whole boundary loop of the mesh.
+
+    An open boundary must start and end on land; SCHISM aborts on a looped one and ADCIRC
+    has no land to attach its ends to.
+    """
+
+    code, name, layer = "B703", "looped-open-boundary", Layer.BOUNDARY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        d = _decl(ctx)
+        cv = coverage(ctx)
+        b = ctx.boundary
+        loop_len = np.bincount(b.loop_of_edge, minlength=b.n_loops)
+        bad, notes = [], []
+        for k, s in enumerate(d.open):
+            mine = cv.bpos[(cv.owner == k) & cv.on_boundary]
+            loops = np.unique(b.loop_of_edge[mine])
+            full = [int(lp) for lp in loops
+                    if len(np.unique(mine[b.loop_of_edge[mine] == lp])) == loop_len[lp]]
+            if len(s.nodes) > 1 and s.nodes[0] == s.nodes[-1]:
+                bad.append(int(s.nodes[0]))
+                notes.append(f"{s.name} starts and ends at the same node")
+            elif full:
+                bad.append(int(s.nodes[0]))
+                notes.append(f"{s.name} covers the whole boundary loop {full[0]}")
+        fs = FindingSet("vertex", np.array(bad, np.int64), note=notes)
+        return self.count_outcome(fs, "looped open boundaries", open_boundaries=len(d.open))
+
+
+class PinchedBoundaryNode(Check):
+    """A boundary node with more than two boundary edges: two boundary loops (or two parts
+    of one) touch at a single node.
+
+    The number one coastal-mesh defect (OCSMesh and oceanmesh both remove them): the node
+    has two fans, no consistent boundary normal, and ADCIRC/SCHISM boundary tracing breaks
+    there. Each finding's value is the node's boundary-edge count. This check needs no
+    declarations and runs on every mesh.
+    """
+
+    code, name, layer = "B704", "pinched-boundary-node", Layer.BOUNDARY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        bd = ctx.boundary.vertex_boundary_degree
+        idx = np.flatnonzero(bd > 2)
+        fs = FindingSet("vertex", idx, bd[idx].astype(float))
+        return self.count_outcome(fs, "pinched boundary nodes",
+                                  boundary_nodes=int(np.count_nonzero(bd)))
+
+
+class DeclaredIslands(Check):
+    """The boundary loops the declarations describe are the boundary loops of the mesh:
+    every mesh loop is declared by exactly one group of connected segments, every declared
+    group lies on exactly one mesh loop, and the declared holes equal the mesh's holes.
+
+    The declared topology (:func:`tinvalidate.boundaries.expectation_from_boundaries`,
+    ``expected: from-boundaries``): a group with an open segment is an outer boundary, a
+    group of island (1/11/21) or barrier segments is a hole, a mainland-only group is a hole
+    when it lies inside another group. Findings: undeclared mesh loops (a missing island or
+    an accidental hole), loops declared in pieces, declared islands the mesh does not have.
+    """
+
+    code, name, layer = "B705", "declared-islands", Layer.BOUNDARY
+    requires = ("S101", "S102")
+
+    def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
+        d = _decl(ctx)
+        cv = coverage(ctx)
+        b = ctx.boundary
+        grp, hole = classify_groups(d, ctx.mesh)
+        ng = len(hole)
+        pg = grp[cv.owner]
+        on = cv.on_boundary
+        lp = b.loop_of_edge[cv.bpos[on]]
+        # incidence loop x group through the declared pairs on boundary edges
+        lg = np.unique(np.column_stack([lp, pg[on]]), axis=0) if on.any() else np.zeros(
+            (0, 2), np.int64)
+        groups_per_loop = np.bincount(lg[:, 0], minlength=b.n_loops)
+        loops_per_group = np.bincount(lg[:, 1], minlength=ng)
+        sets = []
+        loops_none = np.flatnonzero(groups_per_loop == 0)
+        loops_many = np.flatnonzero(groups_per_loop > 1)
+        if len(loops_none):
+            sets.append(FindingSet("loop", loops_none, note=[
+                "boundary loop not declared (missing island, or a hole in the mesh)"]
+                * len(loops_none)))
+        if len(loops_many):
+            sets.append(FindingSet("loop", loops_many, groups_per_loop[loops_many] * 1.0,
+                                   note=["boundary loop declared by several unconnected "
+                                         "segment groups"] * len(loops_many)))
+        segs = d.segments
+        first_seg = np.array([int(np.flatnonzero(grp == g)[0]) for g in range(ng)], np.int64)
+        g_none = np.flatnonzero(loops_per_group == 0)
+        g_many = np.flatnonzero(loops_per_group > 1)
+        for gs, why in ((g_none, "lies on no boundary loop of the mesh"),
+                        (g_many, "spans several boundary loops of the mesh")):
+            if len(gs):
+                notes = []
+                for g in gs:
+                    s = segs[int(first_seg[g])]
+                    kind = "island" if s.ibtype in ISLAND_TYPES else "group"
+                    notes.append(f"declared {kind} starting with {s.name} {why}")
+                sets.append(FindingSet("vertex", np.array(
+                    [int(segs[int(first_seg[g])].nodes[0]) for g in gs], np.int64), note=notes))
+        dh, dc = int(hole.sum()), int(ng - hole.sum())
+        measured = {"declared_holes": dh, "declared_outer": dc, "mesh_holes": ctx.n_holes,
+                    "mesh_loops": b.n_loops, "mesh_components": ctx.n_components}
+        n = sum(len(s) for s in sets)
+        ok = n == 0 and dh == ctx.n_holes
+        msg = (f"{dh} declared islands/holes and {dc} outer boundaries match the mesh's "
+               f"{b.n_loops} boundary loops" if ok else
+               f"declared {dh} holes, the mesh has {ctx.n_holes}; {n} loops/groups mismatched")
+        return Outcome(ok, msg, measured, {"max_count": 0}, sets)
+
+
+CHECKS = [BoundaryCoverage, BoundaryCounts, LoopedOpenBoundary, PinchedBoundaryNode,
+          DeclaredIslands]

@@ -1,0 +1,243 @@
+"""Vectorised line tables over a read-only memory map: the engine of every text reader.
+
+Mesh files are long runs of lines with a fixed number of numbers each. Splitting them line by
+line in Python takes minutes on a national mesh, so a block of lines is cleaned (tabs, CR,
+trailing comments, Fortran ``D`` exponents) and counted with numpy byte masks and converted
+with one ``np.fromstring`` call. The file is mapped read-only (it can never be modified) and
+processed in chunks of lines, so memory stays bounded. Only when a block is malformed does a
+Python loop run, and then only up to the first bad line, to name it.
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+CHUNK_LINES = 1 << 19
+_WS = np.zeros(256, bool)
+_WS[[9, 10, 11, 12, 13, 32]] = True
+
+
+def _lut(comments: bytes) -> np.ndarray:
+    """Byte translation: control characters and tabs to spaces, ``d``/``D`` to ``e``."""
+    t = np.arange(256, dtype=np.uint8)
+    t[:32] = 32
+    t[10] = 10
+    t[ord("d")] = t[ord("D")] = ord("e")
+    return t
+
+
+class LineFile:
+    """A text file as a read-only byte map and the start/end offset of every line.
+
+    Lines are split on ``\\n``; a ``\\r`` before it (Windows) is whitespace to the table
+    parser and stripped by :meth:`text`.
+    """
+
+    def __init__(self, path: Path):
+        self.path = str(path)
+        try:
+            fh = open(path, "rb")  # noqa: SIM115 - closed in close()
+        except OSError as exc:
+            raise InputError(f"cannot read: {exc.strerror or exc}", self.path) from None
+        self._fh = fh
+        size = os.fstat(fh.fileno()).st_size
+        self._mm: mmap.mmap | None = None
+        if size:
+            self._mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+            self.buf = np.frombuffer(self._mm, dtype=np.uint8)
+        else:
+            self.buf = np.zeros(0, np.uint8)
+        nl = [np.flatnonzero(self.buf[i:i + (1 << 26)] == 10) + i
+              for i in range(0, size, 1 << 26)]
+        nlpos = np.concatenate(nl) if nl else np.zeros(0, np.int64)
+        self.starts = np.concatenate([[0], nlpos + 1]).astype(np.int64)
+        self.ends = np.concatenate([nlpos, [size]]).astype(np.int64)
+        if size and self.buf[-1] == 10 or size == 0:
+            self.starts, self.ends = self.starts[:-1], self.ends[:-1]
+        self.n_lines = len(self.starts)
+
+    def close(self) -> None:
+        self.buf = np.zeros(0, np.uint8)
+        if self._mm is not None:
+            try:
+                self._mm.close()
+            except BufferError:  # a view still exists; the GC closes it
+                pass
+        self._fh.close()
+
+    def __enter__(self) -> LineFile:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- single lines ------------------------------------------------------------------
+    def text(self, i: int) -> str:
+        """Line ``i`` (0-based) as text, without its line ending."""
+        return bytes(self.buf[self.starts[i]:self.ends[i]]).decode(
+            "utf-8", "replace").rstrip("\r")
+
+    def fields(self, i: int, comments: str = "!=") -> list[str]:
+        """Whitespace fields of line ``i`` before any comment character."""
+        t = self.text(i)
+        for c in comments:
+            j = t.find(c)
+            if j >= 0:
+                t = t[:j]
+        return t.split()
+
+    def ints(self, i: int, n: int, what: str, comments: str = "!=") -> list[int]:
+        """The first ``n`` integer fields of line ``i``; an InputError naming ``what``."""
+        if i >= self.n_lines:
+            raise InputError(f"truncated: file ends where {what} was expected", self.path,
+                             i + 1)
+        tok = self.fields(i, comments)
+        if len(tok) < n:
+            got = f"{len(tok)} field" + ("s" if len(tok) != 1 else "")
+            raise InputError(f"expected {what}, got {got}: {self.text(i).strip()!r}",
+                             self.path, i + 1)
+        try:
+            return [int(t) for t in tok[:n]]
+        except ValueError:
+            raise InputError(f"{what}: expected integers, got {' '.join(tok[:n])!r}",
+                             self.path, i + 1) from None
+
+    def blank_from(self, i: int) -> int | None:
+        """The first non-blank line at or after ``i``, or None."""
+        if i >= self.n_lines:
+            return None
+        seg = self.buf[self.starts[i]:]
+        nz = np.flatnonzero(~_WS[seg])
+        if not len(nz):
+            return None
+        return int(np.searchsorted(self.starts, self.starts[i] + nz[0], "right") - 1)
+
+    # --- tables ------------------------------------------------------------------------
+    def table(self, first: int, n: int, min_cols: int, max_cols: int, what: str,
+              comments: bytes = b"!=", lines: np.ndarray | None = None,
+              skip_first_token: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Parse ``n`` lines from line ``first`` (or the given ``lines``) as numbers.
+
+        Returns ``(values, counts)``: ``values`` is ``(n, max_cols)`` float64, NaN where a
+        line has fewer fields; ``counts`` the fields per line (extra fields beyond
+        ``max_cols`` are ignored, as Fortran list-directed input does). A line with fewer
+        than ``min_cols`` fields or a non-number raises an InputError at that line.
+        ``skip_first_token`` drops a leading card (``ND``, ``E3T``) before conversion.
+        """
+        if lines is None:
+            if first + n > self.n_lines:
+                raise InputError(f"truncated: expected {n} {what} lines from line "
+                                 f"{first + 1}, the file ends at line {self.n_lines}",
+                                 self.path, self.n_lines or 1)
+            lines = np.arange(first, first + n, dtype=np.int64)
+        n = len(lines)
+        vals = np.empty((n, max_cols))
+        cnts = np.empty(n, np.int64)
+        for c0 in range(0, n, CHUNK_LINES):
+            sel = lines[c0:c0 + CHUNK_LINES]
+            v, c = self._chunk(sel, min_cols, max_cols, what, comments, skip_first_token)
+            vals[c0:c0 + len(sel)] = v
+            cnts[c0:c0 + len(sel)] = c
+        return vals, cnts
+
+    def _gather(self, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Copy the bytes of lines ``sel`` (each followed by a newline) into one array."""
+        s, e = self.starts[sel], self.ends[sel]
+        lens = e - s + 1
+        if len(sel) and np.all(sel[1:] == sel[:-1] + 1) and (
+                sel[-1] + 1 < self.n_lines or self.ends[sel[-1]] < len(self.buf)):
+            seg = np.array(self.buf[s[0]:e[-1] + 1])
+        else:
+            off = np.concatenate([[0], np.cumsum(lens)])
+            seg = np.full(int(off[-1]), 10, np.uint8)
+            idx = np.repeat(s - off[:-1], lens) + np.arange(int(off[-1]))
+            inside = np.ones(int(off[-1]), bool)
+            inside[off[1:] - 1] = False
+            seg[inside] = self.buf[idx[inside]]
+        ls = np.concatenate([[0], np.cumsum(lens)[:-1]]).astype(np.int64)
+        le = ls + lens - 1
+        seg[le] = 10
+        return seg, ls, le
+
+    def _chunk(self, sel: np.ndarray, min_cols: int, max_cols: int, what: str,
+               comments: bytes, skip_first: bool) -> tuple[np.ndarray, np.ndarray]:
+        seg, ls, le = self._gather(sel)
+        if comments:
+            cm = np.isin(seg, np.frombuffer(comments, np.uint8))
+            if cm.any():
+                p = np.flatnonzero(cm)
+                lid = np.searchsorted(ls, p, "right") - 1
+                first_in_line = np.concatenate([[True], lid[1:] != lid[:-1]])
+                p, lid = p[first_in_line], lid[first_in_line]
+                d = np.zeros(len(seg) + 1, np.int32)
+                np.add.at(d, p, 1)
+                np.add.at(d, le[lid], -1)
+                seg[np.cumsum(d[:-1]) > 0] = 32
+        seg = _lut(comments)[seg]
+        nonws = seg > 32
+        start = nonws.copy()
+        start[1:] &= ~nonws[:-1]
+        if skip_first:
+            lead = np.flatnonzero(start)
+            lid = np.searchsorted(ls, lead, "right") - 1
+            firsttok = lead[np.concatenate([[True], lid[1:] != lid[:-1]])]
+            # blank the card token: from its start up to the next whitespace
+            nxt = np.flatnonzero(~nonws)
+            stop = nxt[np.searchsorted(nxt, firsttok)]
+            d = np.zeros(len(seg) + 1, np.int32)
+            np.add.at(d, firsttok, 1)
+            np.add.at(d, stop, -1)
+            blank = np.cumsum(d[:-1]) > 0
+            seg[blank] = 32
+            start[blank] = False
+        cs = np.concatenate([[0], np.cumsum(start, dtype=np.int64)])
+        counts = cs[le] - cs[ls]
+        short = counts < min_cols
+        if short.any():
+            i = int(np.flatnonzero(short)[0])
+            k = int(counts[i])
+            got = "a blank line" if k == 0 else f"{k} field" + ("s" if k != 1 else "")
+            raise InputError(f"{what} line has {got}, expected {min_cols}", self.path,
+                             int(sel[i]) + 1)
+        try:
+            flat = np.fromstring(seg.tobytes(), sep=" ")  # noqa: NPY201 - text mode
+        except ValueError:
+            flat = None
+        if flat is None or len(flat) != int(cs[-1]):
+            self._locate_bad_number(sel, what, comments, skip_first)
+            raise InputError(f"{what} lines have a field that is not a number", self.path,
+                             int(sel[0]) + 1)
+        n = len(sel)
+        if np.all(counts == max_cols):
+            return flat.reshape(n, max_cols), counts
+        row = np.repeat(np.arange(n), counts)
+        col = np.arange(len(flat)) - np.repeat(cs[ls], counts)
+        out = np.full((n, max_cols), np.nan)
+        keep = col < max_cols
+        out[row[keep], col[keep]] = flat[keep]
+        return out, counts
+
+    def _locate_bad_number(self, sel: np.ndarray, what: str, comments: bytes,
+                           skip_first: bool) -> None:
+        """Error path only: walk lines until the first field that does not convert."""
+        cm = comments.decode()
+        for i in sel.tolist():
+            tok = self.fields(i, cm)[1 if skip_first else 0:]
+            for t in tok:
+                try:
+                    float(t.replace("d", "e").replace("D", "e"))
+                except ValueError:
+                    raise InputError(f"{what} line has a non-numeric field {t!r}",
+                                     self.path, i + 1) from None
+
+
+def first_bad_row(mask: np.ndarray) -> int | None:
+    """Index of the first True of ``mask``, or None."""
+    nz = np.flatnonzero(mask)
+    return int(nz[0]) if len(nz) else None
