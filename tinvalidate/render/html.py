@@ -142,6 +142,15 @@ def data_items(c: CheckResult) -> Iterator[tuple[str, str, Any]]:
             yield "curves", k, _curves(v)
 
 
+def _axis_label(c: CheckResult, key: str) -> str:
+    """``measure (unit)`` when the data names them, else the data key or the check name."""
+    d = c.data.get(key, c.data) if key else c.data
+    measure = d.get("measure") if isinstance(d, dict) else None
+    unit = d.get("unit") if isinstance(d, dict) else None
+    label = str(measure) if measure else (key if key and key != "histogram" else c.name)
+    return f"{label} ({unit})" if unit else label
+
+
 def _plot_hist(c: CheckResult, key: str, counts: np.ndarray, edges: np.ndarray) -> str:
     from matplotlib.figure import Figure
 
@@ -154,7 +163,7 @@ def _plot_hist(c: CheckResult, key: str, counts: np.ndarray, edges: np.ndarray) 
             ax.axvline(v, color="#cf222e", ls="--", lw=1.2, label=f"{name} = {v:g}")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
-    ax.set_xlabel(key or c.name)
+    ax.set_xlabel(_axis_label(c, key))
     ax.set_ylabel("count")
     ax.set_title(f"{c.code} {c.name}" + (f" — {key}" if key else ""), fontsize=10)
     return _png(fig)
@@ -168,7 +177,7 @@ def _plot_curves(c: CheckResult, key: str, t: np.ndarray, ys: dict[str, np.ndarr
     for name, y in ys.items():
         ax.plot(t, y, lw=1.4, label=name, drawstyle="steps-post")
     ax.legend(fontsize=8)
-    ax.set_xlabel("threshold")
+    ax.set_xlabel(_axis_label(c, key) if key else "threshold")
     ax.set_title(f"{c.code} {c.name}" + (f" — {key}" if key else ""), fontsize=10)
     return _png(fig)
 
@@ -321,8 +330,9 @@ def render(report: Report, *, mesh: Any = None) -> str:
             b64 = (_plot_hist(c, key, *payload) if kind == "hist"
                    else _plot_curves(c, key, *payload))
             label = "histogram" if kind == "hist" else "curves"
-            plots.append(_figure(b64, f"{c.code} {c.name} {key} {label}".replace("  ", " "),
-                                 f"fig-{c.code}-{key or kind}"))
+            what = key if key and key not in ("histogram", "curves") else ""
+            caption = " ".join(x for x in (c.code, c.name, what, label) if x)
+            plots.append(_figure(b64, caption, f"fig-{c.code}-{key or kind}"))
     parts.append("<h2>Map</h2>" + "".join(figs))
     if plots:
         parts.append("<h2>Distributions and curves</h2><div class='grid'>"
