@@ -67,7 +67,7 @@ class LowerStar:
 
     @property
     def n_levels(self) -> int:
-        return int(len(self.values))
+        return len(self.values)
 
     def counts(self) -> np.ndarray:
         k = self.n_levels
@@ -140,10 +140,7 @@ def threshold_grid(mesh: MeshLike | np.ndarray, thresholds: np.ndarray | int) ->
     """An explicit threshold array, or ``n`` values ``linspace(min z, max z, n)``."""
     if not np.isscalar(thresholds):
         return np.asarray(thresholds, np.float64)
-    if isinstance(mesh, np.ndarray):
-        z = mesh
-    else:
-        z = as_context(mesh).mesh.vertices[:, 2]
+    z = mesh if isinstance(mesh, np.ndarray) else as_context(mesh).mesh.vertices[:, 2]
     z = np.asarray(z, np.float64)
     z = z[np.isfinite(z)]
     n = int(thresholds)  # type: ignore[arg-type]
