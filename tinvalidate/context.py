@@ -102,16 +102,13 @@ class MeshContext:
 
     # --- fans, boundary, components ----------------------------------------------------
     @cached_property
-    def _fans(self) -> tuple[np.ndarray, np.ndarray]:
+    def fans(self) -> topo.Fans:
         return topo.vertex_fans(self.faces, self.incidence, self.n_vertices)
 
     @property
-    def fan_of_corner(self) -> np.ndarray:
-        return self._fans[0]
-
-    @property
     def fans_per_vertex(self) -> np.ndarray:
-        return self._fans[1]
+        """Fans of faces around each vertex (1 for a manifold vertex, 0 for an orphan)."""
+        return self.fans.per_vertex
 
     @cached_property
     def on_nonmanifold_edge(self) -> np.ndarray:
@@ -122,8 +119,7 @@ class MeshContext:
 
     @cached_property
     def boundary(self) -> topo.BoundaryLoops:
-        return topo.boundary_loops(self.faces, self.incidence, self.fan_of_corner,
-                                   self.n_vertices)
+        return topo.boundary_loops(self.faces, self.incidence, self.fans, self.n_vertices)
 
     @property
     def boundary_edges(self) -> np.ndarray:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 
@@ -26,7 +26,6 @@ class EdgeIncidence:
 
     edges: np.ndarray  # (E, 2) int64, lo <= hi, sorted lexicographically
     face_count: np.ndarray  # (E,) number of half-edges (face sides) on each edge
-    he_edge: np.ndarray  # (3F,) unique-edge id of each half-edge
     order: np.ndarray  # (3F,) half-edge ids grouped by edge (sorted by edge key)
     first: np.ndarray  # (E,) position in ``order`` of each edge's first half-edge
 
@@ -34,47 +33,53 @@ class EdgeIncidence:
 def edge_incidence(faces: np.ndarray, n_vertices: int) -> EdgeIncidence:
     """Unique edges with their face counts from a single sort of packed keys.
 
-    The key ``lo * D + (hi - lo)`` (``D`` the largest index span of an edge plus one) is
-    packed with the half-edge id into one int64 when it fits, so a plain ``sort`` replaces
-    a three-times slower ``argsort``; otherwise a stable argsort is the fallback.
+    The key ``lo << sbits | (hi - lo)`` (``sbits`` enough for the largest index span of an
+    edge) is packed with the half-edge id into one int64 when it fits, so a plain ``sort``
+    replaces a three-times slower ``argsort`` and decoding needs only shifts; otherwise a
+    stable argsort of the edge key is the fallback.
     """
     n_he = 3 * len(faces)
     if n_he == 0:
         z = np.zeros(0, np.int64)
-        return EdgeIncidence(np.zeros((0, 2), np.int64), z, z, z, z)
-    start = faces.reshape(-1)
-    end = faces[:, [1, 2, 0]].reshape(-1)
-    lo = np.minimum(start, end)
-    span = np.maximum(start, end)
+        return EdgeIncidence(np.zeros((0, 2), np.int64), z, z, z)
+    f = np.asarray(faces)
+    start = f.reshape(-1)
+    end = np.empty_like(f)
+    end[:, 0], end[:, 1], end[:, 2] = f[:, 1], f[:, 2], f[:, 0]
+    end = end.reshape(-1)
+    lo = np.minimum(start, end).astype(np.int64)
+    span = np.maximum(start, end).astype(np.int64)
+    del end
     span -= lo
-    d = int(span.max()) + 1
+    sbits = max(1, int(span.max()).bit_length())
     hbits = max(1, (n_he - 1).bit_length())
-    if (max(n_vertices, 1) * d).bit_length() + hbits <= 63:
-        key = lo * d
-        key += span
+    vbits = max(1, int(max(n_vertices, 1)).bit_length())
+    key = lo
+    key <<= sbits
+    key |= span
+    del span
+    if vbits + sbits + hbits <= 63:
         key <<= hbits
         key |= np.arange(n_he, dtype=np.int64)
         key.sort()
         order = key & ((1 << hbits) - 1)
         key >>= hbits
     else:
-        key = lo * d + span
         order = np.argsort(key, kind="stable")
         key = key[order]
-    del lo, span
     new = np.empty(n_he, dtype=bool)
     new[0] = True
     np.not_equal(key[1:], key[:-1], out=new[1:])
     first = np.flatnonzero(new)
-    counts = np.diff(np.append(first, n_he))
+    del new
+    counts = np.diff(first, append=n_he)
     uk = key[first]
-    elo = uk // d
-    edges = np.column_stack([elo, elo + uk % d])
-    eid_sorted = np.cumsum(new, dtype=np.int64)
-    eid_sorted -= 1
-    he_edge = np.empty(n_he, dtype=np.int64)
-    he_edge[order] = eid_sorted
-    return EdgeIncidence(edges, counts, he_edge, order, first)
+    del key
+    edges = np.empty((len(uk), 2), np.int64)
+    np.right_shift(uk, sbits, out=edges[:, 0])
+    np.bitwise_and(uk, (1 << sbits) - 1, out=edges[:, 1])
+    edges[:, 1] += edges[:, 0]
+    return EdgeIncidence(edges, counts, order, first)
 
 
 def vertex_degrees(edges: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -88,27 +93,33 @@ def vertex_face_counts(faces: np.ndarray, n_vertices: int) -> np.ndarray:
 
 
 def twin_pairs(inc: EdgeIncidence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For every edge with exactly two face sides: (edge ids, half-edge 1, half-edge 2)."""
-    e2 = np.flatnonzero(inc.face_count == 2)
-    pos = inc.first[e2]
-    return e2, inc.order[pos], inc.order[pos + 1]
+    """For every edge with exactly two face sides: (edge ids, half-edge 1, half-edge 2).
+
+    Computed once per incidence and kept on it (M203 and the fans both need it).
+    """
+    cached = inc.__dict__.get("_twins")
+    if cached is None:
+        e2 = np.flatnonzero(inc.face_count == 2)
+        pos = inc.first[e2]
+        cached = (e2, inc.order[pos], inc.order[pos + 1])
+        object.__setattr__(inc, "_twins", cached)
+    return cached
 
 
 def _corner_after(h: np.ndarray) -> np.ndarray:
     """Corner at the end of half-edge h (the next corner of the same face)."""
-    return h - h % 3 + (h % 3 + 1) % 3
+    r = h % 3
+    return h - r + (r + 1) % 3
 
 
-def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple[
+def _dart_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple[
         np.ndarray, np.ndarray]:
-    """Connected fans of faces around each vertex, glued across edges with exactly two faces.
+    """General fans: pointer doubling on darts (corner, side); any orientation.
 
-    Returns ``(fan_of_corner, fans_per_vertex)``: a fan id (the smallest dart id in it) for
-    each of the 3F corners, and the number of fans at each vertex. Orientation-agnostic: the
-    walk around a vertex goes through darts (corner, side), so a flipped face does not split
-    a fan. Sides on boundary or non-manifold edges end the walk (it bounces back), so a path
-    fan and a cycle fan are both one dart cycle, found by ``ceil(log2(longest cycle))``
-    rounds of pointer doubling.
+    Faces are glued across edges with exactly two faces; the walk bounces back at sides on
+    boundary or non-manifold edges, so a path fan and a cycle fan are both a single dart
+    cycle, labelled by its smallest dart in ``ceil(log2(longest cycle))`` rounds. Returns a
+    fan label per corner (3F) and the number of fans per vertex.
     """
     n_c = 3 * len(faces)
     if n_c == 0:
@@ -120,22 +131,20 @@ def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple
     s1, e1 = h1, _corner_after(h1)
     s2, e2 = h2, _corner_after(h2)
     # dart = 2 * corner + side; side 0 is the half-edge leaving the corner, side 1 the one
-    # arriving at it.
-    mate = np.arange(2 * n_c, dtype=it)
-    mate ^= 1  # default: bounce back to the other side of the same corner
+    # arriving at it. Leaving through a dart reaches its mate; go on out of the mate's other
+    # side. With no mate, bounce back to the other side of the same corner.
+    nxt = np.arange(2 * n_c, dtype=it)
+    nxt ^= 1
     a1 = 2 * s1
     b1 = 2 * e1 + 1
     a2 = np.where(same, 2 * s2, 2 * e2 + 1)
     b2 = np.where(same, 2 * e2 + 1, 2 * s2)
-    # leaving through a dart reaches the mate dart; continue out of the mate's other side
-    mate[a1] = a2 ^ 1
-    mate[a2] = a1 ^ 1
-    mate[b1] = b2 ^ 1
-    mate[b2] = b1 ^ 1
-    nxt = mate
+    nxt[a1] = a2 ^ 1
+    nxt[a2] = a1 ^ 1
+    nxt[b1] = b2 ^ 1
+    nxt[b2] = b1 ^ 1
     t = np.bincount(flat, minlength=n_vertices)
-    longest = 2 * int(t.max())
-    rounds = max(1, int(np.ceil(np.log2(max(longest, 2)))))
+    rounds = max(1, int(np.ceil(np.log2(max(2 * int(t.max()), 2)))))
     lab = np.arange(2 * n_c, dtype=it)
     for _ in range(rounds):
         np.minimum(lab, lab[nxt], out=lab)
@@ -144,6 +153,113 @@ def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple
     roots = np.flatnonzero(fan // 2 == np.arange(n_c))
     fans = np.bincount(flat[roots], minlength=n_vertices).astype(np.int64)
     return fan, fans
+
+
+@dataclass(frozen=True)
+class Fans:
+    """Fans of faces around each vertex.
+
+    ``per_vertex[v]`` is the exact number of fans (0 for an unused vertex). Vertices with
+    one fan are *simple*; for the others, ``special_corners`` (sorted global corner ids)
+    carry a fan label each in ``special_labels``.
+    """
+
+    per_vertex: np.ndarray
+    special_corners: np.ndarray
+    special_labels: np.ndarray
+    n_vertices: int
+
+    def label(self, corners: np.ndarray, flat: np.ndarray) -> np.ndarray:
+        """A fan label for each corner: the vertex id at a simple vertex, else ``V +`` the
+        corner's fan label."""
+        out = flat[corners].astype(np.int64)
+        if len(self.special_corners):
+            pos = np.searchsorted(self.special_corners, corners)
+            pos = np.clip(pos, 0, len(self.special_corners) - 1)
+            hit = self.special_corners[pos] == corners
+            out[hit] = self.n_vertices + self.special_labels[pos[hit]]
+        return out
+
+
+def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> Fans:
+    """Count the fans of faces around every vertex, exactly.
+
+    Fast path: at a vertex whose edges are all manifold and consistently oriented, with 0
+    or 2 boundary edges, walk the rotation from one corner (from the boundary corner on a
+    boundary vertex) and compare the orbit length with ``t(v)``: equal means one fan. All
+    vertices walk together, one gather per step, for ``max t(v)`` steps at most. Every other
+    vertex (and any whose walk is short) is solved by the general dart method on the faces
+    around it only.
+    """
+    n_c = 3 * len(faces)
+    flat = faces.reshape(-1)
+    t = np.bincount(flat, minlength=n_vertices)
+    used = t > 0
+    special = np.zeros(n_vertices, bool)
+    cnt = inc.face_count
+    nonman = inc.edges[cnt > 2]
+    special[nonman.reshape(-1)] = True
+    bed = inc.edges[cnt == 1]
+    bdeg = np.bincount(bed.reshape(-1), minlength=n_vertices)
+    special |= (bdeg != 0) & (bdeg != 2)
+    e2, h1, h2 = twin_pairs(inc)
+    bad_orient = flat[h1] == flat[h2]
+    special[inc.edges[e2[bad_orient]].reshape(-1)] = True
+    it = _index_dtype(n_c)
+    # succ[c]: the corner at the same vertex across the edge leaving c (-1 on a boundary)
+    succ = np.full(n_c, -1, dtype=it)
+    succ[h1] = _corner_after(h2)
+    succ[h2] = _corner_after(h1)
+    # representative corner: any corner; at a boundary vertex the corner whose incoming
+    # half-edge is a boundary edge (the head of the fan's chain)
+    rep = np.full(n_vertices, -1, dtype=it)
+    rep[flat] = np.arange(n_c, dtype=it)
+    bh = inc.order[inc.first[cnt == 1]]
+    heads = _corner_after(bh)
+    hv = flat[heads]
+    nheads = np.bincount(hv, minlength=n_vertices)
+    rep[hv] = heads
+    special |= (bdeg == 2) & (nheads != 1)
+    cand = np.flatnonzero(used & ~special)
+    cur = rep[cand]
+    start = cur.copy()
+    length = np.ones(len(cand), np.int64)
+    done_len = np.zeros(len(cand), np.int64)
+    active = np.arange(len(cand))
+    tc = t[cand]
+    for _ in range(int(t.max(initial=0)) + 1):
+        if len(active) == 0:
+            break
+        nxt = succ[cur]
+        ended = nxt < 0  # boundary side: end of the chain
+        back = nxt == start[active]
+        fin = ended | back
+        done_len[active[fin]] = length[active[fin]]
+        keep = ~fin & (length[active] < tc[active])
+        overrun = ~fin & ~keep
+        done_len[active[overrun]] = -1
+        active = active[keep]
+        cur = nxt[keep]
+        length[active] += 1
+    single = done_len == tc
+    special[cand[~single]] = True
+    fans = np.zeros(n_vertices, np.int64)
+    fans[cand[single]] = 1
+    sp_v = np.flatnonzero(special & used)
+    if len(sp_v) == 0:
+        z = np.zeros(0, np.int64)
+        return Fans(fans, z, z, n_vertices)
+    face_sel = np.flatnonzero(special[faces].any(axis=1))
+    sub = faces[face_sel]
+    sub_inc = edge_incidence(sub, n_vertices)
+    sub_fan, sub_fans = _dart_fans(sub, sub_inc, n_vertices)
+    fans[sp_v] = sub_fans[sp_v]
+    sub_c = np.arange(3 * len(sub))
+    at_special = special[sub.reshape(-1)]
+    gcorner = (3 * face_sel[:, None] + np.arange(3)).reshape(-1)[at_special]
+    glabel = sub_fan[sub_c[at_special]]
+    o = np.argsort(gcorner)
+    return Fans(fans, gcorner[o], glabel[o], n_vertices)
 
 
 @dataclass(frozen=True)
@@ -157,7 +273,7 @@ class BoundaryLoops:
     vertex_boundary_degree: np.ndarray  # (V,) boundary edges at each vertex
 
 
-def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fan_of_corner: np.ndarray,
+def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fans: Fans,
                    n_vertices: int) -> BoundaryLoops:
     """Trace boundary loops: at each fan, its two boundary sides continue one loop.
 
@@ -170,8 +286,10 @@ def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fan_of_corner: np.ndar
     bdeg = np.bincount(inc.edges[bedges].reshape(-1), minlength=n_vertices).astype(np.int64)
     if nb == 0:
         return BoundaryLoops(bedges, np.zeros(0, np.int64), 0, np.zeros(0, bool), bdeg)
+    flat = faces.reshape(-1)
     h = inc.order[inc.first[bedges]]
-    ends_fan = np.concatenate([fan_of_corner[h], fan_of_corner[_corner_after(h)]])
+    corners = np.concatenate([h, _corner_after(h)])
+    ends_fan = fans.label(corners, flat)
     ends_edge = np.concatenate([np.arange(nb), np.arange(nb)])
     o = np.argsort(ends_fan, kind="stable")
     fs, es = ends_fan[o], ends_edge[o]
@@ -179,7 +297,7 @@ def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fan_of_corner: np.ndar
     newf[0] = True
     newf[1:] = fs[1:] != fs[:-1]
     starts = np.flatnonzero(newf)
-    sizes = np.diff(np.append(starts, len(fs)))
+    sizes = np.diff(starts, append=len(fs))
     pair = starts[sizes == 2]
     g = coo_matrix((np.ones(len(pair)), (es[pair], es[pair + 1])), shape=(nb, nb))
     n_loops, lab = connected_components(g, directed=False)
@@ -199,8 +317,11 @@ def face_components(edges: np.ndarray, faces: np.ndarray, n_vertices: int) -> tu
     """
     if len(faces) == 0:
         return 0, np.full(n_vertices, -1, np.int64)
-    g = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])),
-                   shape=(n_vertices, n_vertices)).tocsr()
+    # edges are sorted by (lo, hi): they already are the CSR rows of the lo -> hi graph
+    indptr = np.zeros(n_vertices + 1, np.int64)
+    np.cumsum(np.bincount(edges[:, 0], minlength=n_vertices), out=indptr[1:])
+    g = csr_matrix((np.ones(len(edges), np.int8), edges[:, 1], indptr),
+                   shape=(n_vertices, n_vertices))
     _, lab = connected_components(g, directed=False)
     used = np.zeros(n_vertices, bool)
     used[faces.reshape(-1)] = True

@@ -8,14 +8,56 @@ from ..context import MeshContext
 from .base import Check, CheckParams, FindingSet, Layer, Outcome
 
 
+_MIX = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], np.uint64)
+
+
 def _duplicate_rows(keys: np.ndarray) -> np.ndarray:
-    """Positions of rows equal to an earlier row (the first occurrence is not listed)."""
+    """Positions of rows equal to an earlier row (the first occurrence is not listed).
+
+    Rows are hashed to one uint64 and sorted (a 64-bit sort is far cheaper than a
+    lexsort of the rows); rows with equal hashes are then compared exactly, so a hash
+    collision can never create or hide a duplicate.
+    """
     if len(keys) < 2:
         return np.zeros(0, np.int64)
-    order = np.lexsort(keys.T[::-1])
-    s = keys[order]
-    dup = np.all(s[1:] == s[:-1], axis=1)
-    return np.sort(order[1:][dup])
+    u = np.ascontiguousarray(keys).view(np.uint64) if keys.dtype.itemsize == 8 else (
+        keys.astype(np.int64).view(np.uint64))
+    with np.errstate(over="ignore"):
+        h = u[:, 0] * _MIX[0]
+        for j in range(1, u.shape[1]):
+            h ^= h >> np.uint64(29)
+            h += u[:, j] * _MIX[j % 3]
+    order, hs = _sort_hashes(h)
+    cand = np.flatnonzero(hs[1:] == hs[:-1])
+    if len(cand) == 0:
+        return np.zeros(0, np.int64)
+    # exact check only inside runs of equal hashes, small by construction
+    idx = np.unique(np.concatenate([order[cand], order[cand + 1]]))
+    sub = keys[idx]
+    o = np.lexsort(sub.T[::-1])
+    ss = sub[o]
+    dup = np.all(ss[1:] == ss[:-1], axis=1)
+    # within each run of equal rows keep the first position, list the rest
+    rows_o = idx[o]
+    run_start = np.flatnonzero(np.append(True, ~dup))
+    run_id = np.cumsum(np.append(True, ~dup)) - 1
+    first_pos = np.minimum.reduceat(rows_o, run_start)
+    return np.sort(rows_o[rows_o != first_pos[run_id]])
+
+
+def _sort_hashes(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(row order, sort keys) with equal hashes adjacent, through one packed uint64 sort.
+
+    The word holds the hash's high bits above the row id; rows whose high bits tie form
+    one run, a superset of every group of equal hashes, which the caller compares exactly.
+    """
+    n = len(h)
+    ibits = max(1, (n - 1).bit_length())
+    packed = (h >> np.uint64(ibits)) << np.uint64(ibits)
+    packed |= np.arange(n, dtype=np.uint64)
+    packed.sort()
+    order = (packed & np.uint64((1 << ibits) - 1)).astype(np.int64)
+    return order, packed >> np.uint64(ibits)
 
 
 class IndexOutOfRange(Check):
@@ -29,7 +71,10 @@ class IndexOutOfRange(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.mesh.faces
-        bad = np.flatnonzero(np.any((f < 0) | (f >= ctx.n_vertices), axis=1))
+        if ctx.index_valid:
+            bad = np.zeros(0, np.int64)
+        else:
+            bad = np.flatnonzero(np.any((f < 0) | (f >= ctx.n_vertices), axis=1))
         worst = f[bad].max(axis=1) if len(bad) else None
         return self.count_outcome(FindingSet("face", bad, worst), "faces with an index out of "
                                   f"range 0..{ctx.n_vertices - 1}", vertices=ctx.n_vertices)
@@ -62,7 +107,11 @@ class DuplicateFace(Check):
     requires = ("S101",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bad = _duplicate_rows(np.sort(ctx.faces, axis=1))
+        f = ctx.faces
+        lo = np.minimum(np.minimum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
+        hi = np.maximum(np.maximum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
+        mid = f[:, 0].astype(np.int64) + f[:, 1] + f[:, 2] - lo - hi
+        bad = _duplicate_rows(np.column_stack([lo, mid, hi]))
         return self.count_outcome(FindingSet("face", bad), "duplicate faces")
 
 
@@ -93,21 +142,18 @@ class CoincidentVertices(Check):
     requires = ("S106",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        xy = ctx.mesh.vertices[:, :2]
-        if len(xy) < 2:
-            return self.count_outcome(FindingSet("vertex", np.zeros(0, np.int64)),
-                                      "coincident vertices")
-        order = np.lexsort((xy[:, 1], xy[:, 0]))
-        s = xy[order]
-        same = np.all(s[1:] == s[:-1], axis=1)
-        # first vertex of each run of equal (x, y)
-        run_start = np.maximum.accumulate(np.where(np.append(True, ~same), np.arange(len(s)),
-                                                   0))
-        dup_pos = np.flatnonzero(np.append(False, same))
-        bad = order[dup_pos]
-        first = order[run_start[dup_pos]]
-        o = np.argsort(bad)
-        fs = FindingSet("vertex", bad[o], ctx.mesh.vertex_label(first[o]))
+        xy = ctx.mesh.vertices[:, :2] + 0.0  # -0.0 and 0.0 are the same place
+        bad = _duplicate_rows(np.ascontiguousarray(xy))
+        if len(bad) == 0:
+            return self.count_outcome(FindingSet("vertex", bad), "coincident vertices")
+        # the earlier vertex each duplicate coincides with
+        o = np.lexsort((np.arange(len(xy)), xy[:, 1], xy[:, 0]))
+        s = xy[o]
+        same = np.append(False, np.all(s[1:] == s[:-1], axis=1))
+        run_first = o[np.maximum.accumulate(np.where(~same, np.arange(len(o)), 0))]
+        first_of = np.empty(len(xy), np.int64)
+        first_of[o] = run_first
+        fs = FindingSet("vertex", bad, ctx.mesh.vertex_label(first_of[bad]))
         return self.count_outcome(fs, "coincident vertices")
 
 
