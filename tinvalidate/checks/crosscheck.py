@@ -1,0 +1,176 @@
+"""Cross-check layer (X6xx): do pymeshlab and manifold3d agree with our own manifold verdict?
+
+Each check hands the mesh to an independent library, models that library's semantics
+exactly (``tinvalidate.crosscheck``), and fails only on a real disagreement. The library's
+raw answer goes into the result's ``data``, so the report shows exactly what it said.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import crosscheck as xc
+from ..context import MeshContext
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
+
+_HINT = "pip install tinvalidate[crosscheck]"
+
+
+def _guard(ctx: MeshContext, max_faces: int, library: str, bytes_per_face: int) -> None:
+    if ctx.n_faces > max_faces:
+        gib = ctx.n_faces * bytes_per_face / 2**30
+        raise SkipCheck(f"{ctx.n_faces} faces is above max_faces={max_faces}: {library} would "
+                        f"need about {gib:.0f} GiB here; raise max_faces in the rule file to "
+                        "run it anyway")
+
+
+class PymeshlabAgreement(Check):
+    """pymeshlab's ``get_topological_measures`` agrees with our own counts, key by key.
+
+    The raw vertex and face arrays go to ``pymeshlab.Mesh`` (no merging, no cleaning) and
+    every key is compared with our count under MeshLab's own definitions: unique edges,
+    unreferenced vertices, boundary edges, components joined across *edges* (a bowtie is two
+    there, one in T302), non-two-manifold edges and vertices (a vertex on a non-manifold
+    edge is not counted), the faces on them, and holes (= boundary loops, a disk has 1) and
+    genus, both -1 on a non-manifold mesh. On a mesh with faces that repeat a vertex only
+    the vertex, edge, face and unreferenced counts are compared (vcg's face-face topology is
+    undefined there). Each differing key is one finding with both values; ``data`` holds
+    pymeshlab's whole dictionary and our modelled one. pymeshlab is blind to orientation
+    (M203). Skipped above ``max_faces`` (memory) or when pymeshlab is not installed.
+    """
+
+    code, name, layer = "X601", "pymeshlab-agreement", Layer.CROSSCHECK
+    requires = ("S101",)
+
+    class Params(CheckParams):
+        max_faces: int = 20_000_000
+
+    def run(self, ctx: MeshContext, params: Params) -> Outcome:
+        try:
+            import pymeshlab  # noqa: F401
+        except ImportError:
+            raise SkipCheck(f"pymeshlab is not installed: {_HINT}") from None
+        _guard(ctx, params.max_faces, "pymeshlab", xc.PYMESHLAB_BYTES_PER_FACE)
+        t0 = time.perf_counter()
+        theirs = xc.pymeshlab_measures(ctx.mesh.vertices, ctx.faces)
+        seconds = time.perf_counter() - t0
+        ours = xc.meshlab_model(ctx)
+        mism = xc.compare_measures(ours, theirs)
+        compared = [k for k in xc.MESHLAB_KEYS if ours[k] is not None]
+        skipped = [k for k in xc.MESHLAB_KEYS if ours[k] is None]
+        data = {"pymeshlab": theirs, "ours": ours, "compared": compared,
+                "not_compared": skipped}
+        if skipped:
+            data["why_not_compared"] = ("faces repeat a vertex (S102): MeshLab's face-face "
+                                        "topology is undefined on them")
+        measured = {"mismatches": len(mism), "keys_compared": len(compared),
+                    "pymeshlab_seconds": round(seconds, 4)}
+        if not mism:
+            msg = f"pymeshlab agrees on all {len(compared)} compared measures"
+            if skipped:
+                msg += f" ({len(skipped)} not compared: faces repeat a vertex)"
+            return Outcome(True, msg, measured, {"max_mismatches": 0}, data=data)
+        fs = FindingSet("mesh", np.arange(len(mism)),
+                        note=[f"{m.key}: ours {m.ours}, pymeshlab {m.theirs}" for m in mism],
+                        extra={"key": np.array([m.key for m in mism], object),
+                               "ours": np.array([m.ours for m in mism], object),
+                               "pymeshlab": np.array([m.theirs for m in mism], object)})
+        keys = ", ".join(m.key for m in mism)
+        return Outcome(False, f"pymeshlab disagrees on {len(mism)} measures: {keys}", measured,
+                       {"max_mismatches": 0}, [fs], data)
+
+
+class Manifold3dAgreement(Check):
+    """manifold3d's verdict on a closed, skirted proxy of the patch agrees with ours.
+
+    manifold3d only accepts closed oriented solids, so the patch is closed first: a wall
+    down from every boundary edge to a flat base below the lowest vertex and a fan cap on
+    every boundary loop there, in float64 (``Mesh64``) with recentred coordinates. If our
+    counts are right it says ``NoError`` exactly when every edge with two or more faces is
+    used equally often in each direction (no fin with an odd or unbalanced number of
+    faces, no inconsistent orientation, M201/M203), and then its genus is ``1 - chi/2`` of
+    the proxy with one vertex per fan: ``1 - C`` for C components of a patch whose
+    ``chi = 2C - L`` (T304), more for a handle. Otherwise it says ``NotManifold``. It is
+    blind to bowtie vertices (it splits pinched vertices, M202), to faces that repeat a
+    vertex (it drops them, S102; they are left out of the proxy too) and to an edge whose
+    faces alternate in orientation in even number; those are stated in the message, not
+    counted as disagreements. ``data`` holds its status name, genus and sizes. A finding
+    names the edges where it disagrees with our verdict when we can locate them. Skipped
+    above ``max_faces`` (a 40M-face proxy needed more than 19 GiB) or when manifold3d is
+    not installed.
+    """
+
+    code, name, layer = "X602", "manifold3d-agreement", Layer.CROSSCHECK
+    requires = ("S101", "S106")
+
+    class Params(CheckParams):
+        max_faces: int = 12_000_000
+
+    def run(self, ctx: MeshContext, params: Params) -> Outcome:
+        try:
+            import manifold3d  # noqa: F401
+        except ImportError:
+            raise SkipCheck(f"manifold3d is not installed: {_HINT}") from None
+        _guard(ctx, params.max_faces, "manifold3d", xc.MANIFOLD3D_BYTES_PER_FACE)
+        ours = xc.our_manifold_verdict(ctx)
+        model = xc.manifold3d_model(ctx)
+        proxy = xc.skirted_proxy(ctx)
+        said = xc.manifold3d_verdict(proxy)
+        status_ok = said.status == model.status
+        genus_ok = (model.genus is None or said.status != "NoError"
+                    or said.genus == model.genus)
+        blind = []
+        if ours["nonmanifold_vertices"]:
+            blind.append(f"{ours['nonmanifold_vertices']} non-manifold vertices (it splits "
+                         "pinched vertices)")
+        if model.degenerate_faces:
+            blind.append(f"{model.degenerate_faces} faces that repeat a vertex (it drops them)")
+        if model.status == "NoError" and model.nonmanifold_edges:
+            blind.append(f"{model.nonmanifold_edges} non-manifold edges whose faces alternate "
+                         "in orientation (it pairs them)")
+        data = {"manifold3d": said.as_dict(), "expected": {"status": model.status,
+                                                            "genus": model.genus},
+                "ours": ours, "blind_to": blind,
+                "proxy": {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
+                          "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
+                          "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
+                          "ends_paired_by_vertex": proxy.unresolved_ends}}
+        measured = {"status": said.status, "expected_status": model.status,
+                    "genus": said.genus, "expected_genus": model.genus,
+                    "our_verdict": "manifold" if ours["manifold"] else "not manifold",
+                    "manifold3d_seconds": round(said.seconds, 4)}
+        tail = f"; blind to {', '.join(blind)}" if blind else ""
+        if status_ok and genus_ok:
+            g = f", genus {said.genus}" if said.status == "NoError" else ""
+            return Outcome(True, f"manifold3d agrees: {said.status}{g}{tail}", measured,
+                           data=data)
+        findings = []
+        if not status_ok and said.status == "NoError" and len(model.unbalanced_edges):
+            # it accepted edges we find unpaired: name them (edges of the mesh it was shown)
+            red = model.reduced
+            eids = _edge_ids_in(ctx, red.edges[model.unbalanced_edges])
+            findings.append(FindingSet("edge", eids, note=["manifold3d accepted this edge, "
+                                                           "which cannot be paired"]
+                                       * len(eids)))
+        if not status_ok:
+            msg = f"manifold3d says {said.status}, expected {model.status}"
+        else:
+            msg = f"manifold3d says genus {said.genus}, expected {model.genus}"
+        if not findings:
+            findings.append(FindingSet("mesh", np.zeros(1, np.int64), note=[msg]))
+        return Outcome(False, msg + tail, measured, findings=findings, data=data)
+
+
+def _edge_ids_in(ctx: MeshContext, pairs: np.ndarray) -> np.ndarray:
+    """Positions in ``ctx.edges`` of (lo, hi) vertex pairs (both sorted lexicographically)."""
+    e = ctx.edges
+    n = int(ctx.n_vertices) + 1
+    keys = e[:, 0] * n + e[:, 1]
+    want = pairs[:, 0] * n + pairs[:, 1]
+    pos = np.searchsorted(keys, want)
+    return np.sort(pos[(pos < len(keys)) & (keys[np.minimum(pos, len(keys) - 1)] == want)])
+
+
+CHECKS = [PymeshlabAgreement, Manifold3dAgreement]
