@@ -1,0 +1,137 @@
+"""HTML report: self-contained, verdict first, a badge per check, a map when the mesh is
+given, a figure per histogram / curve family in ``data``; and, in headless Chromium, it
+renders its verdict and decodes every figure without a console message."""
+
+from __future__ import annotations
+
+import base64
+import io
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tinvalidate import TriMesh, validate
+from tinvalidate.render import render
+
+V = np.array([[0, 0, 0], [1, 0, 1], [1, 1, 2], [0, 1, 3], [5, 5, 0]], float)
+
+
+def orphan_mesh() -> TriMesh:
+    return TriMesh(V, [[0, 1, 2], [0, 2, 3]], vertex_labels=[11, 12, 13, 14, 17],
+                   source="orphan.14")
+
+
+def report_with_data(mesh: TriMesh):
+    """A real report; S101 gets a histogram, S102 ECC curves and S103 malformed data."""
+    report = validate(mesh, select=["S", "T"])
+    cs = report.layers[0].checks
+    cs[0] = cs[0].model_copy(update={"data": {"histogram": {
+        "counts": [1, 4, 2], "edges": [0.0, 10.0, 20.0, 30.0], "measure": "angle",
+        "unit": "deg"}}, "thresholds": {"min_deg": 10.0}})
+    cs[1] = cs[1].model_copy(update={"data": {"ecc": {
+        "thresholds": [0, 1, 2, 3], "chi": [1, 2, 0, 1], "beta0": [1, 2, 1, 1],
+        "note": "not a curve"}}})
+    cs[2] = cs[2].model_copy(update={"data": {
+        "bad_hist": {"counts": [1, 2], "edges": [0, 1]},  # edges must be counts + 1
+        "strings": {"thresholds": ["a", "b"], "chi": [1, 2]},
+        "nan": {"counts": [1], "edges": [0, float("nan")]}}})
+    return report
+
+
+def images(page: str) -> list[bytes]:
+    return [base64.b64decode(b) for b in
+            re.findall(r'<img class="fig"[^>]* src="data:image/png;base64,([^"]+)"', page)]
+
+
+def test_page_is_self_contained_with_verdict_first_and_badges():
+    mesh = orphan_mesh()
+    report = report_with_data(mesh)
+    page = render("html", report, mesh=mesh)
+    # nothing to fetch: no external URL in any src/href/url(), and a CSP forbidding fetches
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", page)
+    assert "url(" not in page
+    assert "default-src 'none'" in page
+    # the verdict banner comes before everything else in the body
+    body = page[page.index("<body>"):]
+    assert body.index("<h1>FAIL</h1>") < body.index("<h2>")
+    assert "orphan.14: FAIL — 3 errors, 0 warnings (default)" in body
+    # one badge per check, failures (error severity) first
+    rows = re.findall(r"<tr class='check (\w+)' data-code='(\w+)'><td><span class=\"badge "
+                      r"b-([\w-]+)\">", page)
+    assert len(rows) == len(report.all_checks())
+    assert [code for _, code, _ in rows[:3]] == ["S104", "T301", "T304"]
+    assert {b for _, _, b in rows[:3]} == {"error"}
+    assert ("skipped", "T305", "skipped") in rows
+    # figures: the map, the histogram and the ECC curves; malformed data draws nothing
+    ids = re.findall(r'<figure id="([^"]+)">', page)
+    assert ids == ["map", "fig-S101-histogram", "fig-S102-ecc"]
+    import matplotlib.image as mpimg
+
+    for png in images(page):
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        arr = mpimg.imread(io.BytesIO(png), format="png")
+        assert arr.shape[0] > 100 and arr.shape[1] > 100 and arr.std() > 0.01
+    # inputs and rule set
+    assert "Inputs and rule set" in page and report.rules.sha256 in page
+    assert "vertex 17 at (5, 5)" in page
+
+
+def test_no_mesh_no_map_and_broken_indices_still_render():
+    mesh = orphan_mesh()
+    page = render("html", validate(mesh, select=["S"]))
+    assert 'id="map"' not in page and "no map" in page
+    bad = TriMesh(V, [[0, 1, 2], [0, 2, 9]], source="bad.14")  # 9 is out of range
+    page = render("html", validate(bad, select=["S"]), mesh=bad)
+    assert 'id="map"' in page and "<h1>FAIL</h1>" in page
+    assert len(images(page)) == 1
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+          "--no-first-run", "--disable-extensions", "--enable-logging=stderr", "--v=0"]
+
+
+def _chromium(page: Path, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run([CHROMIUM, *_FLAGS, *extra, page.as_uri()], capture_output=True,
+                          text=True, timeout=120)
+
+
+def console_messages(stderr: str) -> list[str]:
+    """Chromium logs every page console message (and uncaught error) as a CONSOLE line."""
+    return [ln for ln in stderr.splitlines() if ":CONSOLE" in ln]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium not installed "
+                    "(Debian: apt-get install -y chromium)")
+def test_chromium_renders_verdict_and_figures_without_console_errors(tmp_path):
+    import matplotlib.image as mpimg
+
+    # the console check can fail: a page that logs an error is caught
+    noisy = tmp_path / "noisy.html"
+    noisy.write_text("<html><body><script>console.error('boom')</script></body></html>")
+    assert any("boom" in m for m in console_messages(_chromium(noisy, "--dump-dom").stderr))
+
+    mesh = orphan_mesh()
+    page = tmp_path / "report.html"
+    page.write_text(render("html", report_with_data(mesh), mesh=mesh), encoding="utf-8")
+    dom = _chromium(page, "--dump-dom")
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert console_messages(dom.stderr) == []
+    # the page's own load handler counted its figures and how many decoded
+    assert 'data-figures="3"' in dom.stdout and 'data-figures-ok="3"' in dom.stdout
+    assert "<h1>FAIL</h1>" in dom.stdout
+
+    shot = tmp_path / "shot.png"
+    run = _chromium(page, f"--screenshot={shot}", "--window-size=1200,2400")
+    assert run.returncode == 0 and shot.is_file(), run.stderr[-2000:]
+    assert console_messages(run.stderr) == []
+    px = (mpimg.imread(shot)[:, :, :3] * 255).round().astype(int)
+    red = np.all(np.abs(px - [207, 34, 46]) <= 2, axis=2)  # the FAIL banner's #cf222e
+    assert red[:150].sum() > 50_000  # a wide red band at the top: the verdict first
+    assert red[400:].sum() < red[:150].sum()
+    # below the banner the figures have drawn: many distinct colours (terrain shading)
+    assert len(np.unique(px[600:].reshape(-1, 3), axis=0)) > 200

@@ -1,0 +1,114 @@
+"""JUnit renderer: schema-valid, one suite per layer, outcomes mapped so the test view agrees
+with the gate (error-severity failures fail, warnings pass with their message, skipped and
+check errors as such)."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xmlschema
+
+from tinvalidate import TriMesh, validate
+from tinvalidate.render import render, render_many
+
+XSD = Path(__file__).parent / "schemas" / "junit.xsd"
+
+
+@pytest.fixture(scope="module")
+def schema() -> xmlschema.XMLSchema:
+    return xmlschema.XMLSchema(str(XSD))
+
+
+def orphan_mesh(source: str = "orphan.14") -> TriMesh:
+    """Unit square (two faces) plus one unused vertex at (5, 5), labelled 17."""
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 0]], float)
+    return TriMesh(v, [[0, 1, 2], [0, 2, 3]], vertex_labels=[11, 12, 13, 14, 17],
+                   source=source)
+
+
+def cases(doc: ET.Element) -> dict[str, ET.Element]:
+    return {c.get("name").split()[0]: c for c in doc.iter("testcase")}
+
+
+def test_failing_report_is_schema_valid_with_exact_outcomes(schema):
+    report = validate(orphan_mesh(), select=["S", "M", "T"])
+    xml = render("junit", report)
+    schema.validate(xml)
+    doc = ET.fromstring(xml)
+    by = cases(doc)
+    # S104 orphan-vertex: vertex 17 at (5, 5); the orphan also makes chi = 5 - 5 + 2 = 2
+    # against the expected 1, so the Euler checks T301 and T304 fail too
+    fails = [code for code, c in by.items() if c.find("failure") is not None]
+    assert fails == ["S104", "T301", "T304"]
+    f = by["S104"].find("failure")
+    assert f.get("type") == "error"
+    assert "1 orphan" in f.get("message") and "(1 findings)" in f.get("message")
+    assert "vertex 17 at (5, 5)" in f.text
+    # T305 needs --reference: skipped with the reason
+    sk = by["T305"].find("skipped")
+    assert sk is not None and "--reference" in sk.get("message")
+    assert by["S101"].find("failure") is None and by["S101"].find("skipped") is None
+    # one suite per layer, counts add up
+    suites = doc.findall("testsuite")
+    assert [s.get("name") for s in suites] == ["orphan.14: structure", "orphan.14: manifold",
+                                               "orphan.14: topology"]
+    assert [int(s.get("tests")) for s in suites] == [6, 4, 5]
+    assert doc.get("tests") == "15" and doc.get("failures") == "3"
+    assert doc.get("skipped") == "1" and doc.get("errors") == "0"
+    assert [s.get("failures") for s in suites] == ["1", "0", "2"]
+
+
+def test_warning_failure_passes_with_system_out(schema, tmp_path):
+    rules = tmp_path / "warn.yaml"
+    rules.write_text("extends: default\nchecks:\n  orphan-vertex: {severity: warning}\n")
+    report = validate(orphan_mesh(), str(rules), select=["S"])
+    assert report.ok  # a warning does not fail the gate ...
+    xml = render("junit", report)
+    schema.validate(xml)
+    case = cases(ET.fromstring(xml))["S104"]
+    assert case.find("failure") is None  # ... so the testcase does not fail either
+    out = case.find("system-out").text
+    assert out.startswith("WARNING (does not fail the gate)")
+    assert "vertex 17 at (5, 5)" in out
+
+
+def test_check_error_becomes_error_element(schema):
+    report = validate(orphan_mesh(), select=["S"])
+    c = report.layers[0].checks[0]
+    report.layers[0].checks[0] = c.model_copy(update={
+        "status": "error", "message": "check raised ValueError: boom <&>\x01"})
+    xml = render("junit", report)
+    schema.validate(xml)
+    doc = ET.fromstring(xml)
+    err = cases(doc)[c.code].find("error")
+    assert err.get("message") == "check raised ValueError: boom <&>?"
+    assert doc.get("errors") == "1"
+
+
+def test_several_reports_in_one_document(schema):
+    a = validate(orphan_mesh("a.14"), select=["S"])
+    b = validate(TriMesh(orphan_mesh().vertices[:4], [[0, 1, 2], [0, 2, 3]], source="b.14"),
+                 select=["S"])
+    xml = render_many("junit", [(a, None), (b, None)])
+    schema.validate(xml)
+    doc = ET.fromstring(xml)
+    assert [s.get("name") for s in doc.findall("testsuite")] == ["a.14: structure",
+                                                                 "b.14: structure"]
+    assert doc.get("tests") == "12" and doc.get("failures") == "1"
+
+
+def test_schema_rejects_what_readers_reject(schema):
+    """The shipped XSD is not a rubber stamp: a testcase without a name, a non-integer count
+    and two outcomes in one testcase are all refused."""
+    bad = ['<testsuites><testsuite name="s" tests="1" failures="0" errors="0">'
+           '<testcase classname="c"/></testsuite></testsuites>',
+           '<testsuites><testsuite name="s" tests="one" failures="0" errors="0"/>'
+           '</testsuites>',
+           '<testsuites><testsuite name="s" tests="1" failures="1" errors="0">'
+           '<testcase name="t" classname="c"><failure/><skipped/></testcase>'
+           '</testsuite></testsuites>']
+    for doc in bad:
+        assert not schema.is_valid(doc)
