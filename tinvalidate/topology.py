@@ -54,6 +54,15 @@ def edge_incidence(faces: np.ndarray, n_vertices: int) -> EdgeIncidence:
     sbits = max(1, int(span.max()).bit_length())
     hbits = max(1, (n_he - 1).bit_length())
     vbits = max(1, int(max(n_vertices, 1)).bit_length())
+    if vbits + sbits > 63:  # the edge key itself does not fit: sort (lo, hi) pairs
+        order = np.lexsort((span, lo))
+        lo, span = lo[order], span[order]
+        new = np.empty(n_he, dtype=bool)
+        new[0] = True
+        new[1:] = (lo[1:] != lo[:-1]) | (span[1:] != span[:-1])
+        first = np.flatnonzero(new)
+        edges = np.column_stack([lo[first], lo[first] + span[first]])
+        return EdgeIncidence(edges, np.diff(first, append=n_he), order, first)
     key = lo
     key <<= sbits
     key |= span
