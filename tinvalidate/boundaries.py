@@ -68,17 +68,20 @@ class BoundarySegment:
     def edges(self) -> np.ndarray:
         """(k, 2) vertex pairs the segment declares as consecutive boundary nodes.
 
-        Consecutive nodes; the closing pair of an island; for barrier pairs also the
-        back-face chain. A repeated node (first == last) adds no zero-length pair.
+        Consecutive nodes; the closing pair of an island. A barrier (4/24/64/5/25) is the
+        ring its front chain, its back chain (``paired``) and the two end pairs
+        (front, back) enclose. A repeated node (first == last) adds no zero-length pair.
         """
-        chains = [self.nodes] + ([self.paired] if self.paired is not None else [])
-        out = []
-        for c in chains:
-            e = np.column_stack([c[:-1], c[1:]])
-            if self.closes and c[0] != c[-1]:
-                e = np.vstack([e, [[c[-1], c[0]]]])
-            out.append(e[e[:, 0] != e[:, 1]])
-        return np.vstack(out) if out else np.zeros((0, 2), np.int64)
+        c = self.nodes
+        e = np.column_stack([c[:-1], c[1:]])
+        if self.closes and c[0] != c[-1]:
+            e = np.vstack([e, [[c[-1], c[0]]]])
+        if self.paired is not None and len(c):
+            p = self.paired
+            e = np.vstack([e, np.column_stack([p[:-1], p[1:]]),
+                           [[c[0], p[0]], [c[-1], p[-1]]]])
+        e = e[e[:, 0] != e[:, 1]]
+        return np.unique(np.sort(e, axis=1), axis=0) if self.paired is not None else e
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,6 +10,7 @@ Python loop run, and then only up to the first bad line, to name it.
 
 from __future__ import annotations
 
+import contextlib
 import mmap
 import os
 from pathlib import Path
@@ -58,17 +59,15 @@ class LineFile:
         nlpos = np.concatenate(nl) if nl else np.zeros(0, np.int64)
         self.starts = np.concatenate([[0], nlpos + 1]).astype(np.int64)
         self.ends = np.concatenate([nlpos, [size]]).astype(np.int64)
-        if size and self.buf[-1] == 10 or size == 0:
+        if (size and self.buf[-1] == 10) or size == 0:
             self.starts, self.ends = self.starts[:-1], self.ends[:-1]
         self.n_lines = len(self.starts)
 
     def close(self) -> None:
         self.buf = np.zeros(0, np.uint8)
         if self._mm is not None:
-            try:
+            with contextlib.suppress(BufferError):  # a view still exists; GC closes it
                 self._mm.close()
-            except BufferError:  # a view still exists; the GC closes it
-                pass
         self._fh.close()
 
     def __enter__(self) -> LineFile:
@@ -206,7 +205,7 @@ class LineFile:
             raise InputError(f"{what} line has {got}, expected {min_cols}", self.path,
                              int(sel[i]) + 1)
         try:
-            flat = np.fromstring(seg.tobytes(), sep=" ")  # noqa: NPY201 - text mode
+            flat = np.fromstring(seg.tobytes(), sep=" ")
         except ValueError:
             flat = None
         if flat is None or len(flat) != int(cs[-1]):

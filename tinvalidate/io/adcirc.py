@@ -25,18 +25,18 @@ from ..mesh import TriMesh
 from ._text import LineFile, first_bad_row
 
 
-def _label_index(labels: np.ndarray, path: str, first_line: int) -> tuple[np.ndarray,
-                                                                          np.ndarray]:
-    """(sorted labels, positions in sort order); duplicate labels are an InputError."""
+def _label_index(labels: np.ndarray, path: str, line_of_row: np.ndarray,
+                 what: str = "node number") -> tuple[np.ndarray, np.ndarray]:
+    """(sorted labels, positions in sort order); a duplicate label is an InputError at the
+    line (``line_of_row``, 1-based) of its second definition."""
     order = np.argsort(labels, kind="stable")
     sl = labels[order]
     dup = first_bad_row(sl[1:] == sl[:-1])
     if dup is not None:
         lab = sl[dup + 1]
-        second = int(np.flatnonzero(labels == lab)[1])
-        first = int(np.flatnonzero(labels == lab)[0])
-        raise InputError(f"duplicate node number {lab} (first defined at line "
-                         f"{first_line + first})", path, first_line + second)
+        where = np.flatnonzero(labels == lab)
+        raise InputError(f"duplicate {what} {lab} (first defined at line "
+                         f"{int(line_of_row[where[0]])})", path, int(line_of_row[where[1]]))
     return sl, order
 
 
@@ -101,9 +101,21 @@ def _read(lf: LineFile, want_split: bool, fmt: str) -> TriMesh:
         raise InputError(f"node {int(nodes[bad, 0])} has a non-finite coordinate or depth",
                          sp, 3 + bad)
     labels = nodes[:, 0].astype(np.int64)
-    sl, order = _label_index(labels, sp, 3)
+    try:
+        sl, order = _label_index(labels, sp, 3 + np.arange(n_p))
+    except InputError as exc:
+        tok = lf.fields((exc.line or 1) - 1)
+        looks_element = len(tok) == 5 and all(t.lstrip("-").isdigit() for t in tok)
+        hint = (f": an element line? NP on line 2 declares {n_p} nodes" if looks_element
+                else "")
+        raise InputError(exc.message + hint, sp, exc.line) from None
     e0 = 2 + n_p
-    elems, counts = lf.table(e0, ne, 5, 6, "element")
+    try:
+        elems, counts = lf.table(e0, ne, 5, 6, "element")
+    except InputError as exc:
+        hint = (f" (a node line? NP on line 2 declares {n_p} nodes)" if exc.line == e0 + 1
+                else f" (NE on line 2 declares {ne} elements: fewer in the file?)")
+        raise InputError(exc.message + hint, sp, exc.line) from None
     cols_needed = np.where(elems[:, 1] == 4, 6, 5)
     ok_int = np.all(_integral(np.where(np.arange(6) < cols_needed[:, None], elems, 0)),
                     axis=1)

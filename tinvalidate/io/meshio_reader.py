@@ -18,7 +18,7 @@ def read_meshio(path: Path) -> TriMesh:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             m = meshio.read(str(path))
-    except Exception as exc:  # noqa: BLE001 - meshio raises many types; all are bad input
+    except Exception as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"cannot read as {path.suffix or 'mesh'}: {msg}", str(path)) from None
     others = sorted({c.type for c in m.cells if c.type not in ("triangle", "vertex", "line")})

@@ -1,0 +1,190 @@
+"""Rasters to grid TINs: ``.npz`` (named arrays), ESRI ASCII grid ``.asc`` (no dependency)
+and GeoTIFF (optional ``rasterio``), triangulated by :func:`tinvalidate.triangulate.grid_tin`
+with one of the paper's four diagonal rules and a stride.
+
+Nodata cells become NaN, and grid_tin leaves out every triangle touching one, so the TIN
+has holes where the raster has gaps; ``extras["nodata_cells"]`` counts them so a report
+reader knows the holes are intended.
+
+``.npz`` arrays: the elevation is ``z``, ``elevation``, ``topo``, ``dem``, ``band1`` or the
+only 2-D array; coordinates from 1-D ``x``/``y`` (or ``longitude``/``latitude``), else
+``xmin``/``xmax``/``ymin``/``ymax`` scalars (matplotlib's sample DEMs), else cell indices;
+an optional ``nodata`` scalar marks gaps besides NaN.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import TriMesh
+from ..triangulate import RULES, grid_tin
+from ._text import LineFile
+
+Z_NAMES = ("z", "elevation", "topo", "dem", "band1", "depth")
+
+
+def read_raster(path: Path, fmt: str, rule: str = "main", stride: int = 1) -> TriMesh:
+    if rule not in RULES:
+        raise InputError(f"unknown diagonal rule {rule!r}; use one of {', '.join(RULES)}",
+                         str(path))
+    if stride < 1:
+        raise InputError(f"stride must be >= 1, got {stride}", str(path))
+    if fmt == "npz":
+        z, x, y, crs = _npz(path)
+    elif fmt == "asc":
+        z, x, y, crs = _asc(path)
+    else:
+        z, x, y, crs = _geotiff(path)
+    if min(z.shape[0], z.shape[1]) < 2 or (z.shape[0] - 1) // stride < 1 or (
+            z.shape[1] - 1) // stride < 1:
+        raise InputError(f"raster of shape {z.shape} has no cells at stride {stride}",
+                         str(path))
+    nodata = int(np.count_nonzero(~np.isfinite(z[::stride, ::stride])))
+    v, f = grid_tin(z, x, y, rule, stride)  # type: ignore[arg-type]
+    if len(f) == 0:
+        raise InputError("empty mesh: every raster cell touches nodata", str(path))
+    geographic = bool(np.all(np.abs(x) <= 360) and np.all(np.abs(y) <= 90)) and crs is None
+    return TriMesh(v, f, source=str(path), format=fmt, crs=crs,
+                   coordinates="geographic" if geographic and fmt != "asc" else "unknown",
+                   extras={"raster": {"shape": list(z.shape), "rule": rule, "stride": stride},
+                           "nodata_cells": nodata})
+
+
+def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
+    sp = str(path)
+    try:
+        d = np.load(path, allow_pickle=False)
+        arrays = {k: np.asarray(d[k]) for k in d.files}
+    except Exception as exc:  # zip, pickle, format errors: all bad input
+        raise InputError(f"cannot read as .npz: {exc}", sp) from None
+    name = next((n for n in Z_NAMES if n in arrays and arrays[n].ndim == 2), None)
+    if name is None:
+        two = [k for k, a in arrays.items() if a.ndim == 2]
+        if len(two) != 1:
+            raise InputError(f"no elevation array: name it one of {', '.join(Z_NAMES)} "
+                             f"(found {', '.join(arrays) or 'nothing'})", sp)
+        name = two[0]
+    z = arrays[name].astype(np.float64)
+    if "nodata" in arrays:
+        z = np.where(z == float(arrays["nodata"]), np.nan, z)
+    nr, nc = z.shape
+    xs = next((arrays[k] for k in ("x", "longitude", "lon") if k in arrays), None)
+    ys = next((arrays[k] for k in ("y", "latitude", "lat") if k in arrays), None)
+    if xs is not None and ys is not None:
+        x, y = np.asarray(xs, np.float64).ravel(), np.asarray(ys, np.float64).ravel()
+    elif all(k in arrays for k in ("xmin", "xmax", "ymin", "ymax")):
+        x = np.linspace(float(arrays["xmin"]), float(arrays["xmax"]), nc)
+        y = np.linspace(float(arrays["ymin"]), float(arrays["ymax"]), nr)
+    else:
+        x, y = np.arange(nc, dtype=np.float64), np.arange(nr, dtype=np.float64)[::-1]
+    if len(x) != nc or len(y) != nr:
+        raise InputError(f"{name} has shape {z.shape} but x has {len(x)} and y {len(y)} "
+                         "values", sp)
+    return z, x, y, None
+
+
+ASC_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize",
+            "nodata_value", "dx", "dy")
+
+
+def _asc(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
+    """ESRI ASCII grid: a ``key value`` header, then ``nrows`` rows north to south."""
+    with LineFile(path) as lf:
+        sp = lf.path
+        head: dict[str, float] = {}
+        i = 0
+        while i < lf.n_lines:
+            tok = lf.fields(i, "")
+            if not tok:
+                i += 1
+                continue
+            if tok[0].lower() not in ASC_KEYS:
+                break
+            if len(tok) < 2:
+                raise InputError(f"header key {tok[0]} has no value", sp, i + 1)
+            try:
+                head[tok[0].lower()] = float(tok[1])
+            except ValueError:
+                raise InputError(f"header {tok[0]}: {tok[1]!r} is not a number", sp,
+                                 i + 1) from None
+            i += 1
+        if lf.n_lines == 0:
+            raise InputError("empty file: expected an ESRI ASCII grid header", sp, 1)
+        for k in ("ncols", "nrows"):
+            if k not in head:
+                raise InputError(f"ESRI ASCII grid header lacks {k}", sp, i + 1)
+        nc, nr = int(head["ncols"]), int(head["nrows"])
+        if nc <= 0 or nr <= 0 or nc != head["ncols"] or nr != head["nrows"]:
+            raise InputError(f"ncols/nrows must be positive integers, got {nc} x {nr}", sp, 1)
+        dx = head.get("cellsize", head.get("dx"))
+        dy = head.get("cellsize", head.get("dy"))
+        if dx is None or dy is None or dx <= 0 or dy <= 0:
+            raise InputError("ESRI ASCII grid header lacks a positive cellsize", sp, i + 1)
+        rows = _nonblank(lf, np.arange(i, lf.n_lines))
+        total = nr * nc
+        # fail fast: at least one byte and a separator per value
+        room = len(lf.buf) - (lf.starts[i] if i < lf.n_lines else len(lf.buf))
+        if 2 * total - 1 > room:
+            raise InputError(f"header declares {nr} x {nc} = {total} values; the {room} "
+                             "bytes after the header cannot hold them (truncated file?)", sp,
+                             1)
+        if not len(rows):
+            raise InputError("no data rows after the header", sp, i + 1)
+        vals, counts = lf.table(0, 0, 1, max(nc, 1), "grid row", b"", lines=rows)
+        wide = np.flatnonzero(counts > nc)
+        if len(wide):
+            raise InputError(f"grid row has {counts[wide[0]]} values, ncols is {nc}", sp,
+                             int(rows[wide[0]]) + 1)
+        if counts.sum() != total:
+            if len(rows) == nr:
+                bad = int(np.flatnonzero(counts != nc)[0])
+                raise InputError(f"grid row has {counts[bad]} values, ncols is {nc}", sp,
+                                 int(rows[bad]) + 1)
+            raise InputError(f"header declares {nr} rows x {nc} columns = {total} values, the "
+                             f"file has {int(counts.sum())}", sp, int(rows[-1]) + 1)
+        flat = vals[np.arange(vals.shape[1]) < counts[:, None]]
+        z = flat.reshape(nr, nc)
+    if "nodata_value" in head:
+        z = np.where(z == head["nodata_value"], np.nan, z)
+    if not np.all(np.isfinite(z) | np.isnan(z)):
+        raise InputError("grid has infinite values", sp)
+    x0 = head.get("xllcenter", head.get("xllcorner", 0.0) + dx / 2)
+    y0 = head.get("yllcenter", head.get("yllcorner", 0.0) + dy / 2)
+    x = x0 + dx * np.arange(nc)
+    y = y0 + dy * np.arange(nr)[::-1]
+    return z, x, y, None
+
+
+def _nonblank(lf: LineFile, rows: np.ndarray) -> np.ndarray:
+    nonempty = lf.ends[rows] > lf.starts[rows]
+    rows = rows[nonempty]
+    # a line of only spaces/CR is blank too
+    keep = np.ones(len(rows), bool)
+    short = np.flatnonzero(lf.ends[rows] - lf.starts[rows] < 8)
+    for j in short.tolist():
+        keep[j] = bool(lf.fields(int(rows[j]), ""))
+    return rows[keep]
+
+
+def _geotiff(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
+    try:
+        import rasterio
+    except ImportError:
+        raise InputError("GeoTIFF input needs rasterio: pip install 'tinvalidate[geotiff]'",
+                         str(path)) from None
+    try:
+        with rasterio.open(path) as ds:
+            z = ds.read(1, masked=True).astype(np.float64).filled(np.nan)
+            t = ds.transform
+            crs = ds.crs.to_string() if ds.crs else None
+    except Exception as exc:  # GDAL raises many types: all bad input
+        raise InputError(f"cannot read as GeoTIFF: {exc}", str(path)) from None
+    if abs(t.b) > 0 or abs(t.d) > 0:
+        raise InputError("rotated GeoTIFF grids are not supported", str(path))
+    nr, nc = z.shape
+    x = t.c + t.a * (np.arange(nc) + 0.5)
+    y = t.f + t.e * (np.arange(nr) + 0.5)
+    return z, x, y, crs

@@ -1,0 +1,148 @@
+"""UGRID netCDF (Delft3D FM, FVCOM, xugrid output): the 2-D mesh topology variable.
+
+The mesh is the variable with ``cf_role = "mesh_topology"`` and ``topology_dimension = 2``;
+its ``node_coordinates`` name the x/y variables and ``face_node_connectivity`` the face
+table, whose ``start_index`` (0 or 1, default 0) and ``_FillValue`` (padding of rows with
+fewer nodes) are honoured. Elevation: a node variable with ``standard_name`` altitude (z up)
+or a sea-floor depth (z = -depth, also any ``positive = "down"`` variable), else z = 0.
+
+netCDF-4 (HDF5) files need the optional extra ``netcdf`` (``pip install
+'tinvalidate[netcdf]'``, the netCDF4 package); classic netCDF-3 files are read without it
+through ``scipy.io.netcdf_file``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..mesh import TriMesh
+from .adcirc import split_quads
+
+UP_NAMES = ("altitude", "height", "surface_altitude", "bedrock_altitude")
+DOWN_NAMES = ("sea_floor_depth", "sea_floor_depth_below_geoid",
+              "sea_floor_depth_below_sea_surface", "sea_floor_depth_below_mean_sea_level",
+              "depth")
+
+
+def _open(path: Path) -> tuple[Any, str]:
+    with open(path, "rb") as fh:
+        magic = fh.read(8)
+    if magic[:3] == b"CDF":
+        from scipy.io import netcdf_file
+        try:
+            return netcdf_file(str(path), "r", mmap=False, maskandscale=False), "scipy"
+        except Exception as exc:  # malformed classic file: all bad input
+            raise InputError(f"cannot read as netCDF: {exc}", str(path)) from None
+    try:
+        import netCDF4
+    except ImportError:
+        raise InputError("netCDF-4 (HDF5) input needs the netCDF4 package: pip install "
+                         "'tinvalidate[netcdf]'", str(path)) from None
+    try:
+        ds = netCDF4.Dataset(str(path), "r")
+    except Exception as exc:  # netCDF4 raises OSError and RuntimeError for bad files
+        raise InputError(f"cannot read as netCDF: {exc}", str(path)) from None
+    ds.set_auto_mask(False)
+    ds.set_auto_scale(False)
+    return ds, "netCDF4"
+
+
+def _attr(var: Any, name: str, default: Any = None) -> Any:
+    v = getattr(var, name, default)
+    if isinstance(v, bytes):
+        v = v.decode()
+    if isinstance(v, np.ndarray) and v.size == 1:
+        v = v.item()
+    return v
+
+
+def read_ugrid(path: Path, want_split: bool = False) -> TriMesh:
+    sp = str(path)
+    ds, _lib = _open(path)
+    try:
+        variables = ds.variables
+        meshes = [n for n, v in variables.items() if _attr(v, "cf_role") == "mesh_topology"
+                  and int(_attr(v, "topology_dimension", 0) or 0) == 2]
+        if not meshes:
+            raise InputError("no UGRID 2-D mesh: no variable with cf_role = mesh_topology "
+                             "and topology_dimension = 2", sp)
+        mesh = variables[meshes[0]]
+        coords = (_attr(mesh, "node_coordinates") or "").split()
+        conn_name = _attr(mesh, "face_node_connectivity")
+        if len(coords) < 2 or conn_name not in variables:
+            raise InputError(f"mesh {meshes[0]}: node_coordinates or face_node_connectivity "
+                             "missing", sp)
+        for c in coords[:2]:
+            if c not in variables:
+                raise InputError(f"mesh {meshes[0]}: node coordinate {c} not in the file", sp)
+        x = np.asarray(variables[coords[0]][:], np.float64).ravel()
+        y = np.asarray(variables[coords[1]][:], np.float64).ravel()
+        conn_v = variables[conn_name]
+        conn = np.asarray(conn_v[:])
+        start = int(_attr(conn_v, "start_index", 0) or 0)
+        fill = _attr(conn_v, "_FillValue")
+        dims = tuple(conn_v.dimensions)
+        node_dim = variables[coords[0]].dimensions[0]
+        if conn.ndim != 2:
+            raise InputError(f"{conn_name} has {conn.ndim} dimensions, expected 2", sp)
+        face_dim = _attr(mesh, "face_dimension")
+        if (face_dim is not None and dims and dims[0] != face_dim) or (
+                face_dim is None and conn.shape[1] > 8 >= conn.shape[0]):
+            conn = conn.T
+        z = np.zeros(len(x))
+        for n, v in variables.items():
+            if tuple(v.dimensions) != (node_dim,) or n in coords:
+                continue
+            std = _attr(v, "standard_name", "") or ""
+            if std in UP_NAMES or n.endswith("node_z"):
+                z = np.asarray(v[:], np.float64)
+                if _attr(v, "positive") == "down":
+                    z = -z
+                break
+            if std in DOWN_NAMES or _attr(v, "positive") == "down":
+                z = -np.asarray(v[:], np.float64)
+                break
+        z = np.array(z, copy=True)
+    finally:
+        ds.close()
+    if len(x) != len(y):
+        raise InputError(f"node coordinates differ in length ({len(x)} and {len(y)})", sp)
+    if not len(x) or not len(conn):
+        raise InputError("empty mesh: no nodes or no faces", sp)
+    valid = np.ones(conn.shape, bool)
+    if fill is not None:
+        valid &= conn != fill
+    if np.issubdtype(conn.dtype, np.floating):
+        valid &= np.isfinite(conn)
+    valid &= conn >= start  # negative padding (-999) is common without _FillValue
+    nv = valid.sum(axis=1)
+    c = np.where(valid, conn, start).astype(np.int64) - start
+    if np.any(c[valid] >= len(x)):
+        i = int(np.flatnonzero(np.any((c >= len(x)) & valid, axis=1))[0])
+        raise InputError(f"{conn_name}: face {i} refers to node {int(conn[i].max())} but the "
+                         f"mesh has {len(x)} nodes (start_index {start})", sp)
+    tri, quad = nv == 3, nv == 4
+    other = ~(tri | quad)
+    if other.any():
+        i = int(np.flatnonzero(other)[0])
+        raise InputError(f"{conn_name}: face {i} has {nv[i]} nodes; only triangles (and "
+                         "quadrilaterals with --split-quads) are supported", sp)
+    if quad.any() and not want_split:
+        i = int(np.flatnonzero(quad)[0])
+        raise InputError(f"{conn_name}: face {i} is a quadrilateral ({int(quad.sum())} in "
+                         "the file); use --split-quads to split each along its shorter "
+                         "diagonal", sp)
+    verts = np.column_stack([x, y, z])
+    faces = c[tri, :3]
+    labels = np.flatnonzero(tri)
+    if quad.any():
+        faces = np.vstack([faces, split_quads(verts, c[quad, :4])])
+        labels = np.concatenate([labels, np.repeat(np.flatnonzero(quad), 2)])
+    geographic = bool(np.all(np.abs(x) <= 360) and np.all(np.abs(y) <= 90))
+    return TriMesh(verts, faces, None, labels, source=sp, format="ugrid",
+                   coordinates="geographic" if geographic else "unknown",
+                   extras={"ugrid_mesh": meshes[0], "start_index": start})

@@ -1,0 +1,101 @@
+"""fort.14 and SMS .2dm writers (the fixtures generator writes its coastal cases with them).
+
+Coordinates are written with 17 significant digits, so read -> write -> read returns the
+same float64 arrays bit for bit. fort.14 depth is ``-z`` (the readers' ``z = -depth``
+inverted); labels are the mesh's own (or 1..N). The boundary section is written from a
+:class:`tinvalidate.boundaries.BoundaryDeclarations` (``mesh.extras["boundaries"]`` by
+default), with the declared NETA/NVEL as they are, so a fixture can carry wrong totals.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from ..boundaries import EXTRA_COLUMNS, PAIRED_TYPES, BoundaryDeclarations
+from ..mesh import TriMesh
+
+G17 = "%.17g"
+
+
+def _labels(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray]:
+    vl = (np.arange(1, mesh.n_vertices + 1) if mesh.vertex_labels is None
+          else np.asarray(mesh.vertex_labels, np.int64))
+    fl = (np.arange(1, mesh.n_faces + 1) if mesh.face_labels is None
+          else np.asarray(mesh.face_labels, np.int64))
+    return vl, fl
+
+
+def _rows(fmt: str, *cols: np.ndarray) -> str:
+    buf = io.StringIO()
+    np.savetxt(buf, np.column_stack(cols).astype(object) if len(cols) else np.zeros((0, 0)),
+               fmt=fmt)
+    return buf.getvalue()
+
+
+def fort14_text(mesh: TriMesh, boundaries: BoundaryDeclarations | None = None,
+                title: str | None = None) -> str:
+    vl, fl = _labels(mesh)
+    if len(np.unique(fl)) != len(fl):
+        fl = np.arange(1, mesh.n_faces + 1)
+    v = mesh.vertices
+    out = [(title or mesh.extras.get("title") or "tinvalidate").replace("\n", " ") + "\n",
+           f"{mesh.n_faces} {mesh.n_vertices}\n",
+           _rows(f"%d {G17} {G17} {G17}", vl, v[:, 0], v[:, 1], -v[:, 2] + 0.0),
+           _rows("%d 3 %d %d %d", fl, *(vl[mesh.faces[:, k]] for k in range(3)))]
+    b = boundaries if boundaries is not None else mesh.extras.get("boundaries")
+    if isinstance(b, BoundaryDeclarations):
+        out.append(f"{len(b.open)} = Number of open boundaries\n")
+        out.append(f"{b.neta} = Total number of open boundary nodes\n")
+        for s in b.open:
+            ib = "" if s.ibtype is None else f" {s.ibtype}"
+            out.append(f"{len(s.nodes)}{ib} = Number of nodes for open boundary {s.number}\n")
+            out.append(_rows("%d", vl[s.nodes]))
+        out.append(f"{len(b.land)} = Number of land boundaries\n")
+        out.append(f"{b.nvel} = Total number of land boundary nodes\n")
+        for s in b.land:
+            out.append(f"{len(s.nodes)} {s.ibtype} = Number of nodes for land boundary "
+                       f"{s.number}\n")
+            cols: list[np.ndarray] = [vl[s.nodes]]
+            fmts = ["%d"]
+            for name in EXTRA_COLUMNS.get(int(s.ibtype or 0), ()):
+                if name == "IBCONN" and s.ibtype in PAIRED_TYPES:
+                    cols.append(vl[s.paired])
+                    fmts.append("%d")
+                else:
+                    cols.append(s.values[name])
+                    fmts.append(G17)
+            out.append(_rows(" ".join(fmts), *cols))
+    return "".join(out)
+
+
+def write_fort14(mesh: TriMesh, path: str | Path,
+                 boundaries: BoundaryDeclarations | None = None,
+                 title: str | None = None) -> Path:
+    """Write an ADCIRC fort.14 (triangles; the boundary section when there is one)."""
+    p = Path(path)
+    p.write_text(fort14_text(mesh, boundaries, title), encoding="utf-8", newline="\n")
+    return p
+
+
+def write_2dm(mesh: TriMesh, path: str | Path) -> Path:
+    """Write an SMS .2dm: MESH2D, ND, E3T (material 1) and NS node strings from
+    ``mesh.extras["nodestrings"]``."""
+    vl, fl = _labels(mesh)
+    if len(np.unique(fl)) != len(fl):
+        fl = np.arange(1, mesh.n_faces + 1)
+    v = mesh.vertices
+    parts = ["MESH2D\n",
+             _rows("E3T %d %d %d %d 1", fl, *(vl[mesh.faces[:, k]] for k in range(3))),
+             _rows(f"ND %d {G17} {G17} {G17}", vl, v[:, 0], v[:, 1], v[:, 2] + 0.0)]
+    for ns in mesh.extras.get("nodestrings", []) or []:
+        ids = vl[np.asarray(ns, np.int64)].tolist()
+        if not ids:
+            continue
+        ids[-1] = -ids[-1]
+        for k in range(0, len(ids), 10):
+            parts.append("NS " + " ".join(str(i) for i in ids[k:k + 10]) + "\n")
+    Path(path).write_text("".join(parts), encoding="utf-8", newline="\n")
+    return Path(path)
