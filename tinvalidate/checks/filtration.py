@@ -117,23 +117,33 @@ class EccEnvelope(Check):
 
 class EccOutsideEnvelope(Check):
     """The mesh's own ECC leaves the envelope of plausible triangulations of its points by
-    more than ``max(min_units, per_10k * V / 10,000)`` Euler units at some threshold.
+    more than a tolerance (Euler units) at some threshold.
 
-    The envelope is spanned by the alternatives only (four diagonal rules of the source
-    raster, or the clipped Delaunay and the Lawson-flipped mesh), not by the mesh itself:
-    connectivity that no standard triangulation of the same points produces (bridging
-    edges, a scrambled patch), even when chi and every manifold check pass. A grid TIN built
-    by one of the four rules lies inside by construction; the real ADCIRC meshes of the test
-    suite leave the Delaunay/Lawson envelope by at most 1 unit, hence the defaults (2 units,
-    2 per 10,000 vertices). Findings: the mesh, with the worst threshold.
+    The envelope is spanned by the alternatives only, not by the mesh itself: connectivity
+    that no standard triangulation of the same points produces (bridging edges, fans of
+    slivers, a scrambled patch) shows here even when chi and every manifold check pass.
+    With a source raster the alternatives are its four diagonal rules; a mesh built by one
+    of them lies inside by construction, so the tolerance is tight, ``max(min_units,
+    per_10k * V / 10,000)`` with 2 and 2 (a grid whose every diagonal goes against the
+    terrain leaves it by 8 on Jacksboro stride 4). Without one they are the clipped
+    Delaunay and the Lawson-flipped mesh: two nearly equal members, so a legitimate
+    triangulation that resolves near-co-circular quads differently (any grid-like TIN)
+    leaves that thin envelope by as much as the paper's inter-rule spread (12-21 units
+    measured on jittered Jacksboro grids with the main, checkerboard or adaptive rule),
+    hence ``max(points_min_units, points_per_10k * V / 10,000)`` with 25 and 25; the real
+    ADCIRC meshes of the test suite leave it by at most 1. Finding: the mesh, with the
+    worst threshold.
     """
 
     code, name, layer = "F502", "ecc-outside-envelope", Layer.FILTRATION
     requires = _REQ
 
     class Params(_Params):
-        min_units: float = Field(2.0, ge=0)
-        per_10k: float = Field(2.0, ge=0)
+        min_units: float = Field(2.0, ge=0, description="Raster ensemble: floor (units).")
+        per_10k: float = Field(2.0, ge=0, description="Raster ensemble: per 10,000 vertices.")
+        points_min_units: float = Field(25.0, ge=0, description="Points ensemble: floor.")
+        points_per_10k: float = Field(25.0, ge=0,
+                                      description="Points ensemble: per 10,000 vertices.")
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
         alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds)
@@ -142,7 +152,8 @@ class EccOutsideEnvelope(Check):
         out = env.outside(cur.chi)
         worst = int(out.max(initial=0))
         at = float(cur.thresholds[int(np.argmax(out))]) if len(out) else None
-        limit = _limit(p.min_units, p.per_10k, ctx.n_vertices)
+        limit = (_limit(p.min_units, p.per_10k, ctx.n_vertices) if kind == "raster" else
+                 _limit(p.points_min_units, p.points_per_10k, ctx.n_vertices))
         ok = worst <= limit
         n_out = int(np.count_nonzero(out))
         measured = {"ensemble": kind, "alternatives": note, "max_outside": worst,
