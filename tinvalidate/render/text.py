@@ -53,10 +53,10 @@ def render(report: Report, color: bool | None = None, width: int = 110,
     m = report.mesh
     con.print(f"tinvalidate {report.tool.version} · {report.input.path} · rules "
               f"{report.rules.name} · expected chi {report.expected.chi} "
-              f"({report.expected.source})")
+              f"({report.expected.source})", soft_wrap=True)
     con.print(f"V={m.vertices} E={m.edges} F={m.faces} boundary edges={m.boundary_edges} "
               f"loops={m.boundary_loops} components={m.components} holes={m.holes} "
-              f"chi={m.chi} sum k={m.sum_k}")
+              f"chi={m.chi} sum k={m.sum_k}", soft_wrap=True)
     tab = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
     for col in ("status", "code", "name", "count", "message"):
         tab.add_column(col, overflow="fold")
@@ -73,5 +73,5 @@ def render(report: Report, color: bool | None = None, width: int = 110,
         for f in c.findings[:max_listed]:
             con.print(f"  - {_where(f)}")
     style = "bold green" if report.ok else "bold red"
-    con.print(f"[{style}]{summary_line(report)}[/]")
+    con.print(f"[{style}]{summary_line(report)}[/]", soft_wrap=True)
     return buf.getvalue()
