@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import warnings
 from pathlib import Path
 
@@ -14,12 +16,17 @@ from ..mesh import TriMesh
 def read_meshio(path: Path) -> TriMesh:
     import meshio
 
+    said = io.StringIO()
     try:
-        with warnings.catch_warnings():
+        # meshio prints its reader's complaint and calls exit(1) on a malformed file
+        with warnings.catch_warnings(), contextlib.redirect_stdout(said), \
+                contextlib.redirect_stderr(said):
             warnings.simplefilter("ignore")
             m = meshio.read(str(path))
-    except Exception as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    except (Exception, SystemExit) as exc:
+        text = [ln.strip() for ln in said.getvalue().splitlines() if ln.strip()]
+        msg = (text[0] if text else str(exc).strip().splitlines()[0] if str(exc).strip()
+               else type(exc).__name__)
         raise InputError(f"cannot read as {path.suffix or 'mesh'}: {msg}", str(path)) from None
     others = sorted({c.type for c in m.cells if c.type not in ("triangle", "vertex", "line")})
     if others:
