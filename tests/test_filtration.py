@@ -205,3 +205,26 @@ def test_curvature_sensitivity_by_hand():
     # 1/3; swapping the diagonal moves every vertex by 1/6
     assert s["changed_percent"] == 100.0
     assert s["max_abs"] == pytest.approx(1 / 6) and s["rmse"] == pytest.approx(1 / 6)
+
+
+def test_beta0_matches_per_threshold_components_on_a_real_sample():
+    """The spanning forest runs on a reduced edge set (each face's lowest-highest edge
+    dropped); per-threshold connected components of the *full* sublevel graph must agree."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from tinvalidate.samples import load_sample
+
+    ctx = MeshContext(load_sample("sample:topobathy?stride=2"))
+    z, e = ctx.mesh.vertices[:, 2], ctx.edges
+    dropped = fl._redundant_edges(ctx, fl.lower_star(ctx))
+    assert 0.3 < dropped.mean() < 0.6
+    th = np.linspace(z.min(), z.max(), 41)
+    ref = []
+    for h in th:
+        vin = z <= h
+        ein = vin[e[:, 0]] & vin[e[:, 1]]
+        g = coo_matrix((np.ones(ein.sum()), (e[ein, 0], e[ein, 1])), shape=(len(z),) * 2)
+        lab = connected_components(g, directed=False)[1]
+        ref.append(len(np.unique(lab[vin])))
+    assert fl.betti_curves(ctx, th).beta0.tolist() == ref

@@ -152,6 +152,36 @@ def threshold_grid(mesh: MeshLike | np.ndarray, thresholds: np.ndarray | int) ->
 
 
 # --- Betti curves ------------------------------------------------------------------------
+def _redundant_edges(ctx: MeshContext, ls: LowerStar) -> np.ndarray:
+    """Edges that cannot change any sublevel component count: in each face, the edge from
+    its lowest to its highest vertex (strict order: rank, then vertex index).
+
+    Its two ends are already joined through the face's middle vertex by edges born no
+    later, so dropping it keeps the components of every sublevel graph (if that path's
+    upper edge is itself dropped by another face, its replacement path starts at a strictly
+    higher lower end, so the argument terminates). About half the edges of a triangulation
+    go, which halves the spanning-forest work.
+    """
+    f = ctx.faces
+    out = np.zeros(len(ls.edges), bool)
+    if len(f) == 0:
+        return out
+    n = np.int64(ctx.n_vertices)
+    key = ls.vertex_rank[f].astype(np.int64)
+    key *= n
+    key += f
+    mid = 3 - key.argmax(axis=1) - key.argmin(axis=1)
+    del key
+    # the side opposite the middle corner runs from corner mid+1 to corner mid+2
+    he = 3 * np.arange(len(f), dtype=np.int64) + (mid + 1) % 3
+    ok = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
+    flag = np.zeros(3 * len(f), np.uint8)
+    flag[he[ok]] = 1
+    inc = ctx.incidence
+    out[:] = np.maximum.reduceat(flag[inc.order], inc.first) > 0
+    return out
+
+
 def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
     """``(values, beta0)``: connected components of ``K_h`` at every distinct elevation.
 
@@ -166,6 +196,8 @@ def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
         e = ls.edges
         keep = (ls.edge_rank < k) & (e[:, 0] != e[:, 1]) if len(e) else np.zeros(0, bool)
         nv = np.cumsum(np.bincount(ls.vertex_rank, minlength=k + 1)[:k])
+        if len(e):
+            keep &= ~_redundant_edges(ctx, ls)
         if not keep.any():
             return ls.values, nv
         w = ls.edge_rank[keep].astype(np.float64) + 1.0
