@@ -328,10 +328,17 @@ def run(meshes: tuple[str, ...], rules: str, fmt: str | None, outputs: tuple[str
 @cli.command("checks")
 @click.option("--doc", is_flag=True, help="Print each check's full reference text.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable list.")
-def checks_cmd(doc: bool, as_json: bool) -> None:
+@click.option("--markdown", is_flag=True, help="The generated reference (docs/checks.md).")
+def checks_cmd(doc: bool, as_json: bool, markdown: bool) -> None:
     """List every check: code, name, layer, default severity, summary."""
     from .checks.registry import all_checks
     from .rules import check_info
+
+    if markdown:
+        from .docs import check_reference_markdown
+
+        click.echo(check_reference_markdown(), nl=False)
+        return
 
     infos = [check_info(c) for c in all_checks().values()]
     if as_json:

@@ -1,0 +1,79 @@
+"""Every check is documented once (its docstring) and the committed reference is current;
+third-party checks plug in through the entry point group."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from tinvalidate.checks.base import LAYER_PREFIX, Check
+from tinvalidate.checks.registry import all_checks
+from tinvalidate.docs import check_reference_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_codes_names_layers_and_docstrings_are_well_formed():
+    names = set()
+    for code, cls in all_checks().items():
+        assert re.fullmatch(r"[SMTGFXB]\d{3}", code)
+        assert code[0] == LAYER_PREFIX[cls.layer]
+        assert re.fullmatch(r"[a-z0-9]+(-[a-z0-9]+)*", cls.name) and cls.name not in names
+        names.add(cls.name)
+        assert len(cls.summary()) > 20, f"{code} needs a summary paragraph"
+        for req in cls.requires:
+            assert req in all_checks(), f"{code} requires unknown {req}"
+
+
+def test_committed_reference_is_generated_from_the_docstrings():
+    committed = (ROOT / "docs" / "checks.md").read_text()
+    assert committed == check_reference_markdown(), (
+        "docs/checks.md is stale: run `tinvalidate checks --markdown > docs/checks.md`")
+
+
+def test_third_party_check_registers_through_entry_point(monkeypatch):
+    from tinvalidate.checks import registry
+    from tinvalidate.checks.base import Layer, Outcome
+
+    class Plugin(Check):
+        """A plugin check from another package, registered by entry point."""
+
+        code, name, layer = "T399", "plugin-check", Layer.TOPOLOGY
+
+        def run(self, ctx, params):
+            return Outcome(True, "plugin ran")
+
+    class EP:
+        def load(self):
+            return [Plugin]
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: [EP()])
+    registry.all_checks.cache_clear()
+    try:
+        assert "T399" in registry.all_checks()
+        import handmade as hm
+        from tinvalidate import validate
+
+        r = validate(hm.square(), rules={"select": ["T399"]})
+        assert r.check("T399").message == "plugin ran"
+    finally:
+        registry.all_checks.cache_clear()
+
+
+def test_duplicate_codes_are_refused(monkeypatch):
+    from tinvalidate.checks import registry
+    from tinvalidate.checks.structure import IndexOutOfRange
+
+    class EP:
+        def load(self):
+            return IndexOutOfRange
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: [EP()])
+    registry.all_checks.cache_clear()
+    try:
+        with pytest.raises(RuntimeError, match="S101 registered twice"):
+            registry.all_checks()
+    finally:
+        registry.all_checks.cache_clear()
