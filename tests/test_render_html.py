@@ -26,7 +26,8 @@ def orphan_mesh() -> TriMesh:
 
 
 def report_with_data(mesh: TriMesh):
-    """A real report; S101 gets a histogram, S102 ECC curves and S103 malformed data."""
+    """A real report; S101 gets a histogram, S102 ECC curves, S105 an envelope and S103
+    malformed data."""
     report = validate(mesh, select=["S", "T"])
     cs = report.layers[0].checks
     cs[0] = cs[0].model_copy(update={"data": {"histogram": {
@@ -35,6 +36,9 @@ def report_with_data(mesh: TriMesh):
     cs[1] = cs[1].model_copy(update={"data": {"ecc": {
         "thresholds": [0, 1, 2, 3], "chi": [1, 2, 0, 1], "beta0": [1, 2, 1, 1],
         "note": "not a curve"}}})
+    cs[4] = cs[4].model_copy(update={"data": {"envelope": {  # F501's nested shape
+        "thresholds": [0, 1, 2], "lower": [0, 1, 0], "upper": [2, 3, 1], "width": [2, 2, 1],
+        "curves": {"main": [1, 2, 1], "anti": [0, 3, 0]}, "members": ["main", "anti"]}}})
     cs[2] = cs[2].model_copy(update={"data": {
         "bad_hist": {"counts": [1, 2], "edges": [0, 1]},  # edges must be counts + 1
         "strings": {"thresholds": ["a", "b"], "chi": [1, 2]},
@@ -68,7 +72,7 @@ def test_page_is_self_contained_with_verdict_first_and_badges():
     assert ("skipped", "T305", "skipped") in rows
     # figures: the map, the histogram and the ECC curves; malformed data draws nothing
     ids = re.findall(r'<figure id="([^"]+)">', page)
-    assert ids == ["map", "fig-S101-histogram", "fig-S102-ecc"]
+    assert ids == ["map", "fig-S101-histogram", "fig-S102-ecc", "fig-S105-envelope"]
     import matplotlib.image as mpimg
 
     for png in images(page):
@@ -122,7 +126,7 @@ def test_chromium_renders_verdict_and_figures_without_console_errors(tmp_path):
     assert dom.returncode == 0, dom.stderr[-2000:]
     assert console_messages(dom.stderr) == []
     # the page's own load handler counted its figures and how many decoded
-    assert 'data-figures="3"' in dom.stdout and 'data-figures-ok="3"' in dom.stdout
+    assert 'data-figures="4"' in dom.stdout and 'data-figures-ok="4"' in dom.stdout
     assert "<h1>FAIL</h1>" in dom.stdout
 
     shot = tmp_path / "shot.png"

@@ -118,13 +118,26 @@ def _histogram(d: Any) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _curves(d: Any) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """Lists as long as ``d["thresholds"]``, top level and one mapping deep (``envelope`` ->
+    ``curves`` -> one curve per diagonal rule) as ``parent.key``."""
     if not isinstance(d, dict):
         return None
     t = _numeric_list(d.get("thresholds"))
     if t is None:
         return None
-    ys = {k: a for k, v in d.items() if k != "thresholds"
-          for a in [_numeric_list(v)] if a is not None and len(a) == len(t)}
+    ys: dict[str, np.ndarray] = {}
+    for k, v in d.items():
+        if k == "thresholds":
+            continue
+        if isinstance(v, dict):
+            for k2, v2 in v.items():
+                a = _numeric_list(v2)
+                if a is not None and len(a) == len(t):
+                    ys[f"{k}.{k2}"] = a
+        else:
+            a = _numeric_list(v)
+            if a is not None and len(a) == len(t):
+                ys[k] = a
     return (t, ys) if ys else None
 
 
@@ -146,7 +159,7 @@ def _axis_label(c: CheckResult, key: str) -> str:
     """``measure (unit)`` when the data names them, else the data key or the check name."""
     d = c.data.get(key, c.data) if key else c.data
     measure = d.get("measure") if isinstance(d, dict) else None
-    unit = d.get("unit") if isinstance(d, dict) else None
+    unit = str(d.get("unit") or "").strip() if isinstance(d, dict) else ""
     label = str(measure) if measure else (key if key and key != "histogram" else c.name)
     return f"{label} ({unit})" if unit else label
 
@@ -169,15 +182,37 @@ def _plot_hist(c: CheckResult, key: str, counts: np.ndarray, edges: np.ndarray) 
     return _png(fig)
 
 
+# series drawn on a second axis: counts of a different kind than the curves themselves
+_SECONDARY = ("width", "outside")
+
+
 def _plot_curves(c: CheckResult, key: str, t: np.ndarray, ys: dict[str, np.ndarray]) -> str:
+    """Curves over the thresholds; ``lower``/``upper`` become a shaded envelope band."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(5.2, 3.2))
     ax = fig.add_subplot()
+    ys = dict(ys)
+    if "lower" in ys and "upper" in ys:
+        ax.fill_between(t, ys.pop("lower"), ys.pop("upper"), step="post", color="#d0d7de",
+                        alpha=0.8, label="envelope")
+    second = {k: ys.pop(k) for k in list(ys) if k.split(".")[-1] in _SECONDARY}
     for name, y in ys.items():
-        ax.plot(t, y, lw=1.4, label=name, drawstyle="steps-post")
-    ax.legend(fontsize=8)
-    ax.set_xlabel(_axis_label(c, key) if key else "threshold")
+        ax.plot(t, y, lw=1.2, label=name, drawstyle="steps-post")
+    if second:
+        ax2 = ax.twinx()
+        for name, y in second.items():
+            ax2.plot(t, y, lw=1.0, ls="--", color="#8250df", label=name,
+                     drawstyle="steps-post")
+        ax2.set_ylabel(", ".join(second), fontsize=8)
+        h2, l2 = ax2.get_legend_handles_labels()
+    else:
+        h2, l2 = [], []
+    h1, l1 = ax.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7)
+    d = c.data.get(key, c.data) if key else c.data
+    ax.set_xlabel(_axis_label(c, key) if isinstance(d, dict) and d.get("measure")
+                  else "threshold")
     ax.set_title(f"{c.code} {c.name}" + (f" — {key}" if key else ""), fontsize=10)
     return _png(fig)
 
