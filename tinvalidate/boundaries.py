@@ -29,7 +29,6 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .errors import InputError
 from .expected import ResolvedExpectation
 from .mesh import TriMesh
 
@@ -187,14 +186,14 @@ def expectation_from_boundaries(mesh: TriMesh) -> ResolvedExpectation:
     """The topology the boundary section declares: components = outer declared loops,
     holes = island loops, ``chi = components - holes`` (source ``"boundaries"``).
 
-    A rule file with ``expected: from-boundaries`` on a mesh without a boundary section is a
-    usage error (exit 2), not a silent disk.
+    A mesh without a boundary section falls back to the default disk (source
+    ``"default"``, visible in the report), so one coastal rule file serves every input;
+    the B checks then report that they were skipped and why.
     """
     decl = declarations(mesh)
     if decl is None:
-        raise InputError("the rule file says 'expected: from-boundaries' but the mesh has no "
-                         "boundary declarations (fort.14 / gr3 boundary section)", mesh.source)
-    grp, hole = classify_groups(decl, mesh)
+        return ResolvedExpectation.resolve(None, "default")
+    _, hole = classify_groups(decl, mesh)
     holes = int(hole.sum())
     comps = int(len(hole) - holes)
     return ResolvedExpectation(chi=comps - holes, components=comps, holes=holes,

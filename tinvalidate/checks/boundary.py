@@ -14,8 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..boundaries import (ISLAND_TYPES, BoundaryDeclarations, classify_groups, declarations,
-                          segment_edges)
+from ..boundaries import (
+    ISLAND_TYPES,
+    BoundaryDeclarations,
+    classify_groups,
+    declarations,
+    segment_edges,
+)
 from ..context import MeshContext
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
@@ -93,7 +98,7 @@ class BoundaryCoverage(Check):
         if len(dbl):
             owners = [_names(decl, np.unique(cv.owner[cv.bpos == i])) for i in dbl[:1000]]
             notes = [f"covered {cv.cover[i]} times: " + ", ".join(o)
-                     for i, o in zip(dbl, owners)]
+                     for i, o in zip(dbl, owners, strict=False)]
             notes += ["covered more than once"] * (len(dbl) - len(notes))
             sets.append(FindingSet("edge", b.edges[dbl], cv.cover[dbl].astype(float), notes))
         interior = np.flatnonzero((cv.edge_id >= 0) & ~cv.on_boundary)
@@ -106,7 +111,7 @@ class BoundaryCoverage(Check):
                 f"{n}: consecutive nodes {a} and {c} share no mesh edge" for n, a, c in zip(
                     _names(decl, cv.owner[apart]),
                     ctx.mesh.vertex_label(cv.pairs[apart, 0]).tolist(),
-                    ctx.mesh.vertex_label(cv.pairs[apart, 1]).tolist())]))
+                    ctx.mesh.vertex_label(cv.pairs[apart, 1]).tolist(), strict=True)]))
         seg_nodes = [np.concatenate([s.nodes] + ([s.paired] if s.paired is not None else []))
                      for s in decl.segments]
         node_owner = np.repeat(np.arange(len(seg_nodes)), [len(s) for s in seg_nodes])
@@ -116,10 +121,10 @@ class BoundaryCoverage(Check):
             sets.append(FindingSet("vertex", allnodes[off], note=[
                 f"{n}: node is not on the mesh boundary (SCHISM: Illegal bnd node)"
                 for n in _names(decl, node_owner[off])]))
-        measured = {"boundary_edges": int(len(b.edges)), "uncovered": int(len(unc)),
-                    "multiply_covered": int(len(dbl)), "interior_pairs": int(len(interior)),
-                    "non_adjacent_pairs": int(len(apart)), "off_boundary_nodes": int(off.sum()),
-                    "declared_pairs": int(len(cv.pairs))}
+        measured = {"boundary_edges": len(b.edges), "uncovered": len(unc),
+                    "multiply_covered": len(dbl), "interior_pairs": len(interior),
+                    "non_adjacent_pairs": len(apart), "off_boundary_nodes": int(off.sum()),
+                    "declared_pairs": len(cv.pairs)}
         n = sum(len(s) for s in sets)
         parts = [f"{v} {k.replace('_', ' ')}" for k, v in measured.items()
                  if k not in ("boundary_edges", "declared_pairs") and v]
@@ -284,5 +289,46 @@ class DeclaredIslands(Check):
         return Outcome(ok, msg, measured, {"max_count": 0}, sets)
 
 
+class HangingNode(Check):
+    """A boundary loop that encloses no area: a hanging node (T-junction) or a slit, where an
+    element edge has a node of its neighbours lying on it.
+
+    On a conforming mesh every node on an element edge is one of its two ends. A hanging
+    node ``v`` on edge ``a-b`` leaves ``a-b``, ``a-v`` and ``v-b`` as boundary edges: a
+    loop whose shoelace area (over the boundary half-edges, in plan view) is zero. Loops
+    with ``|area| <= rel_tol * perimeter^2`` are reported with their area as value. ADCIRC
+    and SCHISM need conforming elements; the loop also counts as a spurious hole in T303.
+    Needs no declarations.
+    """
+
+    code, name, layer = "B706", "hanging-node", Layer.BOUNDARY
+    requires = ("S101", "S102")
+
+    class Params(CheckParams):
+        rel_tol: float = 1e-9
+
+    def run(self, ctx: MeshContext, params: Params) -> Outcome:  # type: ignore[override]
+        b = ctx.boundary
+        if b.n_loops == 0:
+            return Outcome(True, "no boundary loops", {"count": 0})
+        inc = ctx.incidence
+        h = inc.order[inc.first[b.edges]]
+        f, s = h // 3, h % 3
+        faces = ctx.mesh.faces
+        xy = ctx.mesh.vertices[:, :2]
+        p, q = xy[faces[f, s]], xy[faces[f, (s + 1) % 3]]
+        ref = xy[faces[f, s]].min(axis=0) if len(f) else np.zeros(2)
+        pr, qr = p - ref, q - ref  # local origin keeps the cross products well conditioned
+        cross = pr[:, 0] * qr[:, 1] - qr[:, 0] * pr[:, 1]
+        length = np.hypot(*(q - p).T)
+        area = np.abs(np.bincount(b.loop_of_edge, cross, b.n_loops)) / 2
+        per = np.bincount(b.loop_of_edge, length, b.n_loops)
+        bad = np.flatnonzero(area <= params.rel_tol * per ** 2)
+        fs = FindingSet("loop", bad, area[bad], note=[
+            "boundary loop encloses no area: hanging node or slit"] * len(bad))
+        return self.count_outcome(fs, "zero-area boundary loops (hanging nodes)",
+                                  boundary_loops=b.n_loops)
+
+
 CHECKS = [BoundaryCoverage, BoundaryCounts, LoopedOpenBoundary, PinchedBoundaryNode,
-          DeclaredIslands]
+          DeclaredIslands, HangingNode]

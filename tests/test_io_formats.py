@@ -1,0 +1,351 @@
+"""Readers of every format against hand-written files with known contents, the writers'
+round trips, and the read-only guarantee."""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_cli
+
+from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
+from tinvalidate.errors import InputError
+from tinvalidate.io import read_mesh, sniff_format
+from tinvalidate.io.writers import write_2dm, write_fort14
+from tinvalidate.mesh import TriMesh
+
+DATA = Path(__file__).resolve().parent / "data_malformed"
+
+# good.14 by hand: node k at (i, j) = ((k-1) % 3, (k-1) // 3), depth 10 + i + j
+GOOD_XY = np.array([[i, j] for j in range(3) for i in range(3)], float)
+GOOD_DEPTH = 10.0 + GOOD_XY.sum(axis=1)
+GOOD_ELEMS = np.array([[1, 2, 5], [1, 5, 4], [2, 3, 6], [2, 6, 5], [4, 5, 8], [4, 8, 7],
+                       [5, 6, 9], [5, 9, 8]])
+
+
+def test_fort14_nodes_elements_boundaries_exact() -> None:
+    m = read_mesh(DATA / "good.14")
+    assert m.format == "adcirc" and m.coordinates == "geographic"
+    assert np.array_equal(m.vertices[:, :2], GOOD_XY)
+    assert np.array_equal(m.vertices[:, 2], -GOOD_DEPTH)  # elevation = -depth
+    assert m.extras["z"] == "-depth"
+    assert np.array_equal(m.vertex_labels, np.arange(1, 10))
+    assert np.array_equal(m.faces, GOOD_ELEMS - 1)
+    b = m.extras["boundaries"]
+    assert isinstance(b, BoundaryDeclarations)
+    assert (b.neta, b.nvel, b.neta_line, b.nvel_line) == (3, 7, 21, 27)
+    (op,) = b.open
+    (ld,) = b.land
+    assert op.nodes.tolist() == [2, 5, 8] and op.ibtype is None and op.line == 22
+    assert ld.nodes.tolist() == [8, 7, 6, 3, 0, 1, 2] and ld.ibtype == 0 and ld.line == 28
+    assert b.trailing_line is None
+
+
+def test_fort14_without_boundary_section_has_no_declarations(tmp_path: Path) -> None:
+    text = (DATA / "good.14").read_text().splitlines()[:19]
+    p = tmp_path / "nob.grd"
+    p.write_text("\n".join(text) + "\n\n")
+    m = read_mesh(p)
+    assert m.n_faces == 8 and "boundaries" not in m.extras
+
+
+def test_barrier_columns_by_ibtype(tmp_path: Path) -> None:
+    """IBTYPE 3 (node, BARLANHT, BARLANCFSP), 24 (node, IBCONN, BARINHT, BARINCFSB,
+    BARINCFSP) and 5 (+ PIPEHT PIPECOEF PIPEDIAM) column layouts."""
+    head = (DATA / "good.14").read_text().splitlines()[:19]
+    sect = ["0", "0", "3", "7",
+            "2 3", "1 1.5 0.9", "2 1.6 0.8",
+            "2 24", "4 5 2.5 1.0 0.7", "7 8 2.6 1.0 0.6",
+            "1 5", "3 6 3.5 1.0 0.5 0.1 0.2 0.3"]
+    p = tmp_path / "barriers.14"
+    p.write_text("\n".join(head + sect) + "\n")
+    b = read_mesh(p).extras["boundaries"]
+    s3, s24, s5 = b.land
+    assert s3.ibtype == 3 and s3.paired is None
+    assert np.array_equal(s3.values["BARLANHT"], [1.5, 1.6])
+    assert np.array_equal(s3.values["BARLANCFSP"], [0.9, 0.8])
+    assert s24.nodes.tolist() == [3, 6] and s24.paired.tolist() == [4, 7]
+    assert np.array_equal(s24.values["BARINHT"], [2.5, 2.6])
+    assert np.array_equal(s24.values["BARINCFSP"], [0.7, 0.6])
+    assert s5.paired.tolist() == [5]
+    assert np.array_equal(s5.values["PIPEDIAM"], [0.3])
+    assert b.counted_nvel() == 2 + 4 + 2  # barrier pairs count twice (ADCIRC)
+
+
+def test_schism_quads_split_on_request() -> None:
+    path = DATA / "mixed_elements.gr3"
+    assert sniff_format(path) == "schism"
+    with pytest.raises(InputError, match="quadrilateral"):
+        read_mesh(path)
+    m = read_mesh(path, split_quads=True)
+    good = read_mesh(DATA / "good.14")
+    # the unit-square quad 1-2-5-4 splits on its 1-5 diagonal: good.14's first two faces
+    assert np.array_equal(m.faces[-2:], good.faces[:2])
+    assert np.array_equal(np.sort(m.faces, axis=0), np.sort(good.faces, axis=0))
+    assert m.face_labels.tolist() == [2, 3, 4, 5, 6, 7, 1, 1]
+    assert m.extras["quads_split"] == 1
+
+
+def test_split_quads_takes_the_shorter_diagonal() -> None:
+    from tinvalidate.io.adcirc import split_quads
+
+    v = np.array([[0, 0, 0], [4, 0, 0], [4, 1, 0], [0, 1.5, 0]], float)  # 1-3 shorter? no
+    # diagonals: a-c = hypot(4, 1) = 4.12, b-d = hypot(4, 1.5) = 4.27 -> a-c
+    assert split_quads(v, np.array([[0, 1, 2, 3]])).tolist() == [[0, 1, 2], [0, 2, 3]]
+    v[2] = [4, 2, 0]  # a-c = hypot(4, 2) = 4.47 > b-d = 4.27 -> b-d
+    assert split_quads(v, np.array([[0, 1, 2, 3]])).tolist() == [[0, 1, 3], [1, 2, 3]]
+
+
+def test_2dm_matches_fort14_and_keeps_corners_of_e6t(tmp_path: Path) -> None:
+    m = read_mesh(DATA / "good.2dm")
+    assert m.format == "2dm"
+    assert np.array_equal(m.vertices[:, :2], GOOD_XY)
+    assert np.array_equal(m.vertices[:, 2], GOOD_DEPTH)  # 2dm z is written as is
+    assert np.array_equal(m.faces, GOOD_ELEMS - 1)
+    p = tmp_path / "e6t.2dm"
+    p.write_text("MESH2D\nND 10 0 0 1\nND 11 1 0 2\nND 12 2 0 3\nND 13 1 1 4\nND 14 0 2 5\n"
+                 "ND 15 0 1 6\nE6T 1 10 11 12 13 14 15 1\n"
+                 "NS 10 11 -12 bank\nNS 14\tNS_cont\n")
+    e = read_mesh(p)
+    assert e.faces.tolist() == [[0, 2, 4]]  # corners 10, 12, 14
+    assert [s.tolist() for s in e.extras["nodestrings"]] == [[0, 1, 2]]
+
+
+def test_2dm_interleaved_cards_and_quads_split(tmp_path: Path) -> None:
+    p = tmp_path / "q.2dm"
+    p.write_text("MESH2D\nMESHNAME \"x\"\nND 1 0 0 0\nE4Q 1 1 2 3 4 1\nND 2 1 0 0\n"
+                 "ND 3 1 1 0\r\nND 4 0 1 0\nE3T 2 2 5 3 1\nND 5 2 0.5 0\n")
+    m = read_mesh(p, split_quads=True)
+    assert m.faces.tolist() == [[0, 1, 2], [0, 2, 3], [1, 4, 2]]
+    assert m.face_labels.tolist() == [1, 1, 2]
+
+
+def test_triangle_node_ele_zero_and_one_based(tmp_path: Path) -> None:
+    for base in (0, 1):
+        (tmp_path / "t.node").write_text(
+            "# a comment\n4 2 1 1\n" + "".join(
+                f"{k + base} {x} {y} {z} 1\n" for k, (x, y, z) in enumerate(
+                    [(0, 0, 5), (1, 0, 6), (1, 1, 7), (0, 1, 8)])))
+        (tmp_path / "t.ele").write_text(
+            f"2 3 0\n{base} {base} {1 + base} {2 + base}\n\n"
+            f"{1 + base} {base} {2 + base} {3 + base}  # second\n")
+        m = read_mesh(tmp_path / "t.ele")
+        assert m.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+        assert m.vertices[:, 2].tolist() == [5, 6, 7, 8]
+        assert m.extras["numbering"] == base
+
+
+def test_asc_nodata_becomes_holes_and_coordinates(tmp_path: Path) -> None:
+    p = tmp_path / "g.asc"
+    z = np.arange(20, dtype=float).reshape(4, 5)
+    z[2, 2] = -9999
+    p.write_text("ncols 5\nnrows 4\nxllcorner 100\nyllcorner 200\ncellsize 10\n"
+                 "NODATA_value -9999\n" + "\n".join(" ".join(f"{v:g}" for v in r) for r in z)
+                 + "\n")
+    m = read_mesh(p)
+    # cell centres: x = 105 + 10 i, row 0 is the north edge: y = 235 - 10 r
+    assert m.vertices[:5, 0].tolist() == [105, 115, 125, 135, 145]
+    assert m.vertices[::5, 1].tolist() == [235, 225, 215, 205]
+    # brute force: main diagonal triangles (tl, bl, br), (tl, br, tr) without the nodata vertex
+    keep = 0
+    for r in range(3):
+        for c in range(4):
+            tl, tr, bl, br = (r, c), (r, c + 1), (r + 1, c), (r + 1, c + 1)
+            for tri in ((tl, bl, br), (tl, br, tr)):
+                keep += all(z[v] != -9999 for v in tri)
+    assert m.n_faces == keep == 24 - 6
+    assert m.extras["nodata_cells"] == 1
+    assert np.isnan(m.vertices[12, 2])
+
+
+def test_npz_named_arrays_rule_and_stride(tmp_path: Path) -> None:
+    z = np.arange(35, dtype=float).reshape(5, 7)
+    p = tmp_path / "dem.npz"
+    np.savez(p, elevation=z, x=np.arange(7.0) * 2, y=np.arange(5.0)[::-1])
+    m = read_mesh(f"{p}?rule=anti&stride=2")
+    assert m.vertices.shape == (3 * 4, 3) and m.n_faces == 2 * 2 * 3
+    assert m.vertices[:4, 0].tolist() == [0, 4, 8, 12]
+    assert m.extras["raster"] == {"shape": [5, 7], "rule": "anti", "stride": 2}
+    # anti diagonal: the first cell's faces are (tl, bl, tr), (bl, br, tr)
+    assert m.faces[:2].tolist() == [[0, 4, 1], [4, 5, 1]]
+    with pytest.raises(InputError, match="unknown diagonal rule"):
+        read_mesh(f"{p}?rule=zigzag")
+
+
+def _ugrid_classic(path: Path, conn: np.ndarray, start: int, fill: int) -> None:
+    from scipy.io import netcdf_file
+
+    x = np.array([0.0, 1, 1, 0, 2])
+    y = np.array([0.0, 0, 1, 1, 0.5])
+    with netcdf_file(str(path), "w") as f:
+        f.createDimension("nNodes", 5)
+        f.createDimension("nFaces", len(conn))
+        f.createDimension("nMax", conn.shape[1])
+        m = f.createVariable("mesh2d", "i", ())
+        m.cf_role = "mesh_topology"
+        m.topology_dimension = 2
+        m.node_coordinates = "mesh2d_node_x mesh2d_node_y"
+        m.face_node_connectivity = "mesh2d_face_nodes"
+        m.face_dimension = "nFaces"
+        vx = f.createVariable("mesh2d_node_x", "d", ("nNodes",))
+        vx[:] = x
+        vy = f.createVariable("mesh2d_node_y", "d", ("nNodes",))
+        vy[:] = y
+        vz = f.createVariable("mesh2d_node_z", "d", ("nNodes",))
+        vz[:] = [1, 2, 3, 4, 5]
+        vz.standard_name = "altitude"
+        c = f.createVariable("mesh2d_face_nodes", "i", ("nFaces", "nMax"))
+        c._FillValue = fill
+        c.start_index = start
+        c[:] = conn
+
+
+def test_ugrid_classic_netcdf_start_index_fill_value(tmp_path: Path) -> None:
+    p = tmp_path / "m.nc"
+    conn = np.array([[1, 2, 3, 4], [2, 5, 3, -999]])  # a quad and a padded triangle
+    _ugrid_classic(p, conn, start=1, fill=-999)
+    with pytest.raises(InputError, match="face 0 is a quadrilateral"):
+        read_mesh(p)
+    m = read_mesh(p, split_quads=True)
+    assert m.faces.tolist() == [[1, 4, 2], [0, 1, 2], [0, 2, 3]]
+    assert m.face_labels.tolist() == [1, 0, 0]
+    assert m.vertices[:, 2].tolist() == [1, 2, 3, 4, 5]
+    bad = tmp_path / "bad.nc"
+    _ugrid_classic(bad, np.array([[1, 2, 9]]), start=1, fill=-999)
+    with pytest.raises(InputError, match="face 0 refers to node 9 but the mesh has 5 nodes"):
+        read_mesh(bad)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("netCDF4") is None,
+                    reason="netCDF4 not installed: netCDF-4/HDF5 UGRID needs the optional "
+                           "extra tinvalidate[netcdf]")
+def test_ugrid_netcdf4(tmp_path: Path) -> None:  # pragma: no cover - optional dependency
+    import netCDF4
+
+    p = tmp_path / "m4.nc"
+    with netCDF4.Dataset(p, "w") as f:
+        f.createDimension("n", 3)
+        f.createDimension("f", 1)
+        f.createDimension("k", 3)
+        m = f.createVariable("mesh", "i4")
+        m.cf_role, m.topology_dimension = "mesh_topology", 2
+        m.node_coordinates, m.face_node_connectivity = "nx ny", "fn"
+        f.createVariable("nx", "f8", ("n",))[:] = [0, 1, 0]
+        f.createVariable("ny", "f8", ("n",))[:] = [0, 0, 1]
+        f.createVariable("fn", "i4", ("f", "k"))[:] = [[0, 1, 2]]
+    assert read_mesh(p).faces.tolist() == [[0, 1, 2]]
+
+
+def test_netcdf4_without_the_extra_is_a_clear_input_error(tmp_path: Path) -> None:
+    if importlib.util.find_spec("netCDF4") is not None:
+        pytest.skip("netCDF4 is installed; the missing-extra message cannot be shown")
+    p = tmp_path / "h5.nc"
+    p.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 64)
+    with pytest.raises(InputError, match=r"pip install 'tinvalidate\[netcdf\]'"):
+        read_mesh(p)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("rasterio") is None,
+                    reason="rasterio not installed: GeoTIFF input is the optional extra "
+                           "tinvalidate[geotiff]")
+def test_geotiff(tmp_path: Path) -> None:  # pragma: no cover - optional dependency
+    import rasterio
+    from rasterio.transform import from_origin
+
+    p = tmp_path / "d.tif"
+    z = np.arange(12, dtype="float32").reshape(3, 4)
+    with rasterio.open(p, "w", driver="GTiff", height=3, width=4, count=1, dtype="float32",
+                       transform=from_origin(0, 3, 1, 1), nodata=-1) as ds:
+        ds.write(z, 1)
+    m = read_mesh(p)
+    assert m.n_faces == 12 and m.vertices[0, :2].tolist() == [0.5, 2.5]
+
+
+def test_meshio_formats_still_read(tmp_path: Path) -> None:
+    import meshio
+
+    p = tmp_path / "m.ply"
+    meshio.write_points_cells(p, np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0.5]]),
+                              [("triangle", np.array([[0, 1, 2]]))])
+    m = read_mesh(p)
+    assert m.faces.tolist() == [[0, 1, 2]] and m.vertices[2, 2] == 0.5
+
+
+def test_sniffing_fort14_without_suffix(tmp_path: Path) -> None:
+    for name in ("fort.14", "hgrid.gr3", "mygrid"):
+        p = tmp_path / name
+        p.write_bytes((DATA / "good.14").read_bytes())
+        assert sniff_format(p) == ("schism" if name.startswith("hgrid") else "adcirc")
+        assert read_mesh(p).n_faces == 8
+
+
+def _barrier_mesh() -> TriMesh:
+    good = read_mesh(DATA / "good.14")
+    seg24 = BoundarySegment("land", 2, 24, np.array([0, 1]), 0, np.array([3, 4]),
+                            {"BARINHT": np.array([1.25, 1 / 3]),
+                             "BARINCFSB": np.array([1.0, 1.0]),
+                             "BARINCFSP": np.array([0.1, 0.7])})
+    seg13 = BoundarySegment("land", 3, 13, np.array([6, 7]), 0, None,
+                            {"BARLANHT": np.array([2.0, np.pi]),
+                             "BARLANCFSP": np.array([0.5, 0.25])})
+    b = good.extras["boundaries"]
+    decl = BoundaryDeclarations(b.open, [b.land[0], seg24, seg13], 3, 99, 0, 0)
+    return TriMesh(good.vertices + np.array([1e-9, np.e, 0.1]), good.faces,
+                   good.vertex_labels * 10, good.face_labels + 100, extras={
+                       "boundaries": decl, "title": "barriers"})
+
+
+@pytest.mark.parametrize("kind", ["fort14", "2dm"])
+def test_writers_round_trip_identical_arrays(tmp_path: Path, kind: str) -> None:
+    m = _barrier_mesh()
+    p = tmp_path / ("out.14" if kind == "fort14" else "out.2dm")
+    (write_fort14 if kind == "fort14" else write_2dm)(m, p)
+    r = read_mesh(p)
+    assert np.array_equal(r.vertices[:, :2], m.vertices[:, :2])
+    assert np.array_equal(r.vertices[:, 2], m.vertices[:, 2])
+    assert np.array_equal(r.faces, m.faces)
+    assert np.array_equal(r.vertex_labels, m.vertex_labels)
+    assert np.array_equal(r.face_labels, m.face_labels)
+    if kind == "2dm":
+        return
+    a, b = m.extras["boundaries"], r.extras["boundaries"]
+    assert (b.neta, b.nvel) == (3, 99)  # declared totals written as they are
+    for s, t in zip(a.segments, b.segments, strict=True):
+        assert (s.kind, s.ibtype) == (t.kind, t.ibtype)
+        assert np.array_equal(s.nodes, t.nodes)
+        assert (s.paired is None) == (t.paired is None)
+        if s.paired is not None:
+            assert np.array_equal(s.paired, t.paired)
+        assert s.values.keys() == t.values.keys()
+        for k in s.values:
+            assert np.array_equal(s.values[k], t.values[k])
+
+
+def test_real_grids_round_trip(realdata: Path, tmp_path: Path) -> None:
+    for name in ("quarterannular.14", "shinnecock_inlet.14", "katrina.14"):
+        m = read_mesh(realdata / name)
+        out = write_fort14(m, tmp_path / name)
+        r = read_mesh(out)
+        assert np.array_equal(r.vertices, m.vertices)
+        assert np.array_equal(r.faces, m.faces)
+        assert [s.nodes.tolist() for s in r.extras["boundaries"].segments] == [
+            s.nodes.tolist() for s in m.extras["boundaries"].segments]
+
+
+def test_inputs_are_never_modified(realdata: Path) -> None:
+    """Reading and validating leaves every input byte-identical with the same mtime (the
+    real grids are also read-only on disk, so a write attempt would raise)."""
+    paths = [realdata / "katrina.14", DATA / "good.14", DATA / "good.2dm"]
+    before = {p: (hashlib.sha256(p.read_bytes()).hexdigest(), os.stat(p).st_mtime_ns)
+              for p in paths}
+    for p in paths:
+        read_mesh(p)
+    rc, _, _ = run_cli("run", str(paths[1]), "--rules", "strict", "-q")
+    assert rc in (0, 1)
+    after = {p: (hashlib.sha256(p.read_bytes()).hexdigest(), os.stat(p).st_mtime_ns)
+             for p in paths}
+    assert after == before
