@@ -4,6 +4,7 @@ files with known answers, and on the three real ADCIRC grids against brute-force
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 from pathlib import Path
 
@@ -243,7 +244,7 @@ def test_real_grids_declared_topology(realdata: Path, name: str) -> None:
     boundary = {e for e, n in edges.items() if n == 1}
     declared = set()
     for seg in [*opens, *(s for _, s in lands)]:
-        declared |= {tuple(sorted(p)) for p in zip(seg[:-1], seg[1:], strict=True)
+        declared |= {tuple(sorted(p)) for p in itertools.pairwise(seg)
                      if p[0] != p[1]}
     nodes = {x for f in faces for x in f}
     chi = len(nodes) - len(edges) + len(faces)
