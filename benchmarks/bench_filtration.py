@@ -74,9 +74,9 @@ def bench_tin(n_faces: float, gudhi_faces: float) -> None:
         return cur, np.diff(np.reshape(t, (-1, 2)), axis=0)
 
     (cur, stages), t_ours = timed(ours)
-    for name, (w, cpu) in zip(("exact ECC (ranks + bincount)", "beta0 (reduced spanning forest)",
-                               "H2 refusal test (face components)", "sampling at 401 thresholds"),
-                              stages, strict=True):
+    names = ("exact ECC (ranks + bincount)", "beta0 (basin-contracted spanning forest)",
+             "H2 refusal test (face components)", "sampling at 401 thresholds")
+    for name, (w, cpu) in zip(names, stages, strict=True):
         print(f"    {name:<48} {w:6.2f} s wall {cpu:6.2f} s cpu")
     print(f"  exact ECC + beta0 + beta1 total, 401 thresholds        {t_ours:7.2f} s wall")
 
@@ -117,9 +117,10 @@ def bench_tin(n_faces: float, gudhi_faces: float) -> None:
     def run_gudhi():
         # lower-star filtration: vertices, then edges and faces at the max of their vertices
         st = gudhi.SimplexTree()
-        st.insert_batch(np.arange(len(gv), dtype=np.int32)[None, :], gzv)
-        st.insert_batch(np.asarray(ge.T, np.int32), np.maximum(gzv[ge[:, 0]], gzv[ge[:, 1]]))
-        st.insert_batch(np.asarray(gf.T, np.int32), gzv[gf].max(1))
+        # (int64 indices: gudhi 3.13's insert_batch mis-reads a one-row int32 array)
+        st.insert_batch(np.arange(len(gv), dtype=np.int64)[None, :], gzv)
+        st.insert_batch(np.asarray(ge.T, np.int64), np.maximum(gzv[ge[:, 0]], gzv[ge[:, 1]]))
+        st.insert_batch(np.asarray(gf.T, np.int64), gzv[gf].max(1))
         st.compute_persistence(persistence_dim_max=True)
         return st
 

@@ -208,8 +208,8 @@ def test_curvature_sensitivity_by_hand():
 
 
 def test_beta0_matches_per_threshold_components_on_a_real_sample():
-    """The spanning forest runs on a reduced edge set (each face's lowest-highest edge
-    dropped); per-threshold connected components of the *full* sublevel graph must agree."""
+    """The spanning forest runs on basins contracted to their minima; per-threshold
+    connected components of the *full* sublevel graph must agree."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -217,8 +217,8 @@ def test_beta0_matches_per_threshold_components_on_a_real_sample():
 
     ctx = MeshContext(load_sample("sample:topobathy?stride=2"))
     z, e = ctx.mesh.vertices[:, 2], ctx.edges
-    dropped = fl._redundant_edges(ctx, fl.lower_star(ctx))
-    assert 0.3 < dropped.mean() < 0.6
+    root = fl._basin_roots(fl.lower_star(ctx), ctx.n_vertices)
+    assert np.all(z[root] <= z) and 1 < len(np.unique(root)) < len(z) // 10
     th = np.linspace(z.min(), z.max(), 41)
     ref = []
     for h in th:

@@ -257,3 +257,10 @@ def test_ecc_command_ascii_grid_and_errors(tmp_path, realdata):
     assert rc == 2 and "needs a raster source" in se
     rc, _, se = run_cli("ecc", str(tmp_path / "missing.asc"))
     assert rc == 2 and "no such file" in se
+
+
+def test_points_ensemble_size_guard(realdata):
+    rules = {"extends": "strict", "select": ["F502"],
+             "checks": {"ecc-outside-envelope": {"max_points_vertices": 1000}}}
+    r = _result(validate(str(realdata / "shinnecock_inlet.14"), rules), "F502")
+    assert r.status == "skipped" and "3,070 vertices" in r.reason

@@ -111,9 +111,14 @@ def lower_star(mesh: MeshLike) -> LowerStar:
 def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
     """The ECC as a step function: ``(values, chi)`` with ``chi[k] = chi(K_h)`` for
     ``values[k] <= h < values[k+1]`` (and 0 below ``values[0]``). Exact integers."""
-    ls = lower_star(mesh)
-    c = ls.counts()
-    return ls.values, np.cumsum(c[:, 0] - c[:, 1] + c[:, 2])
+    ctx = as_context(mesh)
+
+    def compute() -> tuple[np.ndarray, np.ndarray]:
+        ls = lower_star(ctx)
+        c = ls.counts()
+        return ls.values, np.cumsum(c[:, 0] - c[:, 1] + c[:, 2])
+
+    return ctx.cached("filtration.ecc_exact", compute)
 
 
 def sample_step(values: np.ndarray, steps: np.ndarray, thresholds: np.ndarray,
@@ -152,60 +157,69 @@ def threshold_grid(mesh: MeshLike | np.ndarray, thresholds: np.ndarray | int) ->
 
 
 # --- Betti curves ------------------------------------------------------------------------
-def _redundant_edges(ctx: MeshContext, ls: LowerStar) -> np.ndarray:
-    """Edges that cannot change any sublevel component count: in each face, the edge from
-    its lowest to its highest vertex (strict order: rank, then vertex index).
+def _basin_roots(ls: LowerStar, n: int) -> np.ndarray:
+    """For every vertex, the local minimum reached by always stepping to *some* strictly
+    lower neighbour (strict order: rank, then vertex index); minima are their own root.
 
-    Its two ends are already joined through the face's middle vertex by edges born no
-    later, so dropping it keeps the components of every sublevel graph (if that path's
-    upper edge is itself dropped by another face, its replacement path starts at a strictly
-    higher lower end, so the argument terminates). About half the edges of a triangulation
-    go, which halves the spanning-forest work.
+    Each vertex's first lower edge in Kruskal order always joins it to an older component,
+    so these descending edges belong to a minimum spanning forest and can be contracted in
+    advance: any lower neighbour will do, so one scatter picks them (last write wins), and
+    pointer doubling finds the roots in ``log2(longest descent)`` gathers.
     """
-    f = ctx.faces
-    out = np.zeros(len(ls.edges), bool)
-    if len(f) == 0:
-        return out
-    n = np.int64(ctx.n_vertices)
-    key = ls.vertex_rank[f].astype(np.int64)
-    key *= n
-    key += f
-    mid = 3 - key.argmax(axis=1) - key.argmin(axis=1)
-    del key
-    # the side opposite the middle corner runs from corner mid+1 to corner mid+2
-    he = 3 * np.arange(len(f), dtype=np.int64) + (mid + 1) % 3
-    ok = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
-    flag = np.zeros(3 * len(f), np.uint8)
-    flag[he[ok]] = 1
-    inc = ctx.incidence
-    out[:] = np.maximum.reduceat(flag[inc.order], inc.first) > 0
-    return out
+    e, er = ls.edges, ls.edge_rank
+    born = (er < ls.n_levels) & (e[:, 0] != e[:, 1])
+    a, b = e[born, 0], e[born, 1]
+    ra, rb = ls.vertex_rank[a], ls.vertex_rank[b]
+    b_higher = (rb > ra) | ((rb == ra) & (b > a))
+    hi = np.where(b_higher, b, a)
+    lo = np.where(b_higher, a, b)
+    itype = np.int32 if n < 2**31 - 1 else np.int64
+    root = np.arange(n, dtype=itype)
+    root[hi] = lo
+    while True:
+        nxt = root[root]
+        if np.array_equal(nxt, root):
+            return root
+        root = nxt
 
 
 def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
     """``(values, beta0)``: connected components of ``K_h`` at every distinct elevation.
 
-    Kruskal on the vertex-edge graph with weight ``rank + 1`` (scipy treats 0 as no edge):
-    the forest edges born at each rank merge two components each.
+    Kruskal on the vertex-edge graph with weight = birth rank. The descending edges
+    (:func:`_basin_roots`) are forest edges, so each vertex is first contracted into its
+    basin's local minimum; only edges between different basins remain (a small fraction on
+    terrain), parallel ones reduced to the earliest, and scipy's minimum spanning tree (weight
+    ``rank + 1``: scipy treats 0 as no edge) runs on that. Then ``beta0(h) = #minima born <= h
+    - #(basin-forest edges born <= h)``.
     """
     ctx = as_context(mesh)
 
     def compute() -> tuple[np.ndarray, np.ndarray]:
         ls = lower_star(ctx)
         k, n = ls.n_levels, ctx.n_vertices
+        root = _basin_roots(ls, n)
+        is_min = root == np.arange(n)
+        roots_born = np.cumsum(np.bincount(ls.vertex_rank[is_min], minlength=k + 1)[:k])
         e = ls.edges
-        keep = (ls.edge_rank < k) & (e[:, 0] != e[:, 1]) if len(e) else np.zeros(0, bool)
-        nv = np.cumsum(np.bincount(ls.vertex_rank, minlength=k + 1)[:k])
-        if len(e):
-            keep &= ~_redundant_edges(ctx, ls)
-        if not keep.any():
-            return ls.values, nv
-        w = ls.edge_rank[keep].astype(np.float64) + 1.0
-        g = csr_matrix((w, (e[keep, 0], e[keep, 1])), shape=(n, n))
+        if len(e) == 0:
+            return ls.values, roots_born
+        ra, rb = root[e[:, 0]], root[e[:, 1]]
+        cross = np.flatnonzero((ra != rb) & (ls.edge_rank < k))
+        if len(cross) == 0:
+            return ls.values, roots_born
+        lo = np.minimum(ra[cross], rb[cross]).astype(np.int64)
+        hi = np.maximum(ra[cross], rb[cross]).astype(np.int64)
+        w = ls.edge_rank[cross].astype(np.int64)
+        order = np.lexsort((w, hi, lo))  # per basin pair, the earliest edge first
+        lo, hi, w = lo[order], hi[order], w[order]
+        first = np.ones(len(lo), bool)
+        first[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
+        g = csr_matrix((w[first] + 1.0, (lo[first], hi[first])), shape=(n, n))
         forest = minimum_spanning_tree(g, overwrite=True)
         fr = forest.data.astype(np.int64) - 1
         merged = np.cumsum(np.bincount(fr, minlength=k)[:k])
-        return ls.values, nv - merged
+        return ls.values, roots_born - merged
 
     return ctx.cached("filtration.beta0", compute)
 

@@ -34,8 +34,8 @@ def _grid(ctx: MeshContext, n: int) -> np.ndarray:
     return ctx.cached(f"filtration.thresholds.{n}", lambda: fl.threshold_grid(ctx, n))
 
 
-def _alternatives(ctx: MeshContext, mode: Ensemble, n: int) -> tuple[dict[str, np.ndarray],
-                                                                       str, str]:
+def _alternatives(ctx: MeshContext, mode: Ensemble, n: int, max_points: int) -> tuple[
+        dict[str, np.ndarray], str, str]:
     """ECCs of the alternative triangulations (not the mesh itself): (curves, kind, note)."""
 
     def compute() -> tuple[dict[str, np.ndarray], str, str]:
@@ -49,6 +49,9 @@ def _alternatives(ctx: MeshContext, mode: Ensemble, n: int) -> tuple[dict[str, n
         if mode == "raster":
             raise SkipCheck("ensemble: raster asked for, but the mesh carries no source "
                             "raster (a grid TIN built from sample:, .npz, .asc)")
+        if ctx.n_vertices > max_points:
+            raise SkipCheck(f"points ensemble (Delaunay + Lawson flips) not built for "
+                            f"{ctx.n_vertices:,} vertices (max_points_vertices={max_points:,})")
         from ..alternatives import point_alternatives
 
         alts = point_alternatives(ctx.mesh)
@@ -68,6 +71,9 @@ class _Params(CheckParams):
         "auto", description="raster: the four diagonal rules on the source raster; points: "
         "clipped Delaunay and Lawson-flipped triangulations of the mesh's own points; auto: "
         "raster when the mesh has one, else points.")
+    max_points_vertices: int = Field(
+        2_000_000, ge=0, description="Skip the points ensemble (Qhull Delaunay, point "
+        "location and flip rounds: tens of seconds per million vertices) above this size.")
 
 
 class EccEnvelope(Check):
@@ -94,7 +100,7 @@ class EccEnvelope(Check):
         per_10k: float = Field(25.0, ge=0, description="Allowed width per 10,000 vertices.")
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
-        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds)
+        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds, p.max_points_vertices)
         cur = _curves(ctx, p.thresholds)
         members = dict(alts) if kind == "raster" else {"mesh": cur.chi, **alts}
         env = fl.Envelope(cur.thresholds, members)
@@ -146,7 +152,7 @@ class EccOutsideEnvelope(Check):
                                       description="Points ensemble: per 10,000 vertices.")
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
-        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds)
+        alts, kind, note = _alternatives(ctx, p.ensemble, p.thresholds, p.max_points_vertices)
         cur = _curves(ctx, p.thresholds)
         env = fl.Envelope(cur.thresholds, dict(alts))
         out = env.outside(cur.chi)
