@@ -18,6 +18,17 @@ BAD = ("bad\n2 5\n11 0 0 0\n12 1 0 0\n13 1 1 0\n14 0 1 0\n17 5 5 0\n101 3 11 12 
        "102 3 11 13 14\n")
 
 
+def invoke(capsys, monkeypatch, cwd: Path, *args: str) -> tuple[int, str, str]:
+    """``main()`` in this process, run from ``cwd`` (the CI job's checkout)."""
+    from tinvalidate.cli import main
+
+    monkeypatch.chdir(cwd)
+    capsys.readouterr()
+    rc = main(list(args))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
 def _repo(tmp_path: Path) -> Path:
     (tmp_path / "meshes" / "inlet").mkdir(parents=True)
     (tmp_path / "meshes" / "good.14").write_text(GOOD)
@@ -53,12 +64,12 @@ def _check_outputs(repo: Path) -> None:
     assert (reports / "defects.geojson").read_text().startswith('{"type": "FeatureCollection"')
 
 
-def test_github_actions_example(tmp_path):
+def test_github_actions_example(tmp_path, capsys, monkeypatch):
     wf = yaml.safe_load((ROOT / "docs" / "ci" / "github-actions.yml").read_text())
     steps = wf["jobs"]["tinvalidate"]["steps"]
     (cmd,) = _gate_commands(steps)
     repo = _repo(tmp_path)
-    rc, out, _ = run_cli(*shlex.split(cmd)[1:], cwd=repo)
+    rc, out, _ = invoke(capsys, monkeypatch, repo, *shlex.split(cmd)[1:])
     assert rc == 1  # the bad mesh fails the job
     assert out.splitlines()[0].startswith("::")  # annotations for the run
     assert any(ln.startswith("::error file=meshes/inlet/fort.14,title=S104 orphan-vertex::")
@@ -70,11 +81,11 @@ def test_github_actions_example(tmp_path):
     assert (repo / uploaded[1]["report_paths"]).is_file()
 
 
-def test_gitlab_example(tmp_path):
+def test_gitlab_example(tmp_path, capsys, monkeypatch):
     job = yaml.safe_load((ROOT / "docs" / "ci" / "gitlab-ci.yml").read_text())["tinvalidate"]
     (cmd,) = _gate_commands(job["script"])
     repo = _repo(tmp_path)
-    rc, out, _ = run_cli(*shlex.split(cmd)[1:], cwd=repo)
+    rc, out, _ = invoke(capsys, monkeypatch, repo, *shlex.split(cmd)[1:])
     assert rc == 1 and len(out.splitlines()) == 2  # one summary line per mesh
     _check_outputs(repo)
     assert (repo / job["artifacts"]["reports"]["junit"]).is_file()

@@ -64,13 +64,16 @@ class _LoopGeometry:
     def walks(self, loop: int) -> list[list[list[float]]] | None:
         if self.mesh is None:
             return None
-        if self._ctx is None:
-            from ..context import MeshContext
-            self._ctx = MeshContext(self.mesh)
-        b = self._ctx.boundary
-        if loop < 0 or loop >= b.n_loops:
+        try:
+            if self._ctx is None:
+                from ..context import MeshContext
+                self._ctx = MeshContext(self.mesh)
+            b = self._ctx.boundary
+            if loop < 0 or loop >= b.n_loops:
+                return None
+            es = self._ctx.edges[b.edges[b.loop_of_edge == loop]]
+        except Exception:  # a mesh the boundary tracer cannot handle: no order known
             return None
-        es = self._ctx.edges[b.edges[b.loop_of_edge == loop]]
         xy = self.mesh.vertices[:, :2]
         return [xy[w].tolist() for w in _chains(es)]
 

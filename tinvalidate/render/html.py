@@ -77,7 +77,7 @@ def _e(x: Any) -> str:
 
 def _png(fig: Any) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=100)
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
@@ -167,7 +167,7 @@ def _axis_label(c: CheckResult, key: str) -> str:
 def _plot_hist(c: CheckResult, key: str, counts: np.ndarray, edges: np.ndarray) -> str:
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5.2, 3.2))
+    fig = Figure(figsize=(5.2, 3.2), layout="constrained")
     ax = fig.add_subplot()
     ax.stairs(counts, edges, fill=True, color="#54aeff", edgecolor="#0969da")
     for name, v in c.thresholds.items():
@@ -190,7 +190,7 @@ def _plot_curves(c: CheckResult, key: str, t: np.ndarray, ys: dict[str, np.ndarr
     """Curves over the thresholds; ``lower``/``upper`` become a shaded envelope band."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5.2, 3.2))
+    fig = Figure(figsize=(5.2, 3.2), layout="constrained")
     ax = fig.add_subplot()
     ys = dict(ys)
     if "lower" in ys and "upper" in ys:
@@ -233,7 +233,7 @@ def _plan_map(report: Report, mesh: Any) -> str | None:
     f = f[good]
     if len(f):
         f = f[ok_v[f].all(axis=1)]
-    fig = Figure(figsize=(8.5, 7))
+    fig = Figure(figsize=(9, 7), layout="constrained")
     ax = fig.add_subplot()
     x, y, z = v[:, 0], v[:, 1], v[:, 2]
     if len(f):
@@ -275,8 +275,12 @@ def _plan_map(report: Report, mesh: Any) -> str | None:
             elif fd.kind == "edge" and len(coords) == 2:
                 edges.append(coords)
             elif fd.kind == "loop":
-                for w in loops.walks(fd.index) or []:
+                walks = loops.walks(fd.index) or []
+                for w in walks:
                     edges.extend([w[j], w[j + 1]] for j in range(len(w) - 1))
+                if walks:  # the loop itself is drawn; a marker at its centroid would mislead
+                    pts.append(walks[0][0])
+                    continue
             if fd.location and None not in fd.location:
                 pts.append(fd.location)
         if faces:
@@ -301,8 +305,8 @@ def _plan_map(report: Report, mesh: Any) -> str | None:
         ax.set_xlabel("x")
         ax.set_ylabel("y")
     if n_marked:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8,
-                  title="listed defects")
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2,
+                   fontsize=8, title="listed defects (check, findings)")
     ax.set_title(f"{report.input.path}: plan view, {mesh.n_faces} faces", fontsize=10)
     return _png(fig)
 
