@@ -62,3 +62,21 @@ def test_many_reports_concatenate():
     out = render_many("github", [(a, None), (a, None)]).splitlines()
     assert len(out) == 2 and all(ln.startswith("::notice title=tinvalidate PASS::")
                                  for ln in out)
+
+
+def test_step_summary_written_when_github_sets_it(tmp_path, monkeypatch, capsys):
+    from tinvalidate.cli import main
+
+    p = _write_orphan(tmp_path / "orphan.14")
+    summary = tmp_path / "summary.md"
+    summary.write_text("earlier step\n")
+    monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(summary))
+    assert main(["run", str(p), "--select", "S", "--format", "github"]) == 1
+    md = summary.read_text().splitlines()
+    assert md[0] == "earlier step"  # appended, not overwritten
+    assert f"| {p} | FAIL | 1 | 0 | default |" in md
+    assert f"| {p} | S104 orphan-vertex | error | 1 | 1 orphan vertices |" in md
+    monkeypatch.delenv("GITHUB_STEP_SUMMARY")
+    summary.write_text("")
+    assert main(["run", str(p), "--select", "S", "--format", "github"]) == 1
+    assert summary.read_text() == ""  # outside GitHub nothing is written

@@ -322,6 +322,11 @@ def run(meshes: tuple[str, ...], rules: str, fmt: str | None, outputs: tuple[str
             o.target().write_text(render_many(o.fmt, items), encoding="utf-8")
         if stdout_fmt and combined_stdout:
             click.echo(render_many(stdout_fmt, items), nl=False)
+        if stdout_fmt == "github" and os.environ.get("GITHUB_STEP_SUMMARY"):
+            from .render.github import step_summary
+
+            with open(os.environ["GITHUB_STEP_SUMMARY"], "a", encoding="utf-8") as fh:
+                fh.write(step_summary(items))
     sys.exit(worst)
 
 

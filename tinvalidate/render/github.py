@@ -4,7 +4,9 @@ annotates the mesh file in the job summary and the pull request.
 One annotation per failed check (GitHub shows at most 10 errors and 10 warnings per step,
 so one per finding would drop most of them): severity picks the command (error, warning,
 notice), the title names the check, the message gives the count and the first findings.
-A check that raised is an error; the summary line closes the stream as a notice.
+A check that raised is an error; the summary line closes the stream as a notice. When the
+run has ``GITHUB_STEP_SUMMARY`` set, the CLI also appends ``step_summary`` (a Markdown
+table) to the job's summary page.
 """
 
 from __future__ import annotations
@@ -61,6 +63,30 @@ def _lines(report: Report) -> list[str]:
     out.append(_command("notice" if report.ok else "error", summary_line(report), file=path,
                         title=f"tinvalidate {report.verdict}"))
     return out
+
+
+def _md(s: str) -> str:
+    return s.replace("|", "\\|").replace("\n", " ")
+
+
+def step_summary(items: Sequence[tuple[Report, Any]]) -> str:
+    """Markdown for the job summary page (``$GITHUB_STEP_SUMMARY``): one row per mesh,
+    then each failing check of each mesh."""
+    rows = ["## tinvalidate", "", "| mesh | verdict | errors | warnings | rules |",
+            "| --- | --- | ---: | ---: | --- |"]
+    for r, _ in items:
+        rows.append(f"| {_md(r.input.path or 'mesh')} | {r.verdict} | {r.summary.errors} | "
+                    f"{r.summary.warnings} | {_md(r.rules.name)} |")
+    fails = [(r, c) for r, _ in items for c in r.all_checks()
+             if c.status in ("fail", "error")]
+    if fails:
+        rows += ["", "| mesh | check | severity | findings | message |",
+                 "| --- | --- | --- | ---: | --- |"]
+        for r, c in fails:
+            sev = "check error" if c.status == "error" else c.severity.value
+            rows.append(f"| {_md(r.input.path or 'mesh')} | {c.code} {c.name} | {sev} | "
+                        f"{c.finding_count} | {_md(c.message)} |")
+    return "\n".join(rows) + "\n"
 
 
 def render_many(items: Sequence[tuple[Report, Any]]) -> str:
