@@ -280,7 +280,10 @@ def run(meshes: tuple[str, ...], rules: str, fmt: str | None, outputs: tuple[str
                                 holes=expect_holes)
     geometry = {"coordinates": coordinates, "frame": frame, "mode": geometry_mode}
     names = report_names(specs)
-    delay = float(os.environ.get("TINVALIDATE_PROGRESS_DELAY", "1.0"))
+    try:  # seconds before the bar appears (tests set 0)
+        delay = float(os.environ.get("TINVALIDATE_PROGRESS_DELAY", "1.0"))
+    except ValueError:
+        delay = 1.0
     progress = StageProgress(enabled=not quiet and sys.stderr.isatty(), delay=delay)
     combined = [o for o in outs if not o.template]
     # junit, geojson: one document for all meshes; text, json, github stream per mesh
