@@ -1,0 +1,107 @@
+"""Time the cross-check layer (X601 pymeshlab, X602 manifold3d) against a strict run without it.
+
+Target (issue 5): on the 1M-face grid the two cross-checks together must not cost more than
+the strict run without them (i.e. at most double its time).
+
+    MALLOC_MMAP_MAX_=0 python benchmarks/bench_crosscheck.py            # 1M and 10M faces
+    python benchmarks/bench_crosscheck.py --faces 1e6 --repeat 3
+
+Each size: one warm-up run, then ``--repeat`` runs of ``strict`` with ``X`` ignored and of
+``strict`` in full; medians are reported, with the engine's own per-check timings for X601
+and X602 and the parts inside them (the pymeshlab child, the proxy, manifold3d). Peak RSS
+of this process and of the pymeshlab children is printed at the end (Linux ``ru_maxrss``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from tinvalidate import TriMesh, validate
+from tinvalidate import crosscheck as xc
+from tinvalidate.context import MeshContext
+from tinvalidate.triangulate import grid_tin
+
+
+def grid(n_faces: float) -> TriMesh:
+    n = int(np.sqrt(n_faces / 2) + 0.5) + 1
+    z = np.random.default_rng(0).random((n, n)) * 100
+    v, f = grid_tin(z, np.arange(n, dtype=float) * 10 + 5e5,
+                    np.arange(n, dtype=float)[::-1] * 10 + 4e6, "main")
+    return TriMesh(v, f)
+
+
+def timed_run(mesh: TriMesh, ignore: list[str]) -> tuple[float, dict[str, float], str]:
+    t0 = time.perf_counter()
+    r = validate(mesh, rules="strict", ignore=ignore)
+    return time.perf_counter() - t0, dict(r.timings), r.verdict
+
+
+def parts(mesh: TriMesh) -> dict[str, float]:
+    """The pieces of X601/X602 timed one by one on a fresh context."""
+    ctx = MeshContext(mesh)
+    out = {}
+    t = time.perf_counter()
+    theirs = xc.pymeshlab_measures(mesh.vertices, ctx.faces)
+    out["pymeshlab child"] = time.perf_counter() - t
+    t = time.perf_counter()
+    ours = xc.meshlab_model(ctx)
+    out["meshlab model (incl. shared ctx data)"] = time.perf_counter() - t
+    assert not xc.compare_measures(ours, theirs), xc.compare_measures(ours, theirs)
+    t = time.perf_counter()
+    model = xc.manifold3d_model(ctx)
+    out["manifold3d model"] = time.perf_counter() - t
+    t = time.perf_counter()
+    proxy = xc.skirted_proxy(ctx)
+    out["skirted proxy"] = time.perf_counter() - t
+    said = xc.manifold3d_verdict(proxy)
+    out["manifold3d Manifold(Mesh64)"] = said.seconds
+    assert said.status == model.status and said.genus == model.genus, (said, model)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--faces", type=float, nargs="+", default=[1e6, 1e7])
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    print(f"python {sys.version.split()[0]}, numpy {np.__version__}, "
+          f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}, "
+          f"{os.cpu_count()} cpus")
+    for nf in args.faces:
+        mesh = grid(nf)
+        print(f"\n== grid TIN: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces")
+        timed_run(mesh, ["X"])  # warm-up
+        base, full, x601, x602 = [], [], [], []
+        for _ in range(args.repeat):
+            base.append(timed_run(mesh, ["X"])[0])
+            t, tim, verdict = timed_run(mesh, [])
+            full.append(t)
+            x601.append(tim.get("X601", float("nan")))
+            x602.append(tim.get("X602", float("nan")))
+        b, f = statistics.median(base), statistics.median(full)
+        a1, a2 = statistics.median(x601), statistics.median(x602)
+        print(f"strict without X : {b:7.2f} s")
+        print(f"strict with X    : {f:7.2f} s   (verdict {verdict})")
+        print(f"  X601 pymeshlab : {a1:7.2f} s")
+        print(f"  X602 manifold3d: {a2:7.2f} s")
+        print(f"  X601 + X602    : {a1 + a2:7.2f} s = {(a1 + a2) / b:4.2f} x the strict run "
+              f"without them (target <= 1.00 at 1M faces)")
+        for k, v in parts(mesh).items():
+            print(f"    {k:40s} {v:7.2f} s")
+        del mesh
+    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    print(f"\npeak RSS: this process {self_kb / 2**20:.2f} GiB, largest pymeshlab child "
+          f"{child_kb / 2**20:.2f} GiB")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
