@@ -37,7 +37,18 @@ def terrain(nr: int, nc: int, seed: int = 0) -> np.ndarray:
     return z
 
 
-def bench_tin(n_faces: float, gudhi_faces: float) -> None:
+def jacksboro_like(nr: int, nc: int) -> np.ndarray:
+    """matplotlib's Jacksboro DEM bilinearly resampled to ``nr x nc`` (real relief, float
+    values, few spurious minima)."""
+    from scipy.ndimage import zoom
+
+    from tinvalidate.samples import sample_raster
+
+    z = np.asarray(sample_raster("jacksboro")[0], np.float64)
+    return zoom(z, (nr / z.shape[0], nc / z.shape[1]), order=1)[:nr, :nc]
+
+
+def bench_tin(n_faces: float, gudhi_faces: float, kind: str) -> None:
     from tinvalidate import TriMesh
     from tinvalidate import filtration as fl
     from tinvalidate.context import MeshContext
@@ -45,10 +56,10 @@ def bench_tin(n_faces: float, gudhi_faces: float) -> None:
 
     nc = int(np.sqrt(n_faces / 2 * 2)) + 1
     nr = int(n_faces / 2 / (nc - 1)) + 1
-    z = terrain(nr, nc)
+    z = terrain(nr, nc) if kind == "random-walk" else jacksboro_like(nr, nc)
     v, f = grid_tin(z, np.arange(nc, dtype=float), -np.arange(nr, dtype=float))
     mesh = TriMesh(v, f)
-    print(f"grid TIN {nr} x {nc}: V={mesh.n_vertices:,} F={mesh.n_faces:,}")
+    print(f"grid TIN {nr} x {nc}, {kind} terrain: V={mesh.n_vertices:,} F={mesh.n_faces:,}")
     th = np.linspace(z.min(), z.max(), 401)
 
     def edges():
@@ -101,6 +112,8 @@ def bench_tin(n_faces: float, gudhi_faces: float) -> None:
     assert np.array_equal(ref, chi) and np.array_equal(cur.chi, chi), "ECC mismatch"
     assert cur.beta1 is not None and cur.beta0[-1] == 1 and cur.beta1[-1] == 0
 
+    if gudhi_faces <= 0:
+        return
     try:
         import gudhi
     except ImportError:
@@ -165,6 +178,7 @@ def bench_raster(n_pixels: float, sk_thresholds: int) -> None:
         print(f"  skimage connectivity={conn}: {dt / len(pick):.3f} s per threshold -> "
               f"~{dt / len(pick) * 401:.1f} s for 401 (agrees at {len(pick)} thresholds)")
     print(f"  speed-up over per-threshold skimage (both): x{tot / t_ours:.0f}")
+    print(f"  load average now {os.getloadavg()[0]:.1f}")
 
 
 def main() -> None:
@@ -173,10 +187,15 @@ def main() -> None:
     ap.add_argument("--gudhi-faces", type=float, default=1e6)
     ap.add_argument("--pixels", type=float, default=1e7)
     ap.add_argument("--skimage-thresholds", type=int, default=5)
+    ap.add_argument("--terrain", choices=["jacksboro", "random-walk", "both"], default="both")
     a = ap.parse_args()
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}, "
-          f"numpy {np.__version__}, {os.cpu_count()} cores")
-    bench_tin(a.faces, a.gudhi_faces)
+          f"numpy {np.__version__}, {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.1f} (wall times stretch when other jobs share the cores; "
+          "cpu times do not)")
+    kinds = ["jacksboro", "random-walk"] if a.terrain == "both" else [a.terrain]
+    for i, kind in enumerate(kinds):
+        bench_tin(a.faces, a.gudhi_faces if i == 0 else 0, kind)
     bench_raster(a.pixels, a.skimage_thresholds)
 
 

@@ -228,3 +228,26 @@ def test_beta0_matches_per_threshold_components_on_a_real_sample():
         lab = connected_components(g, directed=False)[1]
         ref.append(len(np.unique(lab[vin])))
     assert fl.betti_curves(ctx, th).beta0.tolist() == ref
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_forest_weights_match_scipy_minimum_spanning_tree(seed):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import minimum_spanning_tree
+
+    rng = np.random.default_rng(seed)
+    n, m = 60, 150
+    u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+    keep = u != v
+    u, v = u[keep], v[keep]
+    w = rng.integers(0, 8, len(u))  # ties and parallel edges on purpose
+    got = np.sort(fl._forest_weights(u, v, w, n))
+    # scipy needs one entry per pair (its CSR build sums duplicates): keep the cheapest
+    lo, hi = np.minimum(u, v), np.maximum(u, v)
+    o = np.lexsort((w, hi, lo))
+    first = np.ones(len(o), bool)
+    first[1:] = (lo[o][1:] != lo[o][:-1]) | (hi[o][1:] != hi[o][:-1])
+    sel = o[first]
+    g = coo_matrix((w[sel] + 1.0, (lo[sel], hi[sel])), shape=(n, n)).tocsr()
+    ref = np.sort(minimum_spanning_tree(g).data.astype(np.int64) - 1)
+    assert got.tolist() == ref.tolist()

@@ -10,7 +10,9 @@ births; any sample of the curve is a ``searchsorted`` lookup into it.
 
 ``beta0`` comes from a minimum spanning forest of the vertex-edge graph weighted by edge
 birth (every minimum spanning forest has the same multiset of weights, so ties do not
-matter): ``beta0(h) = V_h - #(forest edges born <= h)``. ``beta1 = beta0 - chi`` holds
+matter): ``beta0(h) = V_h - #(forest edges born <= h)``, after contracting each basin of
+descent into its local minimum, by a sort-free vectorised Boruvka (tested against scipy's
+``minimum_spanning_tree``). ``beta1 = beta0 - chi`` holds
 because a sublevel complex of a 2-manifold patch with boundary has no 2-cycles; that
 assumption is checked (:func:`betti_refusal`) and beta1 is refused when it fails.
 
@@ -26,7 +28,7 @@ from typing import Any
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+from scipy.sparse.csgraph import connected_components
 
 from .context import MeshContext
 from .mesh import TriMesh
@@ -183,15 +185,58 @@ def _basin_roots(ls: LowerStar, n: int) -> np.ndarray:
         root = nxt
 
 
+def _forest_weights(u: np.ndarray, v: np.ndarray, w: np.ndarray, n: int) -> np.ndarray:
+    """Weights of the minimum spanning forest of the multigraph ``(u, v)`` on ``n`` nodes,
+    edge order ``(w, position)``: Boruvka's algorithm, vectorised.
+
+    Each round every component takes its cheapest edge (``np.minimum.at``; these edges are
+    all in the forest, a mutual choice counted once), components hook along them and are
+    relabelled by pointer doubling, and edges inside one component are dropped. No sort at
+    all, and parallel edges need no deduplication (scipy's ``minimum_spanning_tree`` would
+    need both: building its CSR input sums duplicates).
+    """
+    m = len(u)
+    key = w.astype(np.int64) * max(m, 1) + np.arange(m, dtype=np.int64)
+    big = np.iinfo(np.int64).max
+    out = []
+    u, v = u.astype(np.int64), v.astype(np.int64)
+    while len(u):
+        best = np.full(n, big, np.int64)
+        np.minimum.at(best, u, key)
+        np.minimum.at(best, v, key)
+        mu, mv = key == best[u], key == best[v]
+        out.append(key[mu | mv] // max(m, 1))
+        parent = np.arange(n, dtype=np.int64)
+        parent[u[mu]] = v[mu]
+        parent[v[mv]] = u[mv]
+        both = mu & mv  # the edge is the cheapest of both its components: a 2-cycle
+        lo = np.minimum(u[both], v[both])
+        parent[lo] = lo
+        while True:
+            nxt = parent[parent]
+            if np.array_equal(nxt, parent):
+                break
+            parent = nxt
+        u, v = parent[u], parent[v]
+        keep = u != v
+        u, v, key = u[keep], v[keep], key[keep]
+        if len(u):
+            lut = np.cumsum(parent == np.arange(n)) - 1
+            n = int(lut[-1]) + 1
+            u, v = lut[u], lut[v]
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
+
+
 def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
     """``(values, beta0)``: connected components of ``K_h`` at every distinct elevation.
 
-    Kruskal on the vertex-edge graph with weight = birth rank. The descending edges
-    (:func:`_basin_roots`) are forest edges, so each vertex is first contracted into its
-    basin's local minimum; only edges between different basins remain (a small fraction on
-    terrain), parallel ones reduced to the earliest, and scipy's minimum spanning tree (weight
-    ``rank + 1``: scipy treats 0 as no edge) runs on that. Then ``beta0(h) = #minima born <= h
-    - #(basin-forest edges born <= h)``.
+    A minimum spanning forest of the vertex-edge graph weighted by birth rank gives
+    ``beta0(h) = V_h - #(forest edges born <= h)``. Two steps make it cheap: each vertex is
+    first contracted along a descending edge into its basin's local minimum
+    (:func:`_basin_roots`; an edge born together with its upper end, whose lower end is
+    older, can be contracted without changing any sublevel component count), and the
+    forest of the remaining edges between basins comes from :func:`_forest_weights`. Then
+    ``beta0(h) = #minima born <= h - #(basin-forest edges born <= h)``.
     """
     ctx = as_context(mesh)
 
@@ -208,17 +253,8 @@ def beta0_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
         cross = np.flatnonzero((ra != rb) & (ls.edge_rank < k))
         if len(cross) == 0:
             return ls.values, roots_born
-        lo = np.minimum(ra[cross], rb[cross]).astype(np.int64)
-        hi = np.maximum(ra[cross], rb[cross]).astype(np.int64)
-        w = ls.edge_rank[cross].astype(np.int64)
-        order = np.lexsort((w, hi, lo))  # per basin pair, the earliest edge first
-        lo, hi, w = lo[order], hi[order], w[order]
-        first = np.ones(len(lo), bool)
-        first[1:] = (lo[1:] != lo[:-1]) | (hi[1:] != hi[:-1])
-        g = csr_matrix((w[first] + 1.0, (lo[first], hi[first])), shape=(n, n))
-        forest = minimum_spanning_tree(g, overwrite=True)
-        fr = forest.data.astype(np.int64) - 1
-        merged = np.cumsum(np.bincount(fr, minlength=k)[:k])
+        fw = _forest_weights(ra[cross], rb[cross], ls.edge_rank[cross], n)
+        merged = np.cumsum(np.bincount(fw, minlength=k)[:k])
         return ls.values, roots_born - merged
 
     return ctx.cached("filtration.beta0", compute)
