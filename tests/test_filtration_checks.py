@@ -264,3 +264,33 @@ def test_points_ensemble_size_guard(realdata):
              "checks": {"ecc-outside-envelope": {"max_points_vertices": 1000}}}
     r = _result(validate(str(realdata / "shinnecock_inlet.14"), rules), "F502")
     assert r.status == "skipped" and "3,070 vertices" in r.reason
+
+
+def test_ecc_command_raster_readers(tmp_path):
+    from tinvalidate.commands.ecc import compute, load_source
+    from tinvalidate.errors import InputError
+    from tinvalidate.raster_ecc import raster_ecc_pair
+
+    z = np.array([[3, 1, 2, 0], [0, 4, 1, 3], [2, 0, 5, 1]], float)
+    p = tmp_path / "r.npz"
+    np.savez(p, elevation=z, x=np.arange(4.0), y=-np.arange(3.0))
+    mesh, raster = load_source(str(p), "checkerboard", 1)
+    assert mesh.n_vertices == 12 and mesh.n_faces == 12
+    summary, cols = compute(mesh, raster, 11, True, True, True)
+    assert summary["ensemble"]["kind"] == "raster"
+    th = np.linspace(0, 5, 11)
+    assert cols["threshold"].tolist() == th.tolist()
+    rp = raster_ecc_pair(z, th)
+    assert cols["raster4"].tolist() == rp["raster4"].tolist()
+    assert cols["chi"].tolist() == _ecc_np(mesh.vertices, mesh.faces, th).tolist()
+    assert cols["chi"].tolist() == cols["chi_checkerboard"].tolist()
+    assert (cols["beta0"] - cols["beta1"]).tolist() == cols["chi"].tolist()
+    bad = tmp_path / "bad.asc"
+    bad.write_text("ncols 2\nnrows 2\ncellsize x\n1 2\n3 4\n")
+    with pytest.raises(InputError) as ei:
+        load_source(str(bad), "main", 1)
+    assert ei.value.line == 3
+    short = tmp_path / "short.asc"
+    short.write_text("ncols 2\nnrows 2\ncellsize 1\n1 2\n3\n")
+    with pytest.raises(InputError, match="3 values, header says 2 x 2"):
+        load_source(str(short), "main", 1)
