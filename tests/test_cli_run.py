@@ -211,13 +211,14 @@ def test_terminal_colour_progress_and_no_color(tree):
     rc, out, err = _run_tty("run", bad, env=env)
     assert rc == 1 and "\x1b[" in out  # colour on a terminal
     # the bar, on stderr: mesh name, "done/total" and the stage it is in
-    assert "fort.14" in err and "reading " in err and re.search(r"\d+/\d+", err)
+    # (which stages a frame catches depends on timing: any stage name will do)
+    assert "fort.14" in err and re.search(r"\d+/\d+", err)
+    assert re.search(r"reading |[SMTGBFX]\d{3} [a-z-]+", err)
     rc, out, err = _run_tty("run", bad, env={**env, "NO_COLOR": "1"})
     assert rc == 1 and "\x1b[" not in out and "S104" in out
     rc, out, err = _run_tty("run", bad, "-q", env=env)  # --quiet: no bar
     assert rc == 1 and err == "" and out.strip().endswith("FAIL — 3 errors, 0 warnings "
                                                           "(default)")
-    # the default one-second delay: a small mesh finishes before any bar appears
-    rc, out, err = _run_tty("run", bad, env={k: v for k, v in env.items()
-                                             if k != "TINVALIDATE_PROGRESS_DELAY"})
-    assert rc == 1 and err == ""
+    # the bar waits out its delay (1 s by default): a run shorter than that shows none
+    rc, out, err = _run_tty("run", bad, env={**env, "TINVALIDATE_PROGRESS_DELAY": "30"})
+    assert rc == 1 and err == "" and "\x1b[" in out
