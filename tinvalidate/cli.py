@@ -275,7 +275,7 @@ def run(meshes: tuple[str, ...], rules: str, fmt: str | None, outputs: tuple[str
             raise InputError("--format html: one page per mesh; use -o DIR/ or "
                              "-o 'DIR/{name}.html' for several meshes")
     ruleset = load_rules(rules, select=_split(select), ignore=_split(ignore))
-    n_stages = len(ruleset.enabled_checks()) + 1
+    n_stages = len(ruleset.enabled_checks()) + 1 + sum(o.template for o in outs)
     expected = ExpectedTopology(chi=expect_chi, components=expect_components,
                                 holes=expect_holes)
     geometry = {"coordinates": coordinates, "frame": frame, "mode": geometry_mode}
@@ -309,11 +309,12 @@ def run(meshes: tuple[str, ...], rules: str, fmt: str | None, outputs: tuple[str
             click.echo(f"tinvalidate: error: {exc.one_line()}", err=True)
             worst = 2
             continue
-        progress.stop()
         for o in outs:
             if o.template:
-                o.target(names[spec]).write_text(render(o.fmt, report, mesh=mesh),
-                                                 encoding="utf-8")
+                target = o.target(names[spec])
+                progress(f"writing {target}")
+                target.write_text(render(o.fmt, report, mesh=mesh), encoding="utf-8")
+        progress.stop()
         items.append((report, mesh if keep_mesh else None))
         if stdout_fmt and not combined_stdout:
             click.echo(render(stdout_fmt, report, mesh=mesh, color=color), nl=False)
