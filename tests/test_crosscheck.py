@@ -275,14 +275,18 @@ def test_proxy_is_closed_and_oriented(name, n_faces, n_verts, euler):
 
 # --- failing and skipping -----------------------------------------------------------------
 def test_x601_reports_both_values(monkeypatch):
-    real = xc.pymeshlab_measures
+    real = xc.start_pymeshlab
 
-    def lying(v, f):
-        d = real(v, f)
-        d["boundary_edges"] += 1
-        return d
+    class Lying:
+        def __init__(self, v, f):
+            self.pending, self.seconds = real(v, f), 0.0
 
-    monkeypatch.setattr(xc, "pymeshlab_measures", lying)
+        def result(self):
+            d = self.pending.result()
+            d["boundary_edges"] += 1
+            return d
+
+    monkeypatch.setattr(xc, "start_pymeshlab", Lying)
     r = _run_x(_mesh("square"))["X601"]
     assert r.status == "fail" and r.finding_count == 1
     fnd = r.findings[0]

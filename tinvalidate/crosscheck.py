@@ -183,6 +183,42 @@ def _pymeshlab_child(vertices: np.ndarray, faces: np.ndarray, conn: Any) -> None
         conn.close()
 
 
+class PendingMeasures:
+    """A pymeshlab call running in a child process; :meth:`result` waits for it.
+
+    Starting it first and computing our own counts meanwhile overlaps the two on a
+    multi-core machine.
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        import multiprocessing as mp
+
+        import pymeshlab  # noqa: F401 - fail here, fast, when missing; loaded once for forks
+
+        self.started = time.perf_counter()
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        mpc = mp.get_context(method)
+        self._recv, send = mpc.Pipe(duplex=False)
+        self._proc = mpc.Process(target=_pymeshlab_child, args=(vertices, faces, send),
+                                 daemon=True)
+        self._proc.start()
+        send.close()
+        self.seconds: float | None = None
+
+    def result(self) -> dict[str, Any]:
+        try:
+            kind, payload = self._recv.recv()
+        except EOFError:
+            kind, payload = "error", "the pymeshlab process died"
+        finally:
+            self._recv.close()
+            self._proc.join()
+            self.seconds = time.perf_counter() - self.started
+        if kind != "ok":
+            raise RuntimeError(f"{payload} (exit code {self._proc.exitcode})")
+        return payload
+
+
 def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,
                        isolate: bool = True) -> dict[str, Any]:
     """pymeshlab's ``get_topological_measures`` on the raw arrays: no merging, no cleaning.
@@ -195,28 +231,14 @@ def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,
     in this process. Raises ImportError when pymeshlab is missing, RuntimeError when the
     child fails.
     """
-    import multiprocessing as mp
-
-    import pymeshlab  # noqa: F401 - fail here, fast, when it is missing; loaded once for forks
-
     if not isolate:
         return _pymeshlab_here(vertices, faces)
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    mpc = mp.get_context(method)
-    recv, send = mpc.Pipe(duplex=False)
-    proc = mpc.Process(target=_pymeshlab_child, args=(vertices, faces, send), daemon=True)
-    proc.start()
-    send.close()
-    try:
-        kind, payload = recv.recv()
-    except EOFError:
-        kind, payload = "error", "the pymeshlab process died"
-    finally:
-        recv.close()
-        proc.join()
-    if kind != "ok":
-        raise RuntimeError(f"{payload} (exit code {proc.exitcode})")
-    return payload
+    return start_pymeshlab(vertices, faces).result()
+
+
+def start_pymeshlab(vertices: np.ndarray, faces: np.ndarray) -> PendingMeasures:
+    """Start :func:`pymeshlab_measures` in a child process and return at once."""
+    return PendingMeasures(vertices, faces)
 
 
 @dataclass(frozen=True)

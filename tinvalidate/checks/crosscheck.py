@@ -7,8 +7,6 @@ raw answer goes into the result's ``data``, so the report shows exactly what it 
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from .. import crosscheck as xc
@@ -53,10 +51,11 @@ class PymeshlabAgreement(Check):
         except ImportError:
             raise SkipCheck(f"pymeshlab is not installed: {_HINT}") from None
         _guard(ctx, params.max_faces, "pymeshlab", xc.PYMESHLAB_BYTES_PER_FACE)
-        t0 = time.perf_counter()
-        theirs = xc.pymeshlab_measures(ctx.mesh.vertices, ctx.faces)
-        seconds = time.perf_counter() - t0
+        # pymeshlab works in a child process while we count (xc.pymeshlab_measures)
+        pending = xc.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         ours = xc.meshlab_model(ctx)
+        theirs = pending.result()
+        seconds = pending.seconds or 0.0
         mism = xc.compare_measures(ours, theirs)
         compared = [k for k in xc.MESHLAB_KEYS if ours[k] is not None]
         skipped = [k for k in xc.MESHLAB_KEYS if ours[k] is None]
