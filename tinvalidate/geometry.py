@@ -21,6 +21,7 @@ three input points are exactly collinear, and "inverted" is never a rounding art
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
@@ -32,7 +33,8 @@ _DEG = np.pi / 180.0
 _K = EARTH_RADIUS_M * _DEG  # metres per degree of latitude
 _EPS = np.finfo(np.float64).eps / 2  # unit roundoff, as in Shewchuk's predicates
 _CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
-BLOCK = 1 << 19
+BLOCK = 1 << 16
+_CHUNK_EDGES = 1 << 20
 
 CoordinateSystem = Literal["projected", "geographic"]
 FrameKind = Literal["per-face", "mean-latitude"]
@@ -115,43 +117,74 @@ def _orient_exact(ax: float, ay: float, bx: float, by: float, cx: float, cy: flo
 
 def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: np.ndarray,
                     out: FaceGeometry, s: slice) -> None:
-    """Angles, q and 2r/R from the squared edge lengths and |cross| = 2 * area."""
-    ssum = lu + lw + lv
-    lmin = np.minimum(np.minimum(lu, lw), lv)
-    lmax = np.maximum(np.maximum(lu, lw), lv)
-    four_a = 2.0 * cross_abs
+    """Angles, q and 2r/R from the squared edge lengths and |cross| = 2 * area.
+
+    The squared-length arrays are used as scratch space."""
+    ssum = lu + lw
+    ssum += lv
+    lmin = np.minimum(lu, lw)
+    np.minimum(lmin, lv, out=lmin)
+    lmax = np.maximum(lu, lw)
+    np.maximum(lmax, lv, out=lmax)
+    four_a = cross_abs + cross_abs
     # tan(angle opposite a) = 4 A / (b^2 + c^2 - a^2): no arccos, no sqrt, exact at 0 and 180
-    np.degrees(np.arctan2(four_a, ssum - 2.0 * lmin), out=out.min_angle[s])
-    np.degrees(np.arctan2(four_a, ssum - 2.0 * lmax), out=out.max_angle[s])
+    lmin *= -2.0
+    lmin += ssum
+    lmax *= -2.0
+    lmax += ssum
+    np.arctan2(four_a, lmin, out=lmin)
+    np.multiply(lmin, 180.0 / np.pi, out=out.min_angle[s])
+    np.arctan2(four_a, lmax, out=lmax)
+    np.multiply(lmax, 180.0 / np.pi, out=out.max_angle[s])
     with np.errstate(invalid="ignore", divide="ignore"):
-        q = (2.0 * np.sqrt(3.0)) * cross_abs / ssum  # 4 sqrt(3) A / (a^2 + b^2 + c^2)
+        q = np.divide(cross_abs, ssum, out=four_a)  # 4 sqrt(3) A / (a^2 + b^2 + c^2)
+        q *= 2.0 * np.sqrt(3.0)
         # 2 r / R = 16 A^2 / ((a + b + c) a b c) = 4 cross^2 / ((a + b + c) a b c)
-        a, b, c = np.sqrt(lu), np.sqrt(lw), np.sqrt(lv)
-        rr = 4.0 * cross_abs * cross_abs / ((a + b + c) * (a * b * c))
-    out.q[s] = np.where(ssum > 0, q, 0.0)
-    out.radius_ratio[s] = np.where(np.isfinite(rr), np.minimum(rr, 1.0), 0.0)
+        a, b, c = np.sqrt(lu, out=lu), np.sqrt(lw, out=lw), np.sqrt(lv, out=lv)
+        per = a + b
+        per += c
+        a *= b
+        a *= c
+        a *= per
+        rr = np.multiply(cross_abs, cross_abs, out=b)
+        rr *= 4.0
+        rr /= a
+    np.minimum(rr, 1.0, out=rr)
+    bad = ssum == 0  # all three corners at one point
+    if bad.any():
+        q[bad] = 0.0
+    bad = ~np.isfinite(rr)
+    if bad.any():
+        rr[bad] = 0.0
+    out.q[s] = q
+    out.radius_ratio[s] = rr
 
 
 def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(),
-                  mode: Literal["plan", "3d"] = "plan", block: int = BLOCK) -> FaceGeometry:
+                  mode: Literal["plan", "3d"] = "plan", block: int = BLOCK,
+                  dtype: type = np.float32) -> FaceGeometry:
     """Per-face minimum/maximum angle, q, radius ratio, signed plan area and exact
     orientation of a triangle list, in blocks of ``block`` faces.
+
+    Arithmetic is float64; the per-face results are stored as ``dtype`` (float32 by
+    default: 7 significant digits are plenty for a quality measure, and at 10 M faces the
+    output is half the memory, which on these machines is half the page-fault time).
 
     ``mode="3d"`` measures angles, q and 2r/R on the 3-D triangles (x, y in the frame's
     metres, z as given); area and orientation always stay plan-view.
     """
     m = len(faces)
-    out = FaceGeometry(*(np.empty(m) for _ in range(5)), np.empty(m, np.int8), mode=mode)
-    lon = vertices[:, 0]
-    lat = vertices[:, 1]
-    z = vertices[:, 2]
+    out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8),
+                       mode=mode)
+    lon = vertices[:, 0].copy()
+    lat = vertices[:, 1].copy()
+    z = vertices[:, 2].copy() if mode == "3d" else None
     geo = frame.system == "geographic"
     k_mean = _K * np.cos(frame.lat0 * _DEG) if geo and frame.kind == "mean-latitude" else None
-    uncertain: list[np.ndarray] = []
+    n_exact = 0
     for start in range(0, m, block):
         s = slice(start, min(start + block, m))
-        f = faces[s]
-        i0, i1, i2 = f[:, 0], f[:, 1], f[:, 2]
+        i0, i1, i2 = faces[s].T.astype(np.intp)
         x0, x1, x2 = lon[i0], lon[i1], lon[i2]
         y0, y1, y2 = lat[i0], lat[i1], lat[i2]
         # corner 0 is the reference: u = p1 - p0, w = p2 - p0 (raw units)
@@ -164,29 +197,41 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
             x2 = x2 - 360.0 * np.round(wx / 360.0)
             ux, wx = x1 - x0, x2 - x0
         # exact orientation: Shewchuk's orient2d filter on the raw (unwrapped) coordinates
-        dl, dr = ux * wy, uy * wx
+        dl = ux * wy
+        dr = uy * wx
         det = dl - dr
-        bound = _CCW_ERRBOUND_A * (np.abs(dl) + np.abs(dr))
-        o = np.sign(det).astype(np.int8)
-        unsure = np.abs(det) <= bound
+        np.abs(dl, out=dl)
+        np.abs(dr, out=dr)
+        dl += dr
+        dl *= _CCW_ERRBOUND_A
+        cross_abs = np.abs(det)
+        o = out.orient[s]
+        np.sign(det, out=o, casting="unsafe")
+        unsure = cross_abs <= dl
         unsure &= det != 0
+        area = det * 0.5
         if unsure.any():
             idx = np.flatnonzero(unsure)
-            uncertain.append(idx + start)
+            n_exact += len(idx)
             for j in idx.tolist():
                 o[j] = _orient_exact(x1[j], y1[j], x2[j], y2[j], x0[j], y0[j])
-        out.orient[s] = o
-        # metric frame
+            area[idx] = np.where(o[idx] == 0, 0.0, 0.5 * cross_abs[idx] * o[idx])
+        # metric frame: every frame scales x and y by positive factors, so the metric cross
+        # product is the raw determinant times kx * ky
         if geo:
             kx = (k_mean if k_mean is not None
                   else _K * np.cos((y0 + y1 + y2) * (_DEG / 3.0)))
-            ux, wx = ux * kx, wx * kx
-            uy, wy = uy * _K, wy * _K
-        cross = ux * wy - uy * wx
-        cross_abs = np.abs(cross)
-        out.area[s] = np.where(o == 0, 0.0, 0.5 * cross_abs * o)
+            ux *= kx
+            wx *= kx
+            uy *= _K
+            wy *= _K
+            scale = kx * _K
+            area *= scale
+            cross_abs *= scale
+        out.area[s] = area
         if mode == "3d":
             zu, zw = z[i1] - z[i0], z[i2] - z[i0]
+            cross = det * scale if geo else det
             cy_ = uy * zw - zu * wy
             cx_ = zu * wx - ux * zw
             cross_abs = np.sqrt(cx_ * cx_ + cy_ * cy_ + cross * cross)
@@ -195,12 +240,16 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
             vx, vy, vz = wx - ux, wy - uy, zw - zu
             lv = vx * vx + vy * vy + vz * vz
         else:
-            lu = ux * ux + uy * uy
-            lw = wx * wx + wy * wy
-            vx, vy = wx - ux, wy - uy
-            lv = vx * vx + vy * vy
+            lu = ux * ux
+            lu += np.multiply(uy, uy, out=dr)
+            lw = wx * wx
+            lw += np.multiply(wy, wy, out=dr)
+            wx -= ux
+            wy -= uy
+            lv = np.multiply(wx, wx, out=ux)
+            lv += np.multiply(wy, wy, out=uy)
         _shape_measures(lu, lw, lv, cross_abs, out, s)
-    out.exact_evaluations = int(sum(len(u) for u in uncertain))
+    out.exact_evaluations = n_exact
     return out
 
 
@@ -232,42 +281,111 @@ def longitude_cut(lon: np.ndarray) -> float | None:
 
 
 # --- neighbours -------------------------------------------------------------------------
-def neighbour_area_ratio(area: np.ndarray, he1: np.ndarray, he2: np.ndarray) -> np.ndarray:
+def twin_chunks(face_count: np.ndarray, first: np.ndarray, order: np.ndarray,
+                chunk: int = _CHUNK_EDGES) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The two half-edges of every edge with exactly two face sides, a chunk of edges at a
+    time (the whole-mesh arrays would be 15 M entries each at 10 M faces)."""
+    for c in range(0, len(face_count), chunk):
+        e = np.flatnonzero(face_count[c:c + chunk] == 2)
+        if len(e):
+            pos = first[c + e]
+            yield order[pos], order[pos + 1]
+
+
+def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.ndarray]]
+                         ) -> np.ndarray:
     """Largest area ratio (>= 1) of each face to a face across one of its interior edges.
 
-    ``he1``/``he2`` are the two half-edges (``3 f + side``) of each interior edge. Faces
-    with zero area next to a nonzero one get ``inf``; faces without neighbours get 1.
+    ``twins`` yields the two half-edges (``3 f + side``) of interior edges in chunks.
+    Faces with zero area next to a nonzero one get ``inf``; faces without neighbours 1.
     """
     a = np.abs(area)
-    a1, a2 = a[he1 // 3], a[he2 // 3]
-    hi, lo = np.maximum(a1, a2), np.minimum(a1, a2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = hi / lo
-    r[hi == 0] = 1.0
-    slot = np.ones(3 * len(area))
-    slot[he1] = r
-    slot[he2] = r
-    return slot.reshape(-1, 3).max(axis=1)
+    slot = np.ones(3 * len(area), np.float32)
+    for he1, he2 in twins:
+        a1, a2 = a[he1 // 3], a[he2 // 3]
+        hi = np.maximum(a1, a2)
+        lo = np.minimum(a1, a2, out=a1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.divide(hi, lo, out=a2)
+        r[hi == 0] = 1.0
+        slot[he1] = r
+        slot[he2] = r
+    out = np.maximum(slot[0::3], slot[1::3])
+    return np.maximum(out, slot[2::3], out=out)
+
+
+def interior_consistent(flat_faces: np.ndarray,
+                        twins: Iterable[tuple[np.ndarray, np.ndarray]]) -> bool:
+    """Whether the two faces of every interior edge traverse it in opposite directions."""
+    return not any((flat_faces[h1] == flat_faces[h2]).any() for h1, h2 in twins)
 
 
 # --- summaries --------------------------------------------------------------------------
 PERCENTILES = (1, 5, 50, 95, 99)
 
 
-def summarize(values: np.ndarray, bins: int = 64, fine: int = 4096,
-              percentiles: tuple[int, ...] = PERCENTILES,
+_CHUNK = 1 << 20
+
+
+def _bins(v: np.ndarray, lo: float, scale: float, n: int) -> np.ndarray:
+    t = v - lo
+    t *= scale
+    np.clip(t, 0, n - 1, out=t)
+    return t.astype(np.int32)
+
+
+def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int = 4096,
+                 depth: int = 0) -> dict[int, float]:
+    """Exact order statistics ``sorted(v)[k]`` for the ranks ``ks`` without sorting ``v``.
+
+    A fine histogram over ``lo..hi`` (the range of ``v``) locates each rank's bin; only
+    the values in those bins are kept and refined the same way (a partition once they are
+    few, a constant once they are all equal). Chunked, so temporaries stay small.
+    """
+    if hi <= lo:
+        return {k: float(lo) for k in ks}
+    if len(v) <= 65536 or depth >= 6:
+        part = np.partition(v, ks)
+        return {k: float(part[k]) for k in ks}
+    scale = fine / (hi - lo)
+    counts = np.zeros(fine, np.int64)
+    for c in range(0, len(v), _CHUNK):
+        counts += np.bincount(_bins(v[c:c + _CHUNK], lo, scale, fine), minlength=fine)
+    cum = np.cumsum(counts)
+    kb = np.searchsorted(cum, np.asarray(ks), side="right")
+    targets = np.unique(kb)
+    lut = np.full(fine, -1, np.int32)
+    lut[targets] = np.arange(len(targets), dtype=np.int32)
+    parts: list[list[np.ndarray]] = [[] for _ in targets]
+    for c in range(0, len(v), _CHUNK):
+        chunk = v[c:c + _CHUNK]
+        which = lut[_bins(chunk, lo, scale, fine)]
+        sel = which >= 0
+        if sel.any():
+            vals, w = chunk[sel], which[sel]
+            for t in np.unique(w).tolist():
+                parts[t].append(vals[w == t])
+    out: dict[int, float] = {}
+    for t, bb in enumerate(targets.tolist()):
+        sub = np.concatenate(parts[t])
+        before = int(cum[bb - 1]) if bb > 0 else 0
+        sub_ks = [k - before for k, kbin in zip(ks, kb.tolist(), strict=True) if kbin == bb]
+        res = _order_stats(sub, sub_ks, float(sub.min()), float(sub.max()), fine, depth + 1)
+        out.update({k + before: val for k, val in res.items()})
+    return out
+
+
+def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] = PERCENTILES,
               hist_range: tuple[float, float] | None = None) -> tuple[dict, dict]:
     """(statistics, histogram) of ``values`` (non-finite values ignored).
 
     Statistics: count, min, max, mean and the percentiles, equal to ``np.percentile``
-    (linear interpolation) but found from one fine histogram pass plus a sort of the few
-    values in the bins that hold the wanted ranks, instead of sorting 10 M values.
-    Histogram: ``bins`` counts and ``bins + 1`` edges over ``hist_range`` (default
-    min..max); values outside the range are counted in the end bins. ``fine`` must be a
-    multiple of ``bins``.
+    (linear interpolation) of the values, found by ``_order_stats`` instead of sorting
+    10 M values. Histogram: ``bins`` counts and ``bins + 1`` edges over ``hist_range``
+    (default min..max); values outside the range are counted in the end bins.
     """
     v = values
-    if v.size and not np.isfinite(v.min() + v.max()):
+    if v.size and not np.isfinite(float(v.min()) + float(v.max())):
         v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
@@ -280,32 +398,18 @@ def summarize(values: np.ndarray, bins: int = 64, fine: int = 4096,
     ranks = [p / 100.0 * (n - 1) for p in percentiles]
     need = sorted({int(np.floor(r)) for r in ranks} | {min(int(np.floor(r)) + 1, n - 1)
                                                          for r in ranks})
-    scale = fine / (hhi - hlo)
-    t = v - hlo
-    t *= scale
-    np.clip(t, 0, fine - 1, out=t)
-    b = t.astype(np.int32)
-    del t
-    fc = np.bincount(b, minlength=fine)
-    cum = np.cumsum(fc)
-    kb = np.searchsorted(cum, np.asarray(need), side="right")  # the bin holding rank k
-    want = np.zeros(fine, bool)
-    want[kb] = True
-    sel = want[b]
-    picked_b, picked_v = b[sel], v[sel]
-    order_stat = {}
-    for k, bb in zip(need, kb.tolist(), strict=True):
-        in_bin = np.sort(picked_v[picked_b == bb])
-        before = int(cum[bb - 1]) if bb > 0 else 0
-        order_stat[k] = float(in_bin[k - before])
-    counts = fc.reshape(bins, fine // bins).sum(axis=1)
+    order_stat = _order_stats(v, need, lo, hi)
+    counts = np.zeros(bins, np.int64)
+    for c in range(0, n, _CHUNK):
+        counts += np.bincount(_bins(v[c:c + _CHUNK], hlo, bins / (hhi - hlo), bins),
+                              minlength=bins)
     for p, r in zip(percentiles, ranks, strict=True):
         k = int(np.floor(r))
         frac = r - k
         a, b_ = order_stat[k], order_stat[min(k + 1, n - 1)]
         stats[f"p{p}"] = float(a + (b_ - a) * frac) if frac else float(a)
     edges = np.linspace(hlo, hhi, bins + 1)
-    return stats, {"counts": counts.astype(np.int64).tolist(), "edges": edges.tolist()}
+    return stats, {"counts": counts.tolist(), "edges": edges.tolist()}
 
 
 def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,

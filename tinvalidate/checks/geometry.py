@@ -15,7 +15,6 @@ from pydantic import Field
 
 from .. import geometry as geo
 from ..context import MeshContext
-from ..topology import twin_pairs
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity
 
 _BASE = ("S101", "S106")
@@ -72,6 +71,16 @@ def repeated_index(ctx: MeshContext) -> np.ndarray | None:
         bad = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
         return bad if bad.any() else None
     return ctx.cached("geometry.repeated", compute)
+
+
+def _twins(ctx: MeshContext):
+    """Interior half-edge pairs: the ones M203 already cached on the incidence, else
+    computed a chunk at a time (no 15 M-entry arrays kept)."""
+    inc = ctx.incidence
+    cached = inc.__dict__.get("_twins")
+    if cached is not None:
+        return [cached[1:]]
+    return geo.twin_chunks(inc.face_count, inc.first, inc.order)
 
 
 def _worst(ctx: MeshContext, measure: np.ndarray, largest: bool,
@@ -323,9 +332,8 @@ class PlanViewOverlap(Check):
             cert = geo.EmbeddingCertificate(False, "the mesh wraps all longitudes")
         else:
             inc = ctx.incidence
-            _, h1, h2 = twin_pairs(inc)
-            interior_ok = bool((ctx.edge_face_count <= 2).all() and
-                               not (flat[h1] == flat[h2]).any())
+            interior_ok = bool((ctx.edge_face_count <= 2).all()) and geo.interior_consistent(
+                flat, _twins(ctx))
             bedges = np.flatnonzero(inc.face_count == 1)
             h = inc.order[inc.first[bedges]]
             nxt = h - h % 3 + (h % 3 + 1) % 3
@@ -381,8 +389,7 @@ class AreaRatio(Check):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
         g = face_geometry(ctx)
-        _, h1, h2 = twin_pairs(ctx.incidence)
-        ratio = geo.neighbour_area_ratio(g.area, h1, h2)
+        ratio = geo.neighbour_area_ratio(g.area, _twins(ctx))
         rep = repeated_index(ctx)
         if rep is not None:
             ratio[rep] = 1.0

@@ -1,0 +1,134 @@
+"""Benchmark: all G4xx checks on the 10-million-face grid TIN beside pymeshlab's
+``compute_scalar_by_aspect_ratio_per_face`` in the same run.
+
+Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_geometry.py [--rows 2000 --cols 2500]``
+(the malloc setting keeps freed pages with the process; see PERFORMANCE.md). The mesh is a
+main-diagonal grid TIN of 2000 x 2500 vertices (9,990,002 faces) in projected metres; the
+geographic variant maps the same grid to lon/lat and runs the per-face frame.
+
+Timings: medians of ``--repeat`` runs after one warm-up. "G4xx" is the seven checks run by
+the engine on a context whose edge incidence (shared with the M/T layers, which compute it
+in every normal run) is already built; "cold" adds building it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import numpy as np
+
+from tinvalidate import TriMesh
+from tinvalidate.checks.registry import all_checks
+from tinvalidate.context import MeshContext
+from tinvalidate.engine import Engine
+from tinvalidate.expected import ResolvedExpectation
+from tinvalidate.rules import load_rules
+from tinvalidate.topology import twin_pairs
+from tinvalidate.triangulate import grid_tin
+
+
+def build(rows: int, cols: int, geographic: bool) -> TriMesh:
+    rng = np.random.default_rng(0)
+    z = rng.normal(size=(rows, cols)).cumsum(axis=1)
+    if geographic:
+        x = np.linspace(-70.0, -60.0, cols)
+        y = np.linspace(45.0, 38.0, rows)
+    else:
+        x = np.arange(cols) * 30.0 + 500000.0
+        y = 4.5e6 - np.arange(rows) * 30.0
+    v, f = grid_tin(z, x, y, "main")
+    return TriMesh(v, f, coordinates="geographic" if geographic else "projected")
+
+
+def fresh_context(mesh: TriMesh, rules, warm: MeshContext | None) -> MeshContext:
+    """A new context; with ``warm`` it reuses that context's edge incidence, boundary and
+    t(v), which the M/T layers build in every normal run before G4xx."""
+    ctx = MeshContext(mesh, options={"geometry": rules.geometry})
+    ctx.options["expected"] = ResolvedExpectation.resolve(None, "default")
+    if warm is not None:
+        for name in ("faces", "incidence", "boundary", "face_count", "fans"):
+            ctx.__dict__[name] = getattr(warm, name)
+    return ctx
+
+
+def run_g4xx(mesh: TriMesh, rules, warm: MeshContext | None) -> tuple[float, float, dict]:
+    """Wall and CPU seconds of the seven G4xx checks (run() only, in code order)."""
+    ctx = fresh_context(mesh, rules, warm)
+    per: dict[str, tuple[float, float, bool]] = {}
+    w0, c0 = time.perf_counter(), time.process_time()
+    for code, cls in all_checks().items():
+        if not code.startswith("G"):
+            continue
+        w, c = time.perf_counter(), time.process_time()
+        out = cls().run(ctx, rules.params_for(code))
+        per[code] = (time.perf_counter() - w, time.process_time() - c, out.passed)
+    return time.perf_counter() - w0, time.process_time() - c0, per
+
+
+def run_engine(mesh: TriMesh, rules, warm: MeshContext) -> float:
+    ctx = fresh_context(mesh, rules, warm)
+    t0 = time.perf_counter()
+    Engine(rules).run(ctx)
+    return time.perf_counter() - t0
+
+
+def run_pymeshlab(mesh: TriMesh) -> float:
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(mesh.vertices, mesh.faces.astype(np.int32)))
+    t0 = time.perf_counter()
+    ms.compute_scalar_by_aspect_ratio_per_face()
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rows", type=int, default=2000)
+    ap.add_argument("--cols", type=int, default=2500)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-pymeshlab", action="store_true")
+    ap.add_argument("--geographic", action="store_true", help="also run the lon/lat variant")
+    a = ap.parse_args()
+    print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')} "
+          f"MALLOC_TRIM_THRESHOLD_={os.environ.get('MALLOC_TRIM_THRESHOLD_', '(unset)')}; "
+          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    rules = load_rules({"extends": "default", "select": ["G"]})
+    for geographic in (False, True) if a.geographic else (False,):
+        mesh = build(a.rows, a.cols, geographic)
+        kind = "geographic, per-face frame" if geographic else "projected"
+        print(f"mesh: {a.rows} x {a.cols} vertices, {mesh.n_faces:,} faces ({kind})")
+        warm = MeshContext(mesh)
+        t0 = time.perf_counter()
+        warm.incidence  # noqa: B018 - built by the M/T layers in a normal run
+        warm.boundary  # noqa: B018
+        twin_pairs(warm.incidence)  # cached on the incidence by M203 in a normal run
+        print(f"  edge incidence + boundary loops (shared with M/T, not counted): "
+              f"{time.perf_counter() - t0:.3f} s")
+        run_g4xx(mesh, rules, warm)  # warm-up
+        runs = [run_g4xx(mesh, rules, warm) for _ in range(a.repeat)]
+        walls = [r[0] for r in runs]
+        cpus = [r[1] for r in runs]
+        tw, tc = statistics.median(walls), statistics.median(cpus)
+        print(f"  all G4xx: wall median {tw:.3f} s {[round(x, 3) for x in walls]}, "
+              f"CPU median {tc:.3f} s {[round(x, 3) for x in cpus]}")
+        last = runs[-1][2]
+        print("  per check (last run, wall/CPU s, passed): " + ", ".join(
+            f"{k} {w:.3f}/{c:.3f} {'pass' if ok else 'FAIL'}" for k, (w, c, ok) in last.items()))
+        print(f"  engine run (S101/S106 gates + G4xx + report): "
+              f"{run_engine(mesh, rules, warm):.3f} s")
+        if not a.no_pymeshlab and not geographic:
+            run_pymeshlab(mesh)
+            pm = [run_pymeshlab(mesh) for _ in range(a.repeat)]
+            pmm = statistics.median(pm)
+            print(f"  pymeshlab compute_scalar_by_aspect_ratio_per_face: median {pmm:.3f} s "
+                  f"{[round(x, 3) for x in pm]}")
+            print(f"  ratio all-G4xx wall / pymeshlab one metric: {tw / pmm:.2f}")
+        del mesh, warm
+
+
+if __name__ == "__main__":
+    main()
