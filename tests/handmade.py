@@ -37,7 +37,7 @@ def annulus() -> TriMesh:
 def two_squares() -> TriMesh:
     """Two disjoint unit squares: chi=2, two components, no holes."""
     a = square()
-    v = np.vstack([a.vertices, a.vertices + [5, 0, 0]])
+    v = np.vstack([a.vertices, a.vertices + np.array([5.0, 0.0, 0.0])])
     return TriMesh(v, np.vstack([a.faces, a.faces + 4]))
 
 

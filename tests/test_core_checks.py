@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import handmade as hm
 import numpy as np
 import pytest
 
-import handmade as hm
 from tinvalidate import TriMesh, validate
 
 

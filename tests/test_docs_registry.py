@@ -54,6 +54,7 @@ def test_third_party_check_registers_through_entry_point(monkeypatch):
     try:
         assert "T399" in registry.all_checks()
         import handmade as hm
+
         from tinvalidate import validate
 
         r = validate(hm.square(), rules={"select": ["T399"]})

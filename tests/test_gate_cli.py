@@ -9,8 +9,8 @@ import json
 import jsonschema
 import numpy as np
 import pytest
-
 from conftest import run_cli
+
 from tinvalidate.report import report_schema
 
 
@@ -34,7 +34,7 @@ def test_default_run_validates_the_sample_and_says_so():
 def test_exit_1_on_error_severity_failure_and_json_validates(tmp_path):
     p = write_off(tmp_path / "m.off", SQUARE_V, [(0, 1, 2), (0, 2, 3), (0, 2, 3)])
     out = tmp_path / "r.json"
-    code, stdout, err = run_cli("run", "--rules", "strict.yaml", "--format", "json", "-o",
+    code, _, err = run_cli("run", "--rules", "strict.yaml", "--format", "json", "-o",
                                 str(out), str(p))
     assert code == 1, err
     rep = json.loads(out.read_text())
@@ -82,7 +82,7 @@ def test_malformed_meshes_exit_2_with_one_line(tmp_path, content, needle):
     p = tmp_path / "m.off"
     p.write_text(content)
     before = p.read_bytes()
-    code, out, err = run_cli("run", str(p))
+    code, _, err = run_cli("run", str(p))
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("tinvalidate: error: ") and needle in lines[0]
@@ -96,7 +96,7 @@ def test_malformed_meshes_exit_2_with_one_line(tmp_path, content, needle):
     (["run", "--expect-chi", "one"], "one"),
 ])
 def test_usage_errors_exit_2(args, needle, tmp_path):
-    code, out, err = run_cli(*args, cwd=tmp_path)
+    code, _, err = run_cli(*args, cwd=tmp_path)
     assert code == 2 and needle in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 
+import handmade as hm
 import jsonschema
 import pytest
-
-import handmade as hm
 from conftest import run_cli
+
 from tinvalidate import load_rules, validate
 from tinvalidate.errors import InputError
 

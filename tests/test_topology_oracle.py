@@ -151,3 +151,53 @@ def test_middle_path_argsort_when_halfedge_bits_do_not_fit():
     b = edge_incidence(big, nb)
     assert np.array_equal(a.face_count, b.face_count)
     assert np.array_equal(a.edges * 2**26, b.edges)
+
+
+@pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                    reason="numba not installed (pip install tinvalidate[fast])")
+@pytest.mark.parametrize("seed", range(0, 120, 3))
+def test_numba_kernels_equal_numpy_kernels(seed, monkeypatch):
+    f, n = broken_mesh(seed)
+    mesh = TriMesh(np.zeros((n, 3)), f)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    slow = MeshContext(mesh)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = MeshContext(mesh)
+    for name in ("edges", "face_count", "order", "first"):
+        assert np.array_equal(getattr(fast.incidence, name), getattr(slow.incidence, name))
+    assert np.array_equal(fast.fans_per_vertex, slow.fans_per_vertex)
+    assert fast.boundary.n_loops == slow.boundary.n_loops
+    assert np.array_equal(fast.boundary.closed, slow.boundary.closed)
+    assert fast.n_components == slow.n_components
+    assert np.array_equal(fast.vertex_component, slow.vertex_component)
+
+
+@pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                    reason="numba not installed (pip install tinvalidate[fast])")
+def test_numba_duplicate_faces_equal_numpy_including_big_fans(monkeypatch):
+    from tinvalidate import validate
+
+    n = 100
+    fan = np.array([(0, 1 + i, 1 + (i + 1) % n) for i in range(n)])
+    rng = np.random.default_rng(5)
+    extra = fan[rng.choice(n, 30)][:, ::-1]  # 30 copies (some repeated), reversed
+    f = np.vstack([fan, extra, fan[[7, 7, 8]]])
+    mesh = TriMesh(np.zeros((n + 1, 3)), f)
+    got = {}
+    for mode in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", mode)
+        got[mode] = [x.index for x in validate(mesh, rules={"select": ["S103"],
+                                                             "max_findings": 1000})
+                     .check("S103").findings]
+    assert got["0"] == got["1"] and len(got["0"]) == 33
+    for seed in range(0, 60, 7):
+        bf, bn = broken_mesh(seed)
+        bf = np.vstack([bf, bf[: len(bf) // 5][:, [1, 2, 0]]])
+        m = TriMesh(np.zeros((bn, 3)), bf)
+        res = []
+        for mode in ("0", "1"):
+            monkeypatch.setenv("TINVALIDATE_NUMBA", mode)
+            res.append([x.index for x in validate(m, rules={"select": ["S103"],
+                                                            "max_findings": 10**6})
+                        .check("S103").findings])
+        assert res[0] == res[1]

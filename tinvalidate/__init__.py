@@ -2,12 +2,12 @@
 
 __version__ = "0.1.0"
 
-from .engine import validate  # noqa: E402
-from .errors import InputError  # noqa: E402
-from .io import read_mesh  # noqa: E402
-from .mesh import TriMesh  # noqa: E402
-from .report import Report  # noqa: E402
-from .rules import RuleSet, load_rules  # noqa: E402
+from .engine import validate
+from .errors import InputError
+from .io import read_mesh
+from .mesh import TriMesh
+from .report import Report
+from .rules import RuleSet, load_rules
 
 __all__ = ["InputError", "Report", "RuleSet", "TriMesh", "__version__", "load_rules",
            "read_mesh", "validate"]

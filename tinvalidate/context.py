@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
 from functools import cached_property
-from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
@@ -74,7 +74,7 @@ class MeshContext:
 
     @property
     def n_edges(self) -> int:
-        return int(len(self.incidence.edges))
+        return len(self.incidence.edges)
 
     @cached_property
     def degree(self) -> np.ndarray:
@@ -103,7 +103,7 @@ class MeshContext:
     # --- fans, boundary, components ----------------------------------------------------
     @cached_property
     def fans(self) -> topo.Fans:
-        return topo.vertex_fans(self.faces, self.incidence, self.n_vertices)
+        return topo.vertex_fans(self.faces, self.incidence, self.n_vertices, self.face_count)
 
     @property
     def fans_per_vertex(self) -> np.ndarray:
@@ -144,7 +144,7 @@ class MeshContext:
         if b.n_loops == 0:
             return 0
         comp = self.vertex_component[self.boundary_edges[:, 0]]
-        return int(len(np.unique(comp)))
+        return len(np.unique(comp))
 
     @cached_property
     def n_holes(self) -> int:

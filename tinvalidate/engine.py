@@ -16,8 +16,17 @@ from .checks.registry import all_checks
 from .context import MeshContext
 from .expected import ExpectedTopology, ResolvedExpectation
 from .mesh import TriMesh
-from .report import (CheckResult, Finding, InputInfo, LayerResult, MeshSummary, Report,
-                     RulesInfo, Summary, ToolInfo)
+from .report import (
+    CheckResult,
+    Finding,
+    InputInfo,
+    LayerResult,
+    MeshSummary,
+    Report,
+    RulesInfo,
+    Summary,
+    ToolInfo,
+)
 from .rules import RuleSet, load_rules
 
 ProgressHook = Callable[[str], None]
@@ -50,7 +59,7 @@ class _FindingBuilder:
         v = self.mesh.vertices
         ok = (vids >= 0) & (vids < len(v))
         out: list[list[float | None]] = []
-        for i, good in zip(vids.tolist(), ok.tolist()):
+        for i, good in zip(vids.tolist(), ok.tolist(), strict=True):
             out.append([float(v[i, 0]), float(v[i, 1])] if good else [None, None])
         return [[None if (c is not None and not np.isfinite(c)) else c for c in p]
                 for p in out]
@@ -126,7 +135,7 @@ class Engine:
         except SkipCheck as exc:
             timings[cls.code] = time.perf_counter() - t0
             return CheckResult(**base, status="skipped", message=str(exc), reason=str(exc))
-        except Exception as exc:  # noqa: BLE001 - one failing check must not stop the run
+        except Exception as exc:
             timings[cls.code] = time.perf_counter() - t0
             msg = f"check raised {type(exc).__name__}: {exc}"
             return CheckResult(**base, status="error", message=msg, reason=msg)
@@ -197,7 +206,7 @@ def _summary(ctx: MeshContext) -> MeshSummary:
     f = ctx.faces
     if len(f) and np.any((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])):
         return s
-    s.boundary_edges = int(len(ctx.boundary.edges))
+    s.boundary_edges = len(ctx.boundary.edges)
     s.boundary_loops = ctx.boundary.n_loops
     s.components = ctx.n_components
     s.holes = ctx.n_holes

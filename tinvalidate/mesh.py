@@ -51,9 +51,9 @@ class TriMesh:
             f = f.reshape(0, 3)
         if f.ndim != 2 or f.shape[1] != 3:
             raise InputError(f"faces must have shape (M, 3), got {f.shape}", self.source)
-        if not np.issubdtype(f.dtype, np.integer):
-            if not np.all(np.isfinite(f)) or not np.all(f == np.round(f)):
-                raise InputError("face indices must be integers", self.source)
+        if not np.issubdtype(f.dtype, np.integer) and (
+                not np.all(np.isfinite(f)) or not np.all(f == np.round(f))):
+            raise InputError("face indices must be integers", self.source)
         f = f.astype(np.int64, copy=False)
         object.__setattr__(self, "vertices", _frozen(v))
         object.__setattr__(self, "faces", _frozen(f))

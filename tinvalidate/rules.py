@@ -261,7 +261,7 @@ def _load_chain(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict[str, Any]
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read rule file: {exc}", str(path)) from None
     rf, lines = parse_rule_text(text, str(path))
-    for i, sel in enumerate(rf.severities or {}):
+    for sel in rf.severities or {}:
         if not _selector_known(sel):
             raise InputError(f"severities: unknown check code, name or prefix {sel!r}"
                              f"{suggest(sel)}", str(path), _line_of(lines, ("severities", sel)))

@@ -15,6 +15,8 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from . import _fast
+
 
 def _index_dtype(n: int) -> type:
     return np.int32 if n < 2**31 - 1 else np.int64
@@ -42,6 +44,8 @@ def edge_incidence(faces: np.ndarray, n_vertices: int) -> EdgeIncidence:
     if n_he == 0:
         z = np.zeros(0, np.int64)
         return EdgeIncidence(np.zeros((0, 2), np.int64), z, z, z)
+    if _fast.use_fast(len(faces)):
+        return EdgeIncidence(*_fast.edge_table(faces, n_vertices))
     f = np.asarray(faces)
     start = f.reshape(-1)
     end = np.empty_like(f)
@@ -164,6 +168,35 @@ def _dart_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple[
     return fan, fans
 
 
+def _orbit_lengths(succ: np.ndarray, start: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Steps until each walk ``c -> succ[c]`` from ``start`` returns to its start or falls
+    off a boundary (``succ < 0``); -1 where that takes more than ``limit`` steps.
+
+    All walks advance together, one gather per step; the arrays are compacted only when at
+    least half of the walks have finished, so a few long fans do not cost full passes.
+    """
+    n = len(start)
+    out = np.full(n, -1, np.int64)
+    idx = np.arange(n)
+    cur, st, lim = start.copy(), start, limit
+    alive = np.ones(n, bool)
+    step = 0
+    while len(idx):
+        step += 1
+        nxt = succ[cur]
+        fin = alive & ((nxt < 0) | (nxt == st))
+        out[idx[fin]] = step
+        alive &= ~fin
+        alive &= step < lim
+        n_alive = int(np.count_nonzero(alive))
+        if n_alive * 2 <= len(idx):
+            idx, cur, st, lim = idx[alive], nxt[alive], st[alive], lim[alive]
+            alive = np.ones(len(idx), bool)
+        else:
+            cur = np.where(alive, nxt, cur)  # finished walks stand still (a valid corner)
+    return out
+
+
 @dataclass(frozen=True)
 class Fans:
     """Fans of faces around each vertex.
@@ -190,7 +223,8 @@ class Fans:
         return out
 
 
-def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> Fans:
+def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int,
+                t: np.ndarray | None = None) -> Fans:
     """Count the fans of faces around every vertex, exactly.
 
     Fast path: at a vertex whose edges are all manifold and consistently oriented, with 0
@@ -202,7 +236,14 @@ def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> Fans:
     """
     n_c = 3 * len(faces)
     flat = faces.reshape(-1)
-    t = np.bincount(flat, minlength=n_vertices)
+    if _fast.use_fast(len(faces)):
+        per_vertex, label = _fast.fans(faces, inc.edges, inc.face_count, inc.order, inc.first,
+                                       n_vertices)
+        odd = per_vertex[flat] != 1
+        corners = np.flatnonzero(odd)
+        return Fans(per_vertex, corners, label[corners], n_vertices)
+    if t is None:
+        t = np.bincount(flat, minlength=n_vertices)
     used = t > 0
     special = np.zeros(n_vertices, bool)
     cnt = inc.face_count
@@ -230,27 +271,8 @@ def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> Fans:
     rep[hv] = heads
     special |= (bdeg == 2) & (nheads != 1)
     cand = np.flatnonzero(used & ~special)
-    cur = rep[cand]
-    start = cur.copy()
-    length = np.ones(len(cand), np.int64)
-    done_len = np.zeros(len(cand), np.int64)
-    active = np.arange(len(cand))
-    tc = t[cand]
-    for _ in range(int(t.max(initial=0)) + 1):
-        if len(active) == 0:
-            break
-        nxt = succ[cur]
-        ended = nxt < 0  # boundary side: end of the chain
-        back = nxt == start[active]
-        fin = ended | back
-        done_len[active[fin]] = length[active[fin]]
-        keep = ~fin & (length[active] < tc[active])
-        overrun = ~fin & ~keep
-        done_len[active[overrun]] = -1
-        active = active[keep]
-        cur = nxt[keep]
-        length[active] += 1
-    single = done_len == tc
+    done_len = _orbit_lengths(succ, rep[cand], t[cand])
+    single = done_len == t[cand]
     special[cand[~single]] = True
     fans = np.zeros(n_vertices, np.int64)
     fans[cand[single]] = 1
@@ -326,15 +348,20 @@ def face_components(edges: np.ndarray, faces: np.ndarray, n_vertices: int) -> tu
     """
     if len(faces) == 0:
         return 0, np.full(n_vertices, -1, np.int64)
+    if _fast.use_fast(len(faces)):
+        n, comp = _fast.components(edges, faces, n_vertices)
+        return int(n), comp
     # edges are sorted by (lo, hi): they already are the CSR rows of the lo -> hi graph
-    indptr = np.zeros(n_vertices + 1, np.int64)
+    it = _index_dtype(max(n_vertices, len(edges)) + 1)
+    indptr = np.zeros(n_vertices + 1, it)
     np.cumsum(np.bincount(edges[:, 0], minlength=n_vertices), out=indptr[1:])
-    g = csr_matrix((np.ones(len(edges), np.int8), edges[:, 1], indptr),
+    g = csr_matrix((np.ones(len(edges), np.int8), edges[:, 1].astype(it), indptr),
                    shape=(n_vertices, n_vertices))
-    _, lab = connected_components(g, directed=False)
+    n_lab, lab = connected_components(g, directed=False)
     used = np.zeros(n_vertices, bool)
     used[faces.reshape(-1)] = True
-    ids, inv = np.unique(lab[used], return_inverse=True)
-    out = np.full(n_vertices, -1, np.int64)
-    out[used] = inv
-    return len(ids), out
+    has_face = np.zeros(n_lab, bool)
+    has_face[lab[used]] = True
+    new_id = np.cumsum(has_face) - 1
+    out = np.where(used, new_id[lab], -1).astype(np.int64)
+    return int(has_face.sum()), out

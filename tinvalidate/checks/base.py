@@ -61,7 +61,7 @@ class FindingSet:
     extra: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
-        return int(len(self.index))
+        return len(self.index)
 
 
 @dataclass

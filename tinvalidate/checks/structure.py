@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _fast
 from ..context import MeshContext
 from .base import Check, CheckParams, FindingSet, Layer, Outcome
-
 
 _MIX = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], np.uint64)
 
@@ -108,6 +108,9 @@ class DuplicateFace(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
+        if _fast.use_fast(len(f)):
+            bad = _fast.duplicate_faces(f, ctx.n_vertices)
+            return self.count_outcome(FindingSet("face", bad), "duplicate faces")
         lo = np.minimum(np.minimum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         hi = np.maximum(np.maximum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         mid = f[:, 0].astype(np.int64) + f[:, 1] + f[:, 2] - lo - hi

@@ -147,7 +147,7 @@ class ReferenceCurvatureDelta(Check):
         notes = [_frac(Fraction(int(x), 6)) for x in delta6[changed[:10000]]]
         fs = FindingSet("vertex", changed, delta6[changed] / 6.0,
                         note=notes + [""] * (len(changed) - len(notes)))
-        measured = {"changed_vertices": int(len(changed)), "sum_delta_k": _frac(total),
+        measured = {"changed_vertices": len(changed), "sum_delta_k": _frac(total),
                     "chi_difference": ctx.chi - rctx.chi}
         msg = (f"{len(changed)} vertices changed k; the changes sum to {_frac(total)}"
                if len(changed) else "no vertex changed k against the reference")

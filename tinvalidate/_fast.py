@@ -1,0 +1,243 @@
+"""Optional numba kernels for the topology hot paths (``pip install tinvalidate[fast]``).
+
+Same answers as the numpy kernels in ``topology.py`` (tests compare them on random broken
+meshes), in linear time: a counting sort of half-edges by their lower vertex replaces the
+global sort, and union-find over corners and vertices replaces pointer doubling and the
+sparse-graph search. Used for large meshes only (``use_fast``), so small runs never pay
+numba's import and cache-load time.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+FAST_MIN_FACES = 200_000
+
+try:  # pragma: no cover - exercised where numba is installed
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def wrap(fn):
+            return fn
+        return wrap if not args or not callable(args[0]) else args[0]
+
+
+def use_fast(n_faces: int) -> bool:
+    """numba kernels for meshes of at least FAST_MIN_FACES faces, unless
+    ``TINVALIDATE_NUMBA`` says otherwise (``1`` forces them, ``0`` turns them off)."""
+    env = os.environ.get("TINVALIDATE_NUMBA")
+    if env == "0" or not HAVE_NUMBA:
+        return False
+    return env == "1" or n_faces >= FAST_MIN_FACES
+
+
+@njit(cache=True, nogil=True)
+def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
+    n_he = flat.shape[0]
+    cnt = np.zeros(n_vertices + 1, np.int64)
+    for h in range(n_he):
+        a = flat[h]
+        b = flat[h + 1 - 3 if h % 3 == 2 else h + 1]
+        cnt[min(a, b) + 1] += 1
+    for v in range(n_vertices):
+        cnt[v + 1] += cnt[v]
+    pos = cnt[:-1].copy()
+    hi = np.empty(n_he, np.int64)
+    hid = np.empty(n_he, np.int64)
+    for h in range(n_he):
+        a = flat[h]
+        b = flat[h + 1 - 3 if h % 3 == 2 else h + 1]
+        lo = min(a, b)
+        p = pos[lo]
+        hi[p] = max(a, b)
+        hid[p] = h
+        pos[lo] = p + 1
+    # stable insertion sort of each bucket by hi (buckets hold the few edges of one vertex)
+    for v in range(n_vertices):
+        s, e = cnt[v], cnt[v + 1]
+        if e - s > 48:
+            o = np.argsort(hi[s:e], kind="mergesort")
+            hi[s:e] = hi[s:e][o]
+            hid[s:e] = hid[s:e][o]
+            continue
+        for i in range(s + 1, e):
+            x, y = hi[i], hid[i]
+            j = i - 1
+            while j >= s and hi[j] > x:
+                hi[j + 1] = hi[j]
+                hid[j + 1] = hid[j]
+                j -= 1
+            hi[j + 1] = x
+            hid[j + 1] = y
+    n_e = 0
+    for v in range(n_vertices):
+        for i in range(cnt[v], cnt[v + 1]):
+            if i == cnt[v] or hi[i] != hi[i - 1]:
+                n_e += 1
+    edges = np.empty((n_e, 2), np.int64)
+    first = np.empty(n_e, np.int64)
+    k = 0
+    for v in range(n_vertices):
+        for i in range(cnt[v], cnt[v + 1]):
+            if i == cnt[v] or hi[i] != hi[i - 1]:
+                edges[k, 0] = v
+                edges[k, 1] = hi[i]
+                first[k] = i
+                k += 1
+    counts = np.empty(n_e, np.int64)
+    for k in range(n_e - 1):
+        counts[k] = first[k + 1] - first[k]
+    if n_e:
+        counts[n_e - 1] = n_he - first[n_e - 1]
+    return edges, counts, hid, first
+
+
+@njit(cache=True, nogil=True)
+def _find(parent, x):  # pragma: no cover - compiled
+    root = x
+    while parent[root] != root:
+        root = parent[root]
+    while parent[x] != root:
+        nxt = parent[x]
+        parent[x] = root
+        x = nxt
+    return root
+
+
+@njit(cache=True, nogil=True)
+def _union(parent, a, b):  # pragma: no cover - compiled
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra != rb:
+        if ra < rb:
+            parent[rb] = ra
+        else:
+            parent[ra] = rb
+
+
+@njit(cache=True, nogil=True)
+def _corner_of(flat, f, v):  # pragma: no cover - compiled
+    base = 3 * f
+    if flat[base] == v:
+        return base
+    if flat[base + 1] == v:
+        return base + 1
+    return base + 2
+
+
+@njit(cache=True, nogil=True)
+def _fans(flat, edges, counts, order, first, n_vertices):  # pragma: no cover - compiled
+    n_c = flat.shape[0]
+    parent = np.arange(n_c)
+    for e in range(edges.shape[0]):
+        if counts[e] != 2:
+            continue
+        f1 = order[first[e]] // 3
+        f2 = order[first[e] + 1] // 3
+        for k in range(2):
+            v = edges[e, k]
+            _union(parent, _corner_of(flat, f1, v), _corner_of(flat, f2, v))
+    fans = np.zeros(n_vertices, np.int64)
+    label = np.empty(n_c, np.int64)
+    for c in range(n_c):
+        r = _find(parent, c)
+        label[c] = r
+        if r == c:
+            fans[flat[c]] += 1
+    return fans, label
+
+
+@njit(cache=True, nogil=True)
+def _components(edges, used, n_vertices):  # pragma: no cover - compiled
+    parent = np.arange(n_vertices)
+    for e in range(edges.shape[0]):
+        _union(parent, edges[e, 0], edges[e, 1])
+    comp = np.full(n_vertices, -1, np.int64)
+    root_id = np.full(n_vertices, -1, np.int64)
+    n = 0
+    for v in range(n_vertices):
+        if not used[v]:
+            continue
+        r = _find(parent, v)
+        if root_id[r] < 0:
+            root_id[r] = n
+            n += 1
+        comp[v] = root_id[r]
+    return n, comp
+
+
+def edge_table(faces: np.ndarray, n_vertices: int):
+    """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them."""
+    return _edge_table(np.ascontiguousarray(faces).reshape(-1), n_vertices)
+
+
+def fans(faces: np.ndarray, edges, counts, order, first, n_vertices: int):
+    """(fans per vertex, fan label per corner): union-find of corners across edges with
+    exactly two faces, any orientation."""
+    return _fans(np.ascontiguousarray(faces).reshape(-1), edges, counts, order, first,
+                 n_vertices)
+
+
+def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
+    used = np.zeros(n_vertices, bool)
+    used[faces.reshape(-1)] = True
+    return _components(edges, used, n_vertices)
+
+
+@njit(cache=True, nogil=True)
+def _duplicate_faces(faces, n_vertices):  # pragma: no cover - compiled
+    n = faces.shape[0]
+    lo = np.empty(n, np.int64)
+    mid = np.empty(n, np.int64)
+    hi = np.empty(n, np.int64)
+    cnt = np.zeros(n_vertices + 1, np.int64)
+    for i in range(n):
+        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+        if a > b:
+            a, b = b, a
+        if b > c:
+            b, c = c, b
+        if a > b:
+            a, b = b, a
+        lo[i], mid[i], hi[i] = a, b, c
+        cnt[a + 1] += 1
+    for v in range(n_vertices):
+        cnt[v + 1] += cnt[v]
+    pos = cnt[:-1].copy()
+    fid = np.empty(n, np.int64)
+    for i in range(n):
+        fid[pos[lo[i]]] = i
+        pos[lo[i]] += 1
+    dup = np.zeros(n, np.bool_)
+    for v in range(n_vertices):
+        s, e = cnt[v], cnt[v + 1]
+        if e - s > 64:  # a big fan: sort the bucket by (mid, hi), compare neighbours
+            ids = fid[s:e]
+            key = mid[ids] * n_vertices + hi[ids]
+            o = np.argsort(key, kind="mergesort")
+            for k in range(1, e - s):
+                if key[o[k]] == key[o[k - 1]]:
+                    dup[max(ids[o[k]], ids[o[k - 1]])] = True
+                    # keep the earliest copy unmarked
+                    if ids[o[k]] < ids[o[k - 1]]:
+                        dup[ids[o[k]]] = False
+            continue
+        for i in range(s + 1, e):  # buckets are tiny: compare pairwise within
+            fi = fid[i]
+            for j in range(s, i):
+                fj = fid[j]
+                if mid[fi] == mid[fj] and hi[fi] == hi[fj] and not dup[fj]:
+                    dup[max(fi, fj)] = True
+                    break
+    return np.flatnonzero(dup)
+
+
+def duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """Positions of faces whose vertex set equals an earlier face's."""
+    return _duplicate_faces(np.ascontiguousarray(faces), n_vertices)
