@@ -222,3 +222,17 @@ def test_terminal_colour_progress_and_no_color(tree):
     # the bar waits out its delay (1 s by default): a run shorter than that shows none
     rc, out, err = _run_tty("run", bad, env={**env, "TINVALIDATE_PROGRESS_DELAY": "30"})
     assert rc == 1 and err == "" and "\x1b[" in out
+
+
+def test_report_names_are_unique_and_file_safe(tmp_path):
+    from tinvalidate.cli import report_names
+
+    (tmp_path / "a" / "x").mkdir(parents=True)
+    (tmp_path / "b").mkdir()
+    specs = [str(tmp_path / "a" / "x" / "fort.14"), str(tmp_path / "b" / "fort.14"),
+             str(tmp_path / "a__x" / "fort.14"), "sample:jacksboro?rule=adaptive&stride=2"]
+    names = report_names(specs)
+    assert [names[s] for s in specs] == ["a__x__fort.14", "b__fort.14", "a__x__fort.14-2",
+                                         "sample-jacksboro-rule-adaptive-stride-2"]
+    assert report_names([str(tmp_path / "b" / "fort.14")]) == {
+        str(tmp_path / "b" / "fort.14"): "fort.14"}
