@@ -11,6 +11,7 @@ Python loop run, and then only up to the first bad line, to name it.
 from __future__ import annotations
 
 import contextlib
+import io
 import mmap
 import os
 from pathlib import Path
@@ -22,15 +23,6 @@ from ..errors import InputError
 CHUNK_LINES = 1 << 19
 _WS = np.zeros(256, bool)
 _WS[[9, 10, 11, 12, 13, 32]] = True
-
-
-def _lut(comments: bytes) -> np.ndarray:
-    """Byte translation: control characters and tabs to spaces, ``d``/``D`` to ``e``."""
-    t = np.arange(256, dtype=np.uint8)
-    t[:32] = 32
-    t[10] = 10
-    t[ord("d")] = t[ord("D")] = ord("e")
-    return t
 
 
 class LineFile:
@@ -108,19 +100,24 @@ class LineFile:
                              self.path, i + 1) from None
 
     def blank_from(self, i: int) -> int | None:
-        """The first non-blank line at or after ``i``, or None."""
+        """The first non-blank line at or after ``i``, or None (scans a growing window, so a
+        call near the end of a large file stays cheap)."""
         if i >= self.n_lines:
             return None
-        seg = self.buf[self.starts[i]:]
-        nz = np.flatnonzero(~_WS[seg])
-        if not len(nz):
-            return None
-        return int(np.searchsorted(self.starts, self.starts[i] + nz[0], "right") - 1)
+        pos, size, win = int(self.starts[i]), len(self.buf), 4096
+        while pos < size:
+            nz = np.flatnonzero(~_WS[self.buf[pos:pos + win]])
+            if len(nz):
+                return int(np.searchsorted(self.starts, pos + nz[0], "right") - 1)
+            pos += win
+            win *= 4
+        return None
 
     # --- tables ------------------------------------------------------------------------
     def table(self, first: int, n: int, min_cols: int, max_cols: int, what: str,
               comments: bytes = b"!=", lines: np.ndarray | None = None,
-              skip_first_token: bool = False) -> tuple[np.ndarray, np.ndarray]:
+              skip_first_token: bool = False, integer: bool = False) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
         """Parse ``n`` lines from line ``first`` (or the given ``lines``) as numbers.
 
         Returns ``(values, counts)``: ``values`` is ``(n, max_cols)`` float64, NaN where a
@@ -128,6 +125,8 @@ class LineFile:
         ``max_cols`` are ignored, as Fortran list-directed input does). A line with fewer
         than ``min_cols`` fields or a non-number raises an InputError at that line.
         ``skip_first_token`` drops a leading card (``ND``, ``E3T``) before conversion.
+        ``integer`` parses with the (six times faster) integer converter first, falling back
+        to floats when a field is not an integer literal.
         """
         if lines is None:
             if first + n > self.n_lines:
@@ -140,7 +139,8 @@ class LineFile:
         cnts = np.empty(n, np.int64)
         for c0 in range(0, n, CHUNK_LINES):
             sel = lines[c0:c0 + CHUNK_LINES]
-            v, c = self._chunk(sel, min_cols, max_cols, what, comments, skip_first_token)
+            v, c = self._chunk(sel, min_cols, max_cols, what, comments, skip_first_token,
+                               integer)
             vals[c0:c0 + len(sel)] = v
             cnts[c0:c0 + len(sel)] = c
         return vals, cnts
@@ -165,38 +165,36 @@ class LineFile:
         return seg, ls, le
 
     def _chunk(self, sel: np.ndarray, min_cols: int, max_cols: int, what: str,
-               comments: bytes, skip_first: bool) -> tuple[np.ndarray, np.ndarray]:
+               comments: bytes, skip_first: bool, integer: bool) -> tuple[np.ndarray,
+                                                                          np.ndarray]:
         seg, ls, le = self._gather(sel)
         if comments:
-            cm = np.isin(seg, np.frombuffer(comments, np.uint8))
-            if cm.any():
-                p = np.flatnonzero(cm)
+            cm = np.zeros(len(seg), bool)
+            for c in comments:  # byte comparisons: 20x faster than a lookup table
+                cm |= seg == c
+            p = np.flatnonzero(cm)
+            if len(p):
                 lid = np.searchsorted(ls, p, "right") - 1
                 first_in_line = np.concatenate([[True], lid[1:] != lid[:-1]])
                 p, lid = p[first_in_line], lid[first_in_line]
-                d = np.zeros(len(seg) + 1, np.int32)
-                np.add.at(d, p, 1)
-                np.add.at(d, le[lid], -1)
-                seg[np.cumsum(d[:-1]) > 0] = 32
-        seg = _lut(comments)[seg]
+                _blank(seg, p, le[lid])
+        ctrl = seg < 32
+        ctrl &= seg != 10
+        seg[ctrl] = 32  # tabs, CR, other control characters
+        seg[(seg == 100) | (seg == 68)] = 101  # Fortran 1.5D+03 -> 1.5e+03
         nonws = seg > 32
         start = nonws.copy()
         start[1:] &= ~nonws[:-1]
+        tok = np.flatnonzero(start)
         if skip_first:
-            lead = np.flatnonzero(start)
-            lid = np.searchsorted(ls, lead, "right") - 1
-            firsttok = lead[np.concatenate([[True], lid[1:] != lid[:-1]])]
-            # blank the card token: from its start up to the next whitespace
+            lid = np.searchsorted(ls, tok, "right") - 1
+            lead = np.concatenate([[True], lid[1:] != lid[:-1]])
+            firsttok = tok[lead]
             nxt = np.flatnonzero(~nonws)
-            stop = nxt[np.searchsorted(nxt, firsttok)]
-            d = np.zeros(len(seg) + 1, np.int32)
-            np.add.at(d, firsttok, 1)
-            np.add.at(d, stop, -1)
-            blank = np.cumsum(d[:-1]) > 0
-            seg[blank] = 32
-            start[blank] = False
-        cs = np.concatenate([[0], np.cumsum(start, dtype=np.int64)])
-        counts = cs[le] - cs[ls]
+            _blank(seg, firsttok, nxt[np.searchsorted(nxt, firsttok)])
+            tok = tok[~lead]
+        t_ls = np.searchsorted(tok, ls)
+        counts = np.searchsorted(tok, le) - t_ls
         short = counts < min_cols
         if short.any():
             i = int(np.flatnonzero(short)[0])
@@ -204,19 +202,42 @@ class LineFile:
             got = "a blank line" if k == 0 else f"{k} field" + ("s" if k != 1 else "")
             raise InputError(f"{what} line has {got}, expected {min_cols}", self.path,
                              int(sel[i]) + 1)
-        try:
-            flat = np.fromstring(seg.tobytes(), sep=" ")
-        except ValueError:
-            flat = None
-        if flat is None or len(flat) != int(cs[-1]):
+        raw = seg.tobytes()
+        n = len(sel)
+        k = int(counts[0]) if n else max_cols
+        if n and k <= max_cols and np.all(counts == k):
+            fast = _loadtxt(raw, n, k, integer)
+            if fast is not None:
+                if k == max_cols:
+                    return fast, counts
+                out = np.full((n, max_cols), np.nan)
+                out[:, :k] = fast
+                return out, counts
+        flat = None
+        if integer:
+            try:
+                flat = np.fromstring(raw, dtype=np.int64, sep=" ").astype(np.float64)
+            except ValueError:
+                flat = None
+        if flat is None:
+            try:
+                flat = np.fromstring(raw, sep=" ")
+            except ValueError:
+                flat = None
+        if flat is None or len(flat) != len(tok):
             self._locate_bad_number(sel, what, comments, skip_first)
             raise InputError(f"{what} lines have a field that is not a number", self.path,
                              int(sel[0]) + 1)
         n = len(sel)
-        if np.all(counts == max_cols):
-            return flat.reshape(n, max_cols), counts
+        k = int(counts[0]) if n else max_cols
+        if k <= max_cols and np.all(counts == k):
+            if k == max_cols:
+                return flat.reshape(n, k), counts
+            out = np.full((n, max_cols), np.nan)
+            out[:, :k] = flat.reshape(n, k)
+            return out, counts
         row = np.repeat(np.arange(n), counts)
-        col = np.arange(len(flat)) - np.repeat(cs[ls], counts)
+        col = np.arange(len(flat)) - np.repeat(t_ls, counts)
         out = np.full((n, max_cols), np.nan)
         keep = col < max_cols
         out[row[keep], col[keep]] = flat[keep]
@@ -234,6 +255,28 @@ class LineFile:
                 except ValueError:
                     raise InputError(f"{what} line has a non-numeric field {t!r}",
                                      self.path, i + 1) from None
+
+
+def _loadtxt(raw: bytes, n: int, k: int, integer: bool) -> np.ndarray | None:
+    """numpy's C table parser on cleaned, rectangular bytes (its float parser is several
+    times faster than ``fromstring``'s on 17-digit values); None when it refuses."""
+    for dt in ((np.int64, np.float64) if integer else (np.float64,)):
+        try:
+            a = np.loadtxt(io.BytesIO(raw), dtype=dt, comments=None, ndmin=2)
+        except ValueError:
+            continue
+        if a.shape == (n, k):
+            return a.astype(np.float64, copy=False)
+    return None
+
+
+def _blank(seg: np.ndarray, start: np.ndarray, stop: np.ndarray) -> None:
+    """Set ``seg[start[k]:stop[k]]`` to spaces for every k (cost: the blanked bytes)."""
+    lens = stop - start
+    total = int(lens.sum())
+    if total:
+        off = np.concatenate([[0], np.cumsum(lens)[:-1]])
+        seg[np.repeat(start - off, lens) + np.arange(total)] = 32
 
 
 def first_bad_row(mask: np.ndarray) -> int | None:

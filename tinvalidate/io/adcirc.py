@@ -111,7 +111,7 @@ def _read(lf: LineFile, want_split: bool, fmt: str) -> TriMesh:
         raise InputError(exc.message + hint, sp, exc.line) from None
     e0 = 2 + n_p
     try:
-        elems, counts = lf.table(e0, ne, 5, 6, "element")
+        elems, counts = lf.table(e0, ne, 5, 6, "element", integer=True)
     except InputError as exc:
         hint = (f" (a node line? NP on line 2 declares {n_p} nodes)" if exc.line == e0 + 1
                 else f" (NE on line 2 declares {ne} elements: fewer in the file?)")

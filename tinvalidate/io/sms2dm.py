@@ -88,7 +88,7 @@ def _read(lf: LineFile, want_split: bool) -> TriMesh:
                              "not a triangle: use --split-quads to split each along its "
                              "shorter diagonal", sp, int(rows[0]) + 1)
         vals, _ = lf.table(0, 0, 1 + ncorner, 2 + ncorner, card, b"", lines=rows,
-                           skip_first_token=True)
+                           skip_first_token=True, integer=True)
         bad = first_bad_row(~np.all(_integral(vals[:, :1 + ncorner]), axis=1))
         if bad is not None:
             raise InputError(f"{card} line has a non-integer id", sp, int(rows[bad]) + 1)

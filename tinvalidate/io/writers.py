@@ -30,8 +30,11 @@ def _labels(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray]:
 
 def _rows(fmt: str, *cols: np.ndarray) -> str:
     buf = io.StringIO()
-    np.savetxt(buf, np.column_stack(cols).astype(object) if len(cols) else np.zeros((0, 0)),
-               fmt=fmt)
+    if all(np.issubdtype(np.asarray(c).dtype, np.integer) for c in cols):
+        arr = np.column_stack(cols).astype(np.int64)
+    else:  # labels below 2**53 survive the float column; "%d" prints them exactly
+        arr = np.column_stack(cols).astype(np.float64)
+    np.savetxt(buf, arr, fmt=fmt)
     return buf.getvalue()
 
 

@@ -1,0 +1,99 @@
+"""Reader speed on a 1-million-node fort.14 (and the same mesh as .2dm), beside
+``np.loadtxt`` on the node table alone as the "loadtxt-class" yardstick (issue: formats).
+
+Writes the files with tinvalidate's writers into a temporary folder (write time printed
+too), then reads each ``--repeat`` times in this process and prints the median, the peak
+RSS growth and the throughput. Also times the fail-fast path (2e9 declared elements in a
+tiny file). Run:  python benchmarks/bench_io.py [--nodes 1000000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def build(n_nodes: int):
+    from tinvalidate import TriMesh
+    from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
+    from tinvalidate.triangulate import grid_faces
+
+    side = round(float(np.sqrt(n_nodes)))
+    x, y = np.meshgrid(np.linspace(-80, -70, side), np.linspace(30, 40, side)[::-1])
+    v = np.column_stack([x.ravel(), y.ravel(), 5 + np.sin(x.ravel()) * 3])
+    f = grid_faces((side, side), np.ones((side - 1, side - 1), bool))
+    idx = np.arange(side * side).reshape(side, side)
+    east = idx[:, -1][::-1]  # south to north
+    ring = np.concatenate([idx[0, ::-1], idx[1:, 0], idx[-1, 1:]])  # north, west, south
+    open_ = BoundarySegment("open", 1, None, east, 0)
+    land = BoundarySegment("land", 1, 20, ring, 0)
+    decl = BoundaryDeclarations([open_], [land], len(east), len(ring), 0, 0)
+    return TriMesh(v, f, extras={"boundaries": decl})
+
+
+def timed(fn, repeat: int) -> tuple[float, float, object]:
+    """Median wall and CPU seconds (CPU is what the reader costs on a busy machine)."""
+    ts, cs, out = [], [], None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+        cs.append(time.process_time() - c0)
+    return statistics.median(ts), statistics.median(cs), out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--nodes", type=int, default=1_000_000)
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    from tinvalidate.io import read_mesh
+    from tinvalidate.io.writers import write_2dm, write_fort14
+
+    mesh = build(a.nodes)
+    print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")
+    print(f"mesh: {mesh.n_vertices:,} nodes, {mesh.n_faces:,} elements")
+    with tempfile.TemporaryDirectory() as d:
+        p14, p2dm = Path(d) / "fort.14", Path(d) / "mesh.2dm"
+        t0 = time.perf_counter()
+        write_fort14(mesh, p14)
+        print(f"write fort.14: {time.perf_counter() - t0:.2f} s "
+              f"({p14.stat().st_size / 1e6:.0f} MB)")
+        t0 = time.perf_counter()
+        write_2dm(mesh, p2dm)
+        print(f"write .2dm:    {time.perf_counter() - t0:.2f} s "
+              f"({p2dm.stat().st_size / 1e6:.0f} MB)")
+        rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        for name, p in (("fort.14", p14), (".2dm", p2dm)):
+            t, c, m = timed(lambda p=p: read_mesh(p), a.repeat)
+            assert np.array_equal(m.faces, mesh.faces)
+            assert np.array_equal(m.vertices[:, :2], mesh.vertices[:, :2])
+            mb = p.stat().st_size / 1e6
+            print(f"read {name:8s} {t:6.2f} s wall, {c:6.2f} s CPU, median of {a.repeat} "
+                  f"({mb / t:.0f} MB/s)")
+        rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        print(f"peak RSS growth while reading: {(rss1 - rss0) / 1024:.0f} MB")
+        n = mesh.n_vertices
+        t, c, _ = timed(lambda: np.loadtxt(p14, skiprows=2, max_rows=n, comments="!"), 1)
+        print(f"np.loadtxt, node table only: {t:.2f} s wall, {c:.2f} s CPU (yardstick)")
+        tiny = Path(d) / "huge.14"
+        tiny.write_text("huge\n2000000000 1500000000\n1 0 0 0\n")
+        from tinvalidate.errors import InputError
+
+        t0 = time.perf_counter()
+        try:
+            read_mesh(tiny)
+        except InputError as exc:
+            print(f"fail-fast on 2e9 declared elements: {1e3 * (time.perf_counter() - t0):.2f}"
+                  f" ms: {exc.one_line()}")
+
+
+if __name__ == "__main__":
+    main()
