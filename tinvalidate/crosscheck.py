@@ -58,8 +58,8 @@ TOPOLOGY_FREE_KEYS: tuple[str, ...] = (
 
 #: Rough peak memory per face, measured on this machine (benchmarks/bench_crosscheck.py):
 #: used only to word the size-guard message.
-PYMESHLAB_BYTES_PER_FACE = 420
-MANIFOLD3D_BYTES_PER_FACE = 520
+PYMESHLAB_BYTES_PER_FACE = 250
+MANIFOLD3D_BYTES_PER_FACE = 430
 
 
 def as_context(mesh: TriMesh | MeshContext) -> MeshContext:

@@ -20,7 +20,7 @@ def _guard(ctx: MeshContext, max_faces: int, library: str, bytes_per_face: int) 
     if ctx.n_faces > max_faces:
         gib = ctx.n_faces * bytes_per_face / 2**30
         raise SkipCheck(f"{ctx.n_faces} faces is above max_faces={max_faces}: {library} would "
-                        f"need about {gib:.0f} GiB here; raise max_faces in the rule file to "
+                        f"need about {gib:.1f} GiB more here; raise max_faces in the rule file to "
                         "run it anyway")
 
 
@@ -36,7 +36,9 @@ class PymeshlabAgreement(Check):
     the vertex, edge, face and unreferenced counts are compared (vcg's face-face topology is
     undefined there). Each differing key is one finding with both values; ``data`` holds
     pymeshlab's whole dictionary and our modelled one. pymeshlab is blind to orientation
-    (M203). Skipped above ``max_faces`` (memory) or when pymeshlab is not installed.
+    (M203). It runs in a child process (a pymeshlab bug corrupts repeated in-process calls).
+    Skipped above ``max_faces`` (default 20M faces; it needs about 250 bytes per face on top
+    of the gate's own data) or when pymeshlab is not installed.
     """
 
     code, name, layer = "X601", "pymeshlab-agreement", Layer.CROSSCHECK
@@ -97,15 +99,16 @@ class Manifold3dAgreement(Check):
     faces alternate in orientation in even number; those are stated in the message, not
     counted as disagreements. ``data`` holds its status name, genus and sizes. A finding
     names the edges where it disagrees with our verdict when we can locate them. Skipped
-    above ``max_faces`` (a 40M-face proxy needed more than 19 GiB) or when manifold3d is
-    not installed.
+    above ``max_faces`` (default 15M faces: manifold3d needs about 430 bytes per face on top
+    of the gate's own data, and a 40M-face proxy needed more than 19 GiB) or when
+    manifold3d is not installed.
     """
 
     code, name, layer = "X602", "manifold3d-agreement", Layer.CROSSCHECK
     requires = ("S101", "S106")
 
     class Params(CheckParams):
-        max_faces: int = 12_000_000
+        max_faces: int = 15_000_000
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
         try:
