@@ -21,6 +21,7 @@ three input points are exactly collinear, and "inverted" is never a rounding art
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -109,10 +110,15 @@ class FaceGeometry:
     mode: str = "plan"
 
 
-def _orient_exact(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> int:
+def _det_exact(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
+    """The orient2d determinant in exact rational arithmetic, correctly rounded to float
+    (its sign is exact; it is 0.0 only for exactly collinear points, barring underflow)."""
     fx, fy = Fraction(cx), Fraction(cy)
     det = (Fraction(ax) - fx) * (Fraction(by) - fy) - (Fraction(ay) - fy) * (Fraction(bx) - fx)
-    return (det > 0) - (det < 0)
+    if det == 0:
+        return 0.0
+    f = float(det)
+    return f if f != 0.0 else math.copysign(5e-324, det)
 
 
 def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: np.ndarray,
@@ -208,14 +214,19 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
         o = out.orient[s]
         np.sign(det, out=o, casting="unsafe")
         unsure = cross_abs <= dl
-        unsure &= det != 0
         area = det * 0.5
         if unsure.any():
             idx = np.flatnonzero(unsure)
+            # zero for certain: two corners coincide, or all three share an x or a y
+            a, b, c, d = ux[idx] == 0, uy[idx] == 0, wx[idx] == 0, wy[idx] == 0
+            idx = idx[~((a & b) | (c & d) | (a & c) | (b & d))]
             n_exact += len(idx)
-            for j in idx.tolist():
-                o[j] = _orient_exact(x1[j], y1[j], x2[j], y2[j], x0[j], y0[j])
-            area[idx] = np.where(o[idx] == 0, 0.0, 0.5 * cross_abs[idx] * o[idx])
+            exact = np.array([_det_exact(x1[j], y1[j], x2[j], y2[j], x0[j], y0[j])
+                              for j in idx.tolist()])
+            o[idx] = np.sign(exact)
+            det[idx] = exact
+            cross_abs[idx] = np.abs(exact)
+            area[idx] = 0.5 * exact
         # metric frame: every frame scales x and y by positive factors, so the metric cross
         # product is the raw determinant times kx * ky
         if geo:

@@ -15,7 +15,7 @@ from pydantic import Field
 
 from .. import geometry as geo
 from ..context import MeshContext
-from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity
+from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity, SkipCheck
 
 _BASE = ("S101", "S106")
 _WORST = 10
@@ -313,6 +313,11 @@ class PlanViewOverlap(Check):
                                         "which the pairwise overlap search runs")
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:  # type: ignore[override]
+        try:
+            import shapely  # noqa: F401
+        except ImportError:
+            raise SkipCheck("shapely is not installed (pip install 'tinvalidate[geometry]')"
+                            ) from None
         g = face_geometry(ctx)
         s = setup(ctx)
         mesh = ctx.mesh
