@@ -75,8 +75,8 @@ def changed_edges(a: TriMesh, b: TriMesh) -> int:
     a grid, the number of cells flipped)."""
     ea, eb = MeshContext(a).edges, MeshContext(b).edges
     n = max(a.n_vertices, b.n_vertices)
-    return int(len(np.setdiff1d(ea[:, 0] * n + ea[:, 1], eb[:, 0] * n + eb[:, 1],
-                                assume_unique=True)))
+    return len(np.setdiff1d(ea[:, 0] * n + ea[:, 1], eb[:, 0] * n + eb[:, 1],
+                            assume_unique=True))
 
 
 def central_vertex(shape: tuple[int, int]) -> tuple[int, int, int]:

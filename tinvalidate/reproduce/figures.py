@@ -71,8 +71,8 @@ def envelope_figure(env: Any, name: str, stride: int, fig_no: int) -> Any:
 def resolution_figure(res: dict[str, Any]) -> Any:
     """Fig. 4: adaptive ECC / V at strides 1-8 against thresholds normalised to 0..1."""
     names = list(res)
-    fig = _figure(4.2 * len(names), 3.6, wspace=0.35, left=0.1 * 2 / (len(names) + 1),
-                  bottom=0.14)
+    fig = _figure(4.2 * len(names), 3.6, wspace=0.35, left=0.2 / len(names), bottom=0.14,
+                  right=1 - 0.04 / len(names))
     axes = np.atleast_1d(fig.subplots(1, len(names)))
     for ax, name, tag in zip(axes, names, "ab", strict=False):
         r = res[name]
@@ -113,7 +113,8 @@ def topology_geometry_figure(t4: dict[str, Any]) -> Any:
     """Fig. 6: R_chi and min angle of the Table 4 cases side by side."""
     from fractions import Fraction
 
-    fig = _figure(8.0, 3.4, left=0.2, wspace=0.1, bottom=0.15, top=0.82)
+    fig = _figure(8.0, 3.4, left=0.2, right=0.9, wspace=0.1, bottom=0.15,
+                  top=0.82)
     a, b = fig.subplots(1, 2, sharey=True)
     labels = [lab for _, lab in TABLE4_CASES]
     y = np.arange(len(labels))
@@ -168,8 +169,8 @@ def delta_k_figure(loc: dict[str, Any], raster: tuple[np.ndarray, np.ndarray, np
 def raster_figure(ras: dict[str, Any], strides: dict[str, int]) -> Any:
     """Fig. 8: adaptive TIN ECC and the raster 4- and 8-neighbour ECCs."""
     names = list(ras)
-    fig = _figure(4.4 * len(names), 3.6, wspace=0.3, left=0.1 * 2 / (len(names) + 1),
-                  bottom=0.14)
+    fig = _figure(4.4 * len(names), 3.6, wspace=0.3, left=0.2 / len(names), bottom=0.14,
+                  right=1 - 0.04 / len(names))
     axes = np.atleast_1d(fig.subplots(1, len(names)))
     for ax, name, tag in zip(axes, names, "ab", strict=False):
         r = ras[name]

@@ -275,11 +275,12 @@ class Protocol:
     def stage_controls(self) -> None:
         """4.5/4.6 and Table 4: every diagonal reversed; the coordinate sliver."""
         name, s, rule = CORRUPTION_BASE
+        other = {"main": "anti", "anti": "main"}[rule]  # every cell's other diagonal
         base = self._base()
-        flipped = self.mesh(name, s, "anti")
+        flipped = self.mesh(name, s, other)
         z, x, _ = self.rasters[name]
         zs = np.asarray(z)[::s, ::s]
-        cells = int(np.count_nonzero(grid_diagonals(zs, "main") != grid_diagonals(zs, "anti")))
+        cells = int(np.count_nonzero(grid_diagonals(zs, rule) != grid_diagonals(zs, other)))
         r, c, vi = corrupt.central_vertex(zs.shape)
         if not x[::s][c + 1] > x[::s][c]:
             raise RuntimeError("the next column is not east of the chosen vertex")
