@@ -163,18 +163,20 @@ def _basin_roots(ls: LowerStar, n: int) -> np.ndarray:
     """For every vertex, the local minimum reached by always stepping to *some* strictly
     lower neighbour (strict order: rank, then vertex index); minima are their own root.
 
-    Each vertex's first lower edge in Kruskal order always joins it to an older component,
-    so these descending edges belong to a minimum spanning forest and can be contracted in
-    advance: any lower neighbour will do, so one scatter picks them (last write wins), and
-    pointer doubling finds the roots in ``log2(longest descent)`` gathers.
+    A descending edge is born together with its upper end, whose lower end is already
+    there, and the descent from any born vertex only visits older vertices over older
+    edges; so contracting every descent tree into its minimum changes no sublevel component
+    count (the tree's birth is its minimum's). Any lower neighbour will do, so one scatter
+    picks them (last write wins), and pointer doubling finds the roots in ``log2(longest
+    descent)`` gathers.
     """
-    e, er = ls.edges, ls.edge_rank
-    born = (er < ls.n_levels) & (e[:, 0] != e[:, 1])
-    a, b = e[born, 0], e[born, 1]
-    ra, rb = ls.vertex_rank[a], ls.vertex_rank[b]
-    b_higher = (rb > ra) | ((rb == ra) & (b > a))
-    hi = np.where(b_higher, b, a)
-    lo = np.where(b_higher, a, b)
+    a, b = ls.edges[:, 0], ls.edges[:, 1]  # a <= b by index
+    vr = ls.vertex_rank
+    # b is the upper end when its rank is higher, or equal (then its index is higher).
+    # Edges touching a never-born vertex only ever hang never-born vertices on others, and
+    # self-loops point a vertex at itself: neither changes a born component.
+    hi = np.where(vr[b] >= vr[a], b, a)
+    lo = a + b - hi
     itype = np.int32 if n < 2**31 - 1 else np.int64
     root = np.arange(n, dtype=itype)
     root[hi] = lo
@@ -282,8 +284,14 @@ def betti_refusal(mesh: MeshLike) -> str | None:
         if nf == 0:
             return None
         _, h1, h2 = twin_pairs(ctx.incidence)
-        g = csr_matrix((np.ones(len(h1), np.int8), (h1 // 3, h2 // 3)), shape=(nf, nf))
-        nc, lab = connected_components(g, directed=False)
+        # face adjacency built directly as CSR (three slots per face, a boundary side
+        # pointing back at its own face): no sort, and symmetric, so weak components are
+        # the edge-connected components
+        nb = np.arange(3 * nf, dtype=np.int64) // 3
+        nb[h1], nb[h2] = h2 // 3, h1 // 3
+        g = csr_matrix((np.ones(3 * nf, np.int8), nb, np.arange(0, 3 * nf + 1, 3)),
+                       shape=(nf, nf))
+        nc, lab = connected_components(g, directed=True, connection="weak")
         inc = ctx.incidence
         bh = inc.order[inc.first[fc == 1]]
         has_boundary = np.zeros(nc, bool)
