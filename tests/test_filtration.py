@@ -251,3 +251,9 @@ def test_forest_weights_match_scipy_minimum_spanning_tree(seed):
     g = coo_matrix((w[sel] + 1.0, (lo[sel], hi[sel])), shape=(n, n)).tocsr()
     ref = np.sort(minimum_spanning_tree(g).data.astype(np.int64) - 1)
     assert got.tolist() == ref.tolist()
+
+
+def test_births_by_hand():
+    vb, eb, fb = fl.births(np.array([3.0, 1.0, 2.0, 0.0]), np.array([[0, 1], [1, 2], [2, 3]]),
+                           np.array([[0, 1, 2], [1, 2, 3]]))
+    assert vb.tolist() == [3, 1, 2, 0] and eb.tolist() == [3, 2, 2] and fb.tolist() == [3, 2]

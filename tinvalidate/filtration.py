@@ -10,11 +10,11 @@ births; any sample of the curve is a ``searchsorted`` lookup into it.
 
 ``beta0`` comes from a minimum spanning forest of the vertex-edge graph weighted by edge
 birth (every minimum spanning forest has the same multiset of weights, so ties do not
-matter): ``beta0(h) = V_h - #(forest edges born <= h)``, after contracting each basin of
-descent into its local minimum, by a sort-free vectorised Boruvka (tested against scipy's
-``minimum_spanning_tree``). ``beta1 = beta0 - chi`` holds
-because a sublevel complex of a 2-manifold patch with boundary has no 2-cycles; that
-assumption is checked (:func:`betti_refusal`) and beta1 is refused when it fails.
+matter): ``beta0(h) = V_h - #(forest edges born <= h)``. Each basin of descent is first
+contracted into its local minimum, and the forest between basins comes from a sort-free
+vectorised Boruvka (tested against scipy's ``minimum_spanning_tree``). ``beta1 = beta0 -
+chi`` holds because a sublevel complex of a 2-manifold patch with boundary has no 2-cycles;
+that assumption is checked (:func:`betti_refusal`) and beta1 is refused when it fails.
 
 The functions take a :class:`~tinvalidate.mesh.TriMesh` or a
 :class:`~tinvalidate.context.MeshContext` (whose cached edge incidence is reused).
