@@ -352,3 +352,40 @@ def test_real_grids_both_libraries_agree(realdata, name, nodes, elements, holes)
     m3 = res["X602"].data["manifold3d"]
     assert m3["status"] == "NoError" and m3["genus"] == 0  # one capped component: a sphere
     assert res["X602"].data["proxy"]["loops"] == holes
+
+
+# --- the corruption families of ``tinvalidate fixtures`` -----------------------------------
+def _fixture_meshes():
+    fxm = pytest.importorskip("tinvalidate.fixtures")
+    from tinvalidate.io import read_mesh as read
+
+    fixtures = fxm.build_fixtures(read(fxm.DEFAULT_BASE), fxm.DEFAULT_SEED)
+    return [fx for fx in fixtures if fx.mesh is not None and fx.read_error is None]
+
+
+def test_fixture_families_both_libraries_agree():
+    """Every corruption family with a mesh: both agreement checks pass (the semantic mapping
+    is right), or are skipped because a prerequisite fails (S101 bad indices, S106 NaN);
+    the table of what each side said is printed for the log."""
+    rows = []
+    for fx in _fixture_meshes():
+        res = _run_x(fx.mesh)
+        ctx = MeshContext(fx.mesh)
+        for code in ("X601", "X602"):
+            r = res[code]
+            if r.status == "skipped":
+                pre = "S101" if code == "X601" or not ctx.index_valid else "S106"
+                assert r.reason.startswith(f"prerequisite {pre}"), (fx.name, r.reason)
+                if pre == "S101":
+                    assert not ctx.index_valid
+                else:
+                    assert not np.isfinite(fx.mesh.vertices).all()
+            else:
+                assert r.status == "pass", (fx.name, code, r.message)
+        ours = (xc.our_manifold_verdict(ctx)["manifold"] if ctx.index_valid else None)
+        ml = res["X601"].data.get("pymeshlab", {}).get("is_mesh_two_manifold")
+        m3 = res["X602"].data.get("manifold3d", {}).get("status")
+        rows.append(f"{fx.name:42s} ours={ours!s:5s} pymeshlab 2-manifold={ml!s:5s} "
+                    f"manifold3d={m3}")
+    assert len(rows) >= 20
+    print("\n".join(rows))
