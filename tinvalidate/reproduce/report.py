@@ -74,6 +74,18 @@ is exactly 0 on every valid mesh (column *exact*) and exactly k on the corrupted
 gate does not need a tolerance, and a residual of 1e-11 could never hide a defect."""
 
 
+HEADINGS = {"3.1": "Section 3.1: the data", "4.1": "Section 4.1: static invariance",
+            "Table 1": "Table 1: full-resolution static statistics (main diagonal)",
+            "4.2": "Section 4.2 and Table 2: local curvature sensitivity",
+            "4.3": "Section 4.3 and Table 2: triangulation envelopes",
+            "Table 3": "Section 4.4 and Table 3: resolution sensitivity",
+            "4.5": "Section 4.5: controlled corruption",
+            "Table 4": "Sections 4.5-4.6 and Table 4: controlled-quality cases (stride-4 "
+                       "Jacksboro)",
+            "4.7": "Section 4.7: localisation with a reference mesh",
+            "4.8": "Section 4.8: raster connectivity"}
+
+
 def compare(results: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per printed value: the computed value, its rounding, agreement (None when
     this run did not compute it)."""
@@ -92,9 +104,7 @@ def compare(results: dict[str, Any]) -> list[dict[str, Any]]:
 def _full(v: Any) -> str:
     if v is None:
         return ""
-    if isinstance(v, float):
-        return f"{v:.10g}"
-    return str(v)
+    return repr(v) if isinstance(v, float) else str(v)
 
 
 def render(results: dict[str, Any], outputs: dict[str, list[str]], elapsed: float) -> str:
@@ -136,9 +146,9 @@ def render(results: dict[str, Any], outputs: dict[str, list[str]], elapsed: floa
     sections: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         sections.setdefault(r["section"], []).append(r)
-    order = sorted(sections, key=lambda s: (s.startswith("Table"), s))
+    order = [s for s in HEADINGS if s in sections] + [s for s in sections if s not in HEADINGS]
     for sec in order:
-        lines += [f"### {sec if sec.startswith('Table') else 'Section ' + sec}", "",
+        lines += [f"### {HEADINGS.get(sec, sec)}", "",
                   "| quantity | paper | computed | full value | exact (gate) | agrees |",
                   "| --- | ---: | ---: | ---: | ---: | :---: |"]
         for r in sections[sec]:
