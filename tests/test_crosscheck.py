@@ -389,3 +389,18 @@ def test_fixture_families_both_libraries_agree():
                     f"manifold3d={m3}")
     assert len(rows) >= 20
     print("\n".join(rows))
+
+
+def test_meshes_without_faces():
+    """Three vertices, no faces: MeshLab sees three unreferenced vertices, no component,
+    no hole, genus 0 and calls it two-manifold; manifold3d an empty solid (genus 1 - 0/2).
+    With no vertices at all pymeshlab refuses the mesh, so X601 is skipped."""
+    res = _run_x(TriMesh(np.zeros((3, 3)), np.zeros((0, 3), int)))
+    raw = res["X601"].data["pymeshlab"]
+    assert res["X601"].status == "pass"
+    assert (raw["unreferenced_vertices"], raw["connected_components_number"],
+            raw["number_holes"], raw["genus"], raw["is_mesh_two_manifold"]) == (3, 0, 0, 0, True)
+    assert res["X602"].status == "pass" and res["X602"].measured["genus"] == 1
+    res = _run_x(TriMesh(np.zeros((0, 3)), np.zeros((0, 3), int)))
+    assert res["X601"].status == "skipped"
+    assert res["X601"].reason == "the mesh has no vertices: pymeshlab refuses an empty mesh"

@@ -53,6 +53,8 @@ class PymeshlabAgreement(Check):
         except ImportError:
             raise SkipCheck(f"pymeshlab is not installed: {_HINT}") from None
         _guard(ctx, params.max_faces, "pymeshlab", xc.PYMESHLAB_BYTES_PER_FACE)
+        if ctx.n_vertices == 0:
+            raise SkipCheck("the mesh has no vertices: pymeshlab refuses an empty mesh")
         # pymeshlab works in a child process while we count (xc.pymeshlab_measures)
         pending = xc.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         ours = xc.meshlab_model(ctx)
@@ -123,9 +125,10 @@ class Manifold3dAgreement(Check):
         status_ok = said.status == model.status
         genus_ok = (model.genus is None or said.status != "NoError"
                     or said.genus == model.genus)
+        seen = ours if model.reduced is ctx else xc.our_manifold_verdict(model.reduced)
         blind = []
-        if ours["nonmanifold_vertices"]:
-            blind.append(f"{ours['nonmanifold_vertices']} non-manifold vertices (it splits "
+        if seen["nonmanifold_vertices"]:
+            blind.append(f"{seen['nonmanifold_vertices']} non-manifold vertices (it splits "
                          "pinched vertices)")
         if model.degenerate_faces:
             blind.append(f"{model.degenerate_faces} faces that repeat a vertex (it drops them)")
