@@ -264,31 +264,29 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
     return out
 
 
-def plan_coordinates(vertices: np.ndarray, frame: Frame, cut: float | None = None) -> np.ndarray:
-    """(N, 2) plan-view coordinates of the vertices in one global map (metres for
-    geographic: equirectangular at ``frame.lat0`` or the mean latitude, longitudes shifted
-    to start at the meridian ``cut``). Used where one consistent map of the whole mesh is
-    needed (the overlap test); orientation signs agree with the per-face frames."""
-    if frame.system == "projected":
-        return np.ascontiguousarray(vertices[:, :2])
-    lat0 = frame.lat0 if frame.lat0 is not None else mean_latitude(vertices)
-    lon = vertices[:, 0]
-    if cut is not None:
-        lon = np.mod(lon - cut, 360.0)
-    return np.column_stack([lon * (_K * np.cos(lat0 * _DEG)), vertices[:, 1] * _K])
-
-
-def longitude_cut(lon: np.ndarray) -> float | None:
-    """A meridian in the widest gap between the vertex longitudes (mod 360), or None if the
-    largest gap is under 1 degree (the mesh wraps the whole globe)."""
-    if len(lon) == 0:
+def longitude_cut(lon: np.ndarray, faces: np.ndarray) -> float | None:
+    """A meridian that no face crosses (the middle of the widest longitude gap between the
+    faces, each face unwrapped to its own short span), or None when the faces cover every
+    longitude (the mesh wraps the whole globe)."""
+    if len(faces) == 0:
         return None
-    s = np.unique(np.mod(lon, 360.0))
-    gaps = np.diff(np.append(s, s[0] + 360.0))
-    i = int(np.argmax(gaps))
-    if gaps[i] < 1.0:
+    c = lon[faces]
+    c = c - 360.0 * np.round((c - c[:, :1]) / 360.0)
+    start = np.mod(c.min(axis=1), 360.0)
+    end = start + np.ptp(c, axis=1)
+    over = end > 360.0  # split intervals running past 360
+    start = np.concatenate([start, np.zeros(int(over.sum()))])
+    end = np.concatenate([np.minimum(end, 360.0), end[over] - 360.0])
+    o = np.argsort(start, kind="stable")
+    start, end = start[o], end[o]
+    reach = np.maximum.accumulate(end)
+    gap_lo = reach  # the gap after interval i (and all before it) ...
+    gap_hi = np.append(start[1:], start[0] + 360.0)  # ... runs up to the next start
+    width = gap_hi - gap_lo
+    i = int(np.argmax(width))
+    if width[i] <= 0:
         return None
-    return float(np.mod(s[i] + gaps[i] / 2.0, 360.0))
+    return float(np.mod((gap_lo[i] + gap_hi[i]) / 2.0, 360.0))
 
 
 # --- neighbours -------------------------------------------------------------------------
@@ -443,24 +441,23 @@ def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = Fal
 
 # --- plan-view embedding ----------------------------------------------------------------
 def corner_plan_coordinates(vertices: np.ndarray, faces: np.ndarray,
-                            system: CoordinateSystem) -> tuple[np.ndarray, float | None]:
-    """(M, 3, 2) plan coordinates of every face corner in one global map, and the cut
-    meridian used (geographic only).
+                            system: CoordinateSystem, cut: float | None = None) -> np.ndarray:
+    """(M, 3, 2) plan coordinates of every face corner in one global map.
 
     Projected: x, y as given. Geographic: raw longitude/latitude (an affine change of the
     equirectangular map, so overlap and orientation are the same), longitudes shifted to
-    start at a meridian in the widest longitude gap and each corner unwrapped to within
-    180 degrees of its face's first corner.
+    start at the meridian ``cut`` (``longitude_cut``; 180 when None, for a mesh that
+    wraps the globe) and each corner unwrapped to within 180 degrees of its face's first
+    corner.
     """
     xy = vertices[:, :2]
     c = xy[faces]
     if system != "geographic":
-        return c, None
-    cut = longitude_cut(vertices[:, 0])
+        return c
     lon = np.mod(c[:, :, 0] - (cut if cut is not None else 180.0), 360.0)
     d = lon - lon[:, :1]
     lon = lon - 360.0 * np.round(d / 360.0)
-    return np.stack([lon, c[:, :, 1]], axis=2), cut
+    return np.stack([lon, c[:, :, 1]], axis=2)
 
 
 def _cycle_order(succ: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

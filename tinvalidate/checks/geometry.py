@@ -328,7 +328,7 @@ class PlanViewOverlap(Check):
         cut = None
         xy = mesh.vertices[:, :2]
         if s.system == "geographic":
-            cut = geo.longitude_cut(mesh.vertices[:, 0])
+            cut = geo.longitude_cut(mesh.vertices[:, 0], faces)
             if cut is not None:
                 xy = np.column_stack([np.mod(xy[:, 0] - cut, 360.0), xy[:, 1]])
         if rep is not None:
@@ -355,7 +355,7 @@ class PlanViewOverlap(Check):
                            f"overlap search is skipped above {p.max_pairwise_faces} faces",
                            {"count": None, **measured},
                            {"max_pairwise_faces": p.max_pairwise_faces})
-        corners, _ = geo.corner_plan_coordinates(mesh.vertices, faces, s.system)
+        corners = geo.corner_plan_coordinates(mesh.vertices, faces, s.system, cut)
         keep = g.orient != 0
         if rep is not None:
             keep &= ~rep

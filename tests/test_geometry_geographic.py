@@ -1,0 +1,154 @@
+"""Geographic coordinates: auto-detection, per-face frames and the antimeridian."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tinvalidate import TriMesh, validate
+from tinvalidate import geometry as geo
+from tinvalidate.triangulate import grid_faces
+
+
+def _results(report) -> dict:
+    return {c.code: c for layer in report.layers for c in layer.checks}
+
+
+def lonlat_grid(lons: np.ndarray, lats_north_first: np.ndarray, periodic: bool = False,
+                coordinates: str = "geographic") -> TriMesh:
+    """A lon/lat grid TIN, counter-clockwise in plan view; ``periodic`` glues the last
+    column of cells back onto the first (a band round the globe)."""
+    nr, nc = len(lats_north_first), len(lons)
+    cols = nc + 1 if periodic else nc
+    f = grid_faces((nr, cols), np.ones((nr - 1, cols - 1), bool))
+    if periodic:
+        r, c = np.divmod(f, cols)
+        f = r * nc + c % nc
+    lo, la = np.meshgrid(lons, lats_north_first)
+    v = np.column_stack([lo.ravel(), la.ravel(), np.zeros(lo.size)])
+    return TriMesh(v, f, coordinates=coordinates)  # type: ignore[arg-type]
+
+
+def across_antimeridian() -> TriMesh:
+    lons = np.arange(170.0, 191.0)  # 170 .. 190 east
+    lons = np.where(lons >= 180, lons - 360, lons)  # written as -180 .. -170
+    return lonlat_grid(lons, np.arange(20.0, 9.0, -1.0))
+
+
+def test_mesh_across_the_antimeridian_has_no_inverted_faces_and_is_an_embedding():
+    m = across_antimeridian()
+    r = _results(validate(m, select=["G"]))
+    assert r["G405"].status == "pass" and r["G405"].finding_count == 0
+    assert r["G405"].measured["counterclockwise"] == m.n_faces == 400
+    # the cells between 179 E and 180 (written -180): one column of 10 cells, 20 faces
+    # (the 180/-180 column itself is on the -180 side, so the 179 -> -180 cells wrap)
+    assert r["G405"].measured["antimeridian_unwrapped_faces"] == 20
+    assert r["G406"].status == "pass" and r["G406"].measured["certified"] is True
+    assert r["G401"].status == "pass" and r["G401"].measured["min"] > 40
+    assert r["G407"].status == "pass"
+
+
+def test_one_truly_flipped_face_across_the_antimeridian_is_exactly_one_finding():
+    m = across_antimeridian()
+    g = geo.face_geometry(m.vertices, m.faces, geo.Frame("geographic"))
+    lon = m.vertices[m.faces, 0]
+    wrapping = np.flatnonzero(np.ptp(lon, axis=1) > 180)
+    k = int(wrapping[3])
+    f = m.faces.copy()
+    f[k] = f[k, ::-1]
+    r = _results(validate(m.with_faces(f), select=["G405", "G406"]))
+    assert r["G405"].finding_count == 1 and r["G405"].findings[0].index == k
+    assert r["G405"].measured["clockwise"] == 1
+    assert g.orient[k] == 1
+    # a reversed face still covers only its own triangle: not certified, but the pairwise
+    # search finds no overlap
+    assert r["G406"].measured["certificate"] == "the mesh is not a consistently oriented manifold"
+    assert r["G406"].status == "pass" and r["G406"].measured["overlapping_pairs"] == 0
+
+
+def test_0_to_360_convention_across_greenwich():
+    lons = np.mod(np.arange(-10.0, 11.0), 360.0)  # 350 .. 359, 0 .. 10
+    m = lonlat_grid(lons, np.arange(55.0, 45.0, -1.0))
+    r = _results(validate(m, select=["G405", "G406"]))
+    assert r["G405"].status == "pass" and r["G405"].finding_count == 0
+    assert r["G405"].measured["antimeridian_unwrapped_faces"] == 18  # the 359 -> 0 cells
+    assert r["G406"].measured["certified"] is True
+
+
+def test_unwrapped_faces_measure_like_their_neighbours():
+    m = across_antimeridian()
+    g = geo.face_geometry(m.vertices, m.faces, geo.Frame("geographic"))
+    lon = m.vertices[m.faces, 0]
+    wrapping = np.ptp(lon, axis=1) > 180
+    row_of = np.arange(m.n_faces) // 40
+    for row in range(10):
+        same_row = row_of == row
+        np.testing.assert_allclose(g.min_angle[same_row & wrapping],
+                                   g.min_angle[same_row & ~wrapping][:2], rtol=1e-6)
+
+
+def test_global_band_wrapping_all_longitudes():
+    m = lonlat_grid(np.arange(0.0, 360.0, 10.0), np.arange(60.0, -61.0, -10.0),
+                    periodic=True)
+    assert m.n_faces == 2 * 36 * 12
+    r = _results(validate(m, select=["G"]))
+    assert r["G405"].status == "pass" and r["G405"].finding_count == 0
+    assert r["G405"].measured["antimeridian_unwrapped_faces"] == 24
+    g406 = r["G406"]
+    assert g406.measured["certified"] is False
+    assert g406.measured["certificate"] == "the mesh wraps all longitudes"
+    assert g406.status == "pass" and g406.measured["pairwise_search"] == "done"
+    # a fold across the seam: the vertex at 0 E, 0 N dragged west to 345 E, past the
+    # 350 E column; the pairwise search compares faces across the seam
+    v = m.vertices.copy()
+    moved = 6 * 36 + 0
+    assert tuple(v[moved, :2]) == (0.0, 0.0)
+    v[moved, 0] = 345.0
+    r2 = _results(validate(m.with_vertices(v), select=["G405", "G406"]))
+    assert r2["G405"].status == "fail"
+    assert r2["G406"].status == "fail"
+    over = {x.index for x in r2["G406"].findings}
+    lon_c = np.mod(m.vertices[m.faces, 0], 360).max(axis=1)
+    touching = set(np.flatnonzero((m.faces == moved).any(axis=1)).tolist())
+    assert touching & over and any(lon_c[i] == 350 and i not in touching for i in over)
+
+
+def test_frame_per_face_vs_mean_latitude_on_a_tall_mesh():
+    """On a mesh spanning 0..60 N, one mean-latitude frame distorts the far rows; the
+    per-face frame keeps every face's own scale."""
+    m = lonlat_grid(np.arange(0.0, 1.01, 0.5), np.arange(60.0, -0.5, -0.5))
+    per = geo.face_geometry(m.vertices, m.faces, geo.Frame("geographic", "per-face"))
+    lat0 = geo.mean_latitude(m.vertices)
+    mean = geo.face_geometry(m.vertices, m.faces, geo.Frame("geographic", "mean-latitude",
+                                                            lat0))
+    lat_c = m.vertices[m.faces, 1].mean(axis=1)
+    # per face: the right triangle with legs 0.5 cos(lat) and 0.5 (in degrees of arc)
+    want = np.degrees(np.arctan(np.cos(np.radians(lat_c))))
+    np.testing.assert_allclose(per.min_angle, np.minimum(want, 90 - want), atol=2e-3)
+    assert float(mean.min_angle.min()) > float(per.min_angle.min()) + 10
+
+
+@pytest.mark.parametrize("option, declared, verts, want", [
+    ("auto", "unknown", [[-84.4, 36.5], [-84.0, 36.7]], "geographic"),
+    ("auto", "unknown", [[500000.0, 4.5e6], [501000.0, 4.5e6]], "projected"),
+    ("auto", "unknown", [[350.0, 10.0], [10.0, 20.0]], "geographic"),
+    ("auto", "unknown", [[-200.0, 10.0], [10.0, 20.0]], "projected"),
+    ("auto", "projected", [[-84.4, 36.5], [-84.0, 36.7]], "projected"),
+    ("geographic", "projected", [[1e6, 1e6], [2e6, 1e6]], "geographic"),
+    ("projected", "geographic", [[-84.4, 36.5], [-84.0, 36.7]], "projected"),
+])
+def test_coordinate_resolution(option, declared, verts, want):
+    v = np.column_stack([np.asarray(verts, float), np.zeros(len(verts))])
+    assert geo.resolve_coordinates(option, declared, v)[0] == want
+
+
+def test_override_from_rules_and_validate():
+    m = lonlat_grid(np.arange(0.0, 3.0), np.arange(2.0, -1.0, -1.0), coordinates="unknown")
+    auto = _results(validate(m, select=["G401"]))["G401"].measured
+    assert auto["coordinates"] == "geographic"
+    assert auto["coordinates_source"] == "auto-detected from the coordinate range"
+    proj = _results(validate(m, rules={"extends": "default",
+                                       "geometry": {"coordinates": "projected"}},
+                             select=["G401"]))["G401"].measured
+    assert proj["coordinates"] == "projected" and proj["min"] == pytest.approx(45, abs=1e-5)
+    assert auto["min"] < 45  # cos(latitude) shortens the east-west legs
