@@ -86,7 +86,7 @@ def bench_tin(n_faces: float, gudhi_faces: float, kind: str) -> None:
 
     (cur, stages), t_ours = timed(ours)
     names = ("exact ECC (ranks + bincount)", "beta0 (basin-contracted spanning forest)",
-             "H2 refusal test (face components)", "sampling at 401 thresholds")
+             "H2 refusal test (standalone: face components)", "sampling at 401 thresholds")
     for name, (w, cpu) in zip(names, stages, strict=True):
         print(f"    {name:<48} {w:6.2f} s wall {cpu:6.2f} s cpu")
     print(f"  exact ECC + beta0 + beta1 total, 401 thresholds        {t_ours:7.2f} s wall")

@@ -257,3 +257,22 @@ def test_births_by_hand():
     vb, eb, fb = fl.births(np.array([3.0, 1.0, 2.0, 0.0]), np.array([[0, 1], [1, 2], [2, 3]]),
                            np.array([[0, 1, 2], [1, 2, 3]]))
     assert vb.tolist() == [3, 1, 2, 0] and eb.tolist() == [3, 2, 2] and fb.tolist() == [3, 2]
+
+
+def test_refusal_uses_cached_fans_and_components_when_present():
+    """Both ways of finding closed components agree: the standalone face-component pass and
+    the shortcut through M202's fans and T302's components."""
+    tet = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
+    disk_and_sphere = mesh(np.arange(7.0), [[4, 5, 6], *tet])
+    for warm in (False, True):
+        ctx = MeshContext(disk_and_sphere)
+        if warm:
+            ctx.fans_per_vertex  # noqa: B018 - what M202 leaves in the context
+            ctx.n_components  # noqa: B018 - what T302 leaves
+            assert fl._closed_components_from_cache(ctx) == 1
+        assert fl._closed_face_components(ctx) == 1
+        assert fl.betti_refusal(ctx).startswith("1 face components are closed")
+    ok = MeshContext(_annulus())
+    ok.fans_per_vertex  # noqa: B018
+    ok.n_components  # noqa: B018
+    assert fl._closed_components_from_cache(ok) == 0 and fl.betti_refusal(ok) is None

@@ -283,20 +283,9 @@ def betti_refusal(mesh: MeshLike) -> str | None:
         nf = ctx.n_faces
         if nf == 0:
             return None
-        _, h1, h2 = twin_pairs(ctx.incidence)
-        # face adjacency built directly as CSR (three slots per face, a boundary side
-        # pointing back at its own face): no sort, and symmetric, so weak components are
-        # the edge-connected components
-        nb = np.arange(3 * nf, dtype=np.int64) // 3
-        nb[h1], nb[h2] = h2 // 3, h1 // 3
-        g = csr_matrix((np.ones(3 * nf, np.int8), nb, np.arange(0, 3 * nf + 1, 3)),
-                       shape=(nf, nf))
-        nc, lab = connected_components(g, directed=True, connection="weak")
-        inc = ctx.incidence
-        bh = inc.order[inc.first[fc == 1]]
-        has_boundary = np.zeros(nc, bool)
-        has_boundary[lab[bh // 3]] = True
-        closed = int(np.count_nonzero(~has_boundary))
+        closed = _closed_components_from_cache(ctx)
+        if closed is None:
+            closed = _closed_face_components(ctx)
         if closed:
             return (f"{closed} face components are closed surfaces (no boundary edge): "
                     "their sublevel complexes can hold a 2-cycle, so beta1 = beta0 - chi "
@@ -304,6 +293,44 @@ def betti_refusal(mesh: MeshLike) -> str | None:
         return None
 
     return ctx.cached("filtration.betti_refusal", compute)
+
+
+def _closed_components_from_cache(ctx: MeshContext) -> int | None:
+    """Closed components from the fans and vertex components other checks (M202, T302)
+    already cached, or None when they are not there or a vertex is non-manifold.
+
+    Without non-manifold vertices (and with at most two faces per edge) faces meeting at a
+    vertex lie in one fan, so vertex components are edge-connected components.
+    """
+    if "fans" not in ctx.__dict__ or "_components" not in ctx.__dict__:
+        return None
+    if np.any(ctx.fans_per_vertex > 1):
+        return None
+    be = ctx.boundary_edges if "boundary" in ctx.__dict__ else ctx.edges[
+        ctx.edge_face_count == 1]
+    with_boundary = np.unique(ctx.vertex_component[be[:, 0]]) if len(be) else []
+    return ctx.n_components - len(with_boundary)
+
+
+def _closed_face_components(ctx: MeshContext) -> int:
+    """Edge-connected face components with no boundary edge (scipy connected components).
+
+    The face adjacency is built directly as CSR, three slots per face (a boundary side
+    points back at its own face), so no sort is needed.
+    """
+    nf = ctx.n_faces
+    _, h1, h2 = twin_pairs(ctx.incidence)
+    it = np.int32 if 3 * nf < 2**31 - 1 else np.int64
+    nb = np.arange(3 * nf, dtype=it) // 3
+    nb[h1], nb[h2] = h2 // 3, h1 // 3
+    g = csr_matrix((np.ones(3 * nf, np.int8), nb, np.arange(0, 3 * nf + 1, 3, dtype=it)),
+                   shape=(nf, nf))
+    nc, lab = connected_components(g, directed=False)
+    inc = ctx.incidence
+    bh = inc.order[inc.first[ctx.edge_face_count == 1]]
+    has_boundary = np.zeros(nc, bool)
+    has_boundary[lab[bh // 3]] = True
+    return int(np.count_nonzero(~has_boundary))
 
 
 @dataclass
