@@ -294,3 +294,16 @@ def test_ecc_command_raster_readers(tmp_path):
     short.write_text("ncols 2\nnrows 2\ncellsize 1\n1 2\n3\n")
     with pytest.raises(InputError, match="3 values, header says 2 x 2"):
         load_source(str(short), "main", 1)
+
+
+def test_ecc_command_reads_a_single_band_tiff(tmp_path):
+    from PIL import Image
+
+    from tinvalidate.commands.ecc import load_source
+
+    z = np.array([[3, 1, 2], [0, 4, 1]], np.float32)
+    p = tmp_path / "dem.tif"
+    Image.fromarray(z, mode="F").save(p)
+    mesh, raster = load_source(str(p), "main", 1)
+    assert np.array_equal(raster[0], z) and mesh.n_vertices == 6 and mesh.n_faces == 4
+    assert mesh.vertices[:, 2].tolist() == z.ravel().tolist()
