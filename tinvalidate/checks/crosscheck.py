@@ -94,8 +94,9 @@ class Manifold3dAgreement(Check):
     counts are right it says ``NoError`` exactly when every edge with two or more faces is
     used equally often in each direction (no fin with an odd or unbalanced number of
     faces, no inconsistent orientation, M201/M203), and then its genus is ``1 - chi/2`` of
-    the proxy with one vertex per fan: ``1 - C`` for C components of a patch whose
-    ``chi = 2C - L`` (T304), more for a handle. Otherwise it says ``NotManifold``. It is
+    the proxy with one vertex per fan, ``1 - (chi + L)/2`` with our L boundary loops: every
+    loop, a hole's too, is capped, so a patch with ``chi = 2C - L`` (T304) gives ``1 - C``
+    and a handle one more. Otherwise it says ``NotManifold``. It is
     blind to bowtie vertices (it splits pinched vertices, M202), to faces that repeat a
     vertex (it drops them, S102; they are left out of the proxy too) and to an edge whose
     faces alternate in orientation in even number; those are stated in the message, not
