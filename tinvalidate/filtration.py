@@ -313,18 +313,11 @@ def _closed_components_from_cache(ctx: MeshContext) -> int | None:
 
 
 def _closed_face_components(ctx: MeshContext) -> int:
-    """Edge-connected face components with no boundary edge (scipy connected components).
-
-    The face adjacency is built directly as CSR, three slots per face (a boundary side
-    points back at its own face), so no sort is needed.
-    """
+    """Edge-connected face components with no boundary edge (scipy connected components on
+    one entry per interior edge)."""
     nf = ctx.n_faces
     _, h1, h2 = twin_pairs(ctx.incidence)
-    it = np.int32 if 3 * nf < 2**31 - 1 else np.int64
-    nb = np.arange(3 * nf, dtype=it) // 3
-    nb[h1], nb[h2] = h2 // 3, h1 // 3
-    g = csr_matrix((np.ones(3 * nf, np.int8), nb, np.arange(0, 3 * nf + 1, 3, dtype=it)),
-                   shape=(nf, nf))
+    g = csr_matrix((np.ones(len(h1), np.int8), (h1 // 3, h2 // 3)), shape=(nf, nf))
     nc, lab = connected_components(g, directed=False)
     inc = ctx.incidence
     bh = inc.order[inc.first[ctx.edge_face_count == 1]]
