@@ -10,6 +10,7 @@ import hashlib
 import os
 import time
 import tracemalloc
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -145,3 +146,33 @@ def test_unknown_format_and_format_override(tmp_path: Path) -> None:
     assert rc == 2 and f"{odd}:1: not an SMS 2dm mesh: expected MESH2D" in err
     rc, _, err = run_cli("run", str(odd), "--format-in", "nope", "-q")
     assert rc == 2 and "unknown input format 'nope'" in err
+
+
+@pytest.mark.parametrize("name", ["good.14", "good.2dm"])
+def test_every_truncation_and_byte_corruption_is_a_mesh_or_an_input_error(
+        tmp_path: Path, name: str) -> None:
+    """Never a crash: every prefix of a valid file, and 300 seeded random byte edits, either
+    read as a mesh or raise InputError naming a line inside the file."""
+    data = (DATA / name).read_bytes()
+    rng = np.random.default_rng(6)
+    variants = [data[:k] for k in range(len(data))]
+    for _ in range(300):
+        b = bytearray(data)
+        for pos in rng.integers(0, len(b), rng.integers(1, 4)):
+            b[pos] = int(rng.choice(list(b"0123456789 .-\n\t\rxe!=#")))
+        variants.append(bytes(b))
+    p = tmp_path / name
+    outcomes = Counter()
+    for v in variants:
+        p.write_bytes(v)
+        try:
+            m = read_mesh(p)
+        except InputError as exc:
+            n_lines = v.count(b"\n") + 1
+            assert exc.line is None or 1 <= exc.line <= n_lines + 1, (v, exc)
+            assert "\n" not in exc.one_line()
+            outcomes["error"] += 1
+        else:
+            assert m.faces.min() >= 0 and m.faces.max() < m.n_vertices
+            outcomes["mesh"] += 1
+    assert outcomes["error"] > 0 and outcomes["mesh"] > 0

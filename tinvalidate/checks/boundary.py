@@ -4,8 +4,9 @@ the mesh it comes with?
 ADCIRC and SCHISM read the open and land boundaries from the fort.14 / hgrid.gr3 and abort
 (or silently misbehave) when they do not follow the mesh boundary. These checks compare the
 declarations (``TriMesh.extras["boundaries"]``, see :mod:`tinvalidate.boundaries`) with the
-boundary loops the core traced (``ctx.boundary``). Every check but B704 is skipped on a mesh
-without a boundary section.
+boundary loops the core traced (``ctx.boundary``). B701, B702, B703 and B705 are skipped
+on a mesh without a boundary section; B704 (pinched nodes) and B706 (hanging nodes) need
+no declarations and run on every mesh.
 """
 
 from __future__ import annotations
@@ -126,8 +127,12 @@ class BoundaryCoverage(Check):
                     "non_adjacent_pairs": len(apart), "off_boundary_nodes": int(off.sum()),
                     "declared_pairs": len(cv.pairs)}
         n = sum(len(s) for s in sets)
-        parts = [f"{v} {k.replace('_', ' ')}" for k, v in measured.items()
-                 if k not in ("boundary_edges", "declared_pairs") and v]
+        what = {"uncovered": "boundary edges not covered",
+                "multiply_covered": "boundary edges covered more than once",
+                "interior_pairs": "declared pairs on interior edges",
+                "non_adjacent_pairs": "declared pairs that share no edge",
+                "off_boundary_nodes": "declared nodes off the mesh boundary"}
+        parts = [f"{measured[k]} {w}" for k, w in what.items() if measured[k]]
         msg = (f"all {len(b.edges)} boundary edges covered exactly once by the "
                f"{len(decl.segments)} declared segments" if n == 0 else "; ".join(parts))
         return Outcome(n == 0, msg, measured, {"max_count": 0}, sets)
