@@ -57,8 +57,9 @@ def _json_default(o: Any) -> Any:
 def reproduce(outdir: str | Path, quick: bool = False,
               progress: Callable[[str], None] | None = None) -> Reproduction:
     """Run the protocol and write every output into ``outdir`` (created if needed)."""
+    from .. import __version__
     from .figures import write_figures
-    from .report import compare, write_report
+    from .report import compare, conventions, write_report
     from .tables import write_tables
 
     t0 = time.perf_counter()
@@ -82,6 +83,8 @@ def reproduce(outdir: str | Path, quick: bool = False,
     step(OUTPUT_STAGES[2][1])
     comparison = compare(results)
     elapsed = time.perf_counter() - t0
+    results["tinvalidate_version"] = __version__
+    results["conventions"] = conventions(results)
     results["timings"] = {**run.timings, "total": round(elapsed, 4)}
     results["paper_comparison"] = [{k: r[k] for k in ("section", "label", "path", "paper",
                                                       "rounded", "agrees")}

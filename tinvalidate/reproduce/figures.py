@@ -153,9 +153,11 @@ def delta_k_figure(loc: dict[str, Any], raster: tuple[np.ndarray, np.ndarray, np
               cmap="Greys", alpha=0.45, aspect="auto")
     v = mesh.vertices
     for f in loc["removed"]:
-        ax.add_patch(Polygon(v[mesh.faces[f], :2], closed=True, fc="none", ec="k", lw=0.8))
+        ax.add_patch(Polygon(v[mesh.faces[f], :2], closed=True, fc="gold", ec="k",
+                             lw=0.6, zorder=2))
     sc = ax.scatter(v[loc["vertices"], 0], v[loc["vertices"], 1], c=loc["delta"], s=28,
-                    cmap="coolwarm", vmin=-1 / 3, vmax=1 / 3, edgecolors="k", linewidths=0.3)
+                    cmap="coolwarm", vmin=-1 / 3, vmax=1 / 3, edgecolors="k", linewidths=0.3,
+                    zorder=3)
     cb = fig.colorbar(sc, ax=ax, shrink=0.8)
     cb.set_label("Δκ_χ(v)")
     ax.set_xlabel("longitude (deg)")

@@ -86,6 +86,12 @@ HEADINGS = {"3.1": "Section 3.1: the data", "4.1": "Section 4.1: static invarian
             "4.8": "Section 4.8: raster connectivity"}
 
 
+def conventions(results: dict[str, Any]) -> list[str]:
+    """The pinned conventions, with this run's sliver vertex filled in."""
+    sv = results.get("4.6", {}).get("sliver_vertex", {"row": "?", "col": "?", "index": "?"})
+    return [c.format(**sv) for c in CONVENTIONS]
+
+
 def compare(results: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per printed value: the computed value, its rounding, agreement (None when
     this run did not compute it)."""
@@ -131,8 +137,7 @@ def render(results: dict[str, Any], outputs: dict[str, list[str]], elapsed: floa
                   f"{r['rounded']} ({_full(r['value'])})" for r in bad]
         lines.append("")
     lines += ["## Conventions", "", "The paper leaves these implicit; this run pins them:", ""]
-    sv = results.get("4.6", {}).get("sliver_vertex", {"row": "?", "col": "?", "index": "?"})
-    lines += [f"- {c.format(**sv)}" for c in CONVENTIONS]
+    lines += [f"- {c}" for c in conventions(results)]
     seed = results.get("4.5", {}).get("seed")
     if seed is not None:
         lines += ["", f"SEED = {seed}."]
