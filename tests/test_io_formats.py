@@ -224,20 +224,30 @@ def test_ugrid_classic_netcdf_start_index_fill_value(tmp_path: Path) -> None:
                     reason="netCDF4 not installed: netCDF-4/HDF5 UGRID needs the optional "
                            "extra tinvalidate[netcdf]")
 def test_ugrid_netcdf4(tmp_path: Path) -> None:  # pragma: no cover - optional dependency
+    """The same mesh as the classic test, as netCDF-4/HDF5 (face dimension second, as
+    some writers store it; ``face_dimension`` says which)."""
     import netCDF4
 
     p = tmp_path / "m4.nc"
     with netCDF4.Dataset(p, "w") as f:
-        f.createDimension("n", 3)
-        f.createDimension("f", 1)
-        f.createDimension("k", 3)
-        m = f.createVariable("mesh", "i4")
+        f.createDimension("nNodes", 5)
+        f.createDimension("nMax", 4)
+        f.createDimension("nFaces", 2)
+        m = f.createVariable("mesh2d", "i4")
         m.cf_role, m.topology_dimension = "mesh_topology", 2
         m.node_coordinates, m.face_node_connectivity = "nx ny", "fn"
-        f.createVariable("nx", "f8", ("n",))[:] = [0, 1, 0]
-        f.createVariable("ny", "f8", ("n",))[:] = [0, 0, 1]
-        f.createVariable("fn", "i4", ("f", "k"))[:] = [[0, 1, 2]]
-    assert read_mesh(p).faces.tolist() == [[0, 1, 2]]
+        m.face_dimension = "nFaces"
+        f.createVariable("nx", "f8", ("nNodes",))[:] = [0.0, 1, 1, 0, 2]
+        f.createVariable("ny", "f8", ("nNodes",))[:] = [0.0, 0, 1, 1, 0.5]
+        d = f.createVariable("depth", "f8", ("nNodes",))
+        d.standard_name = "sea_floor_depth_below_geoid"
+        d[:] = [1, 2, 3, 4, 5]
+        c = f.createVariable("fn", "i4", ("nMax", "nFaces"), fill_value=-1)
+        c.start_index = 1
+        c[:] = np.array([[1, 2, 3, 4], [2, 5, 3, -1]]).T
+    m = read_mesh(p, split_quads=True)
+    assert m.faces.tolist() == [[1, 4, 2], [0, 1, 2], [0, 2, 3]]
+    assert m.vertices[:, 2].tolist() == [-1, -2, -3, -4, -5]  # z = -depth
 
 
 def test_netcdf4_without_the_extra_is_a_clear_input_error(tmp_path: Path) -> None:
