@@ -273,6 +273,12 @@ def test_geotiff(tmp_path: Path) -> None:  # pragma: no cover - optional depende
         ds.write(z, 1)
     m = read_mesh(p)
     assert m.n_faces == 12 and m.vertices[0, :2].tolist() == [0.5, 2.5]
+    z[1, 1] = -1  # nodata: the 6 main-diagonal triangles around that interior vertex go
+    with rasterio.open(p, "w", driver="GTiff", height=3, width=4, count=1, dtype="float32",
+                       transform=from_origin(0, 3, 1, 1), nodata=-1) as ds:
+        ds.write(z, 1)
+    hole = read_mesh(p)
+    assert hole.n_faces == 6 and hole.extras["nodata_cells"] == 1
 
 
 def test_meshio_formats_still_read(tmp_path: Path) -> None:
