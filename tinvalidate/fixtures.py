@@ -52,15 +52,16 @@ MANIFEST_README = (
     "skipped, with the reason; every other selected check must pass. default.fail is the "
     "same restricted to rules/default.yaml's layers (S, M, T errors, G warnings: exit 0 when "
     "only G fails). expect is the topology to declare (--expect-holes ...); read_error "
-    "marks files the readers must refuse (exit 2) at that line. F501/F502 (filtration) and "
-    "X601/X602 (cross-checks) must pass wherever they run: no construction changes the "
-    "elevations of the points the alternative triangulations are built from, and the "
-    "Lawson alternative of a grid-cell mesh flips nothing (co-circular cells), so the "
-    "mesh's ECC is a member-equal of the envelope (F502) and its width stays the base's "
-    "(16 of 25 units on the whole base, at most 5 on the patch), except the seam, whose 22 "
-    "coincident copies the Delaunay alternative keeps as isolated points (width 21 = 22 - 1 "
-    "at the top threshold, still under 25); the cross-checks model pymeshlab's and "
-    "manifold3d's definitions, so they agree on every fixture.")
+    "marks files the readers must refuse (exit 2) at that line; strict.undetermined names "
+    "checks whose outcome the construction does not fix, with the bound it does fix. "
+    "Filtration (F501/F502) and cross-checks (X601/X602) must otherwise pass wherever they "
+    "run: no construction changes the elevations the ECCs are built from; the mesh's "
+    "Lawson-flipped version flips nothing on co-circular grid cells, so the mesh's own ECC "
+    "is one of the envelope members (F502: outside by 0); the Delaunay alternative is "
+    "clipped to the mesh's own faces, so it carries the same holes, islands and missing "
+    "facets, and the envelope keeps the width the valid base has (F501); the cross-checks "
+    "model pymeshlab's and manifold3d's definitions, so they must agree with our counts on "
+    "every fixture.")
 
 
 # --- the fixture record ------------------------------------------------------------------
@@ -70,10 +71,11 @@ class Fixture:
 
     ``strict`` maps each check code expected to *fail* under strict to its expected
     finding count and measured values; ``skipped`` the codes expected to be skipped, with
-    the reason; every other check must pass. ``read_error`` replaces both for files the
-    readers must refuse (exit 2), ``expect`` is the topology the user declares for it
-    (``--expect-*``), ``unasserted`` names checks whose outcome the construction does not
-    determine, with the bound that is asserted instead.
+    the reason; every other check must pass, except those in ``undetermined``: checks whose
+    outcome the construction leaves open, with the bound it does fix (``at_least``: a
+    measured value that must be at least this). ``read_error`` replaces all three for
+    files the readers must refuse (exit 2), ``expect`` is the topology the user declares
+    for it (``--expect-*``).
     """
 
     name: str
@@ -88,7 +90,7 @@ class Fixture:
     topology: dict[str, Any] = field(default_factory=dict)
     strict: dict[str, dict[str, Any]] = field(default_factory=dict)
     skipped: dict[str, str] = field(default_factory=dict)
-    unasserted: dict[str, dict[str, Any]] = field(default_factory=dict)
+    undetermined: dict[str, dict[str, Any]] = field(default_factory=dict)
     expect: dict[str, int] | None = None
     read_error: dict[str, Any] | None = None
     notes: list[str] = field(default_factory=list)
@@ -240,7 +242,7 @@ def neighbour_ratio(corners: np.ndarray, faces: np.ndarray) -> np.ndarray:
                         - (d[:, 1, 1] - d[:, 0, 1]) * (d[:, 2, 0] - d[:, 0, 0]))
     e = _edges_of(faces)
     fid = np.repeat(np.arange(len(faces)), 3)
-    u, inv, cnt = np.unique(e, axis=0, return_inverse=True, return_counts=True)
+    _, inv, cnt = np.unique(e, axis=0, return_inverse=True, return_counts=True)
     inv = inv.reshape(-1)
     two = cnt[inv] == 2
     o = np.argsort(inv[two], kind="stable")
@@ -264,7 +266,7 @@ def overlapping_faces(corners: np.ndarray) -> np.ndarray:
     a, b = tree.query(polys, predicate="intersects")
     keep = a < b
     a, b = a[keep], b[keep]
-    inter = np.array([polys[i].intersection(polys[j]).area for i, j in zip(a, b)])
+    inter = np.array([polys[i].intersection(polys[j]).area for i, j in zip(a, b, strict=True)])
     scale = np.maximum(np.array([polys[i].area for i in a] or [0.0]), 1e-300)
     hit = inter > 1e-9 * scale if len(a) else np.zeros(0, bool)
     return np.unique(np.concatenate([a[hit], b[hit]]))
@@ -375,7 +377,7 @@ def _star(faces: np.ndarray, v: int) -> np.ndarray:
 def _counts(mesh: TriMesh) -> dict[str, int]:
     """V, E, F, chi of a mesh with valid indices (construction bookkeeping)."""
     u, _ = _edge_counts(mesh.faces)
-    return {"vertices": mesh.n_vertices, "faces": mesh.n_faces, "edges": int(len(u)),
+    return {"vertices": mesh.n_vertices, "faces": mesh.n_faces, "edges": len(u),
             "chi": int(mesh.n_vertices - len(u) + mesh.n_faces)}
 
 
@@ -399,7 +401,7 @@ def outer_declarations(faces: np.ndarray, uncovered: int = 0, looped_open: bool 
         m = n // 3
         opens = [_seg("open", 1, None, loop[:m + 1])]
         lands = [_seg("land", 1, 0, np.append(loop[m:], loop[0])[:n - m + 1 - uncovered])]
-    for j, ring in enumerate(islands or []):
+    for ring in islands or []:
         lands.append(_seg("land", len(lands) + 1, 1, ring))
     neta = sum(len(s.nodes) for s in opens)
     nvel = sum(len(s.nodes) for s in lands)
@@ -442,6 +444,14 @@ def _topo_fail(chi: int, expected_chi: int = 1) -> dict[str, Any]:
     return {"findings": 0, "measured": {"residual": str(r), "chi": chi}}
 
 
+def _f501_limit(n_vertices: int) -> float:
+    """F501's limit with its default parameters, ``max(min_units, per_10k * V / 10,000)``."""
+    from .checks.filtration import EccEnvelope
+
+    p = EccEnvelope.Params()
+    return max(float(p.min_units), float(p.per_10k) * n_vertices / 1e4)
+
+
 # --- the families --------------------------------------------------------------------------
 def missing_facets(base: TriMesh, k: int, rng: np.random.Generator) -> Fixture:
     """k vertex-disjoint interior faces deleted: chi 1 - k, k triangular holes."""
@@ -475,6 +485,19 @@ def duplicated_facets(base: TriMesh, k: int, rng: np.random.Generator) -> Fixtur
     fx.topology = {**_counts(m), "components": 1, "boundary_loops": 1, "holes": 0}
     fx.strict = {"S103": _f(k), "M201": _f(3 * k), "T301": _topo_fail(1 + k),
                  "T304": _f(0, defect=-k), "G406": _f(2 * k)}
+    limit = _f501_limit(m.n_vertices)
+    bound = {"at_least": {"max_width": k},
+             "why": "at the top threshold every simplex is born: the mesh and its Lawson "
+                    "version (no edge with three faces is flipped) have chi = 1 + k, the "
+                    "clipped Delaunay alternative has no copies (chi = 1), so the envelope "
+                    f"is at least k = {k} wide there; the limit is {limit:g}"}
+    if k > limit:
+        fx.strict["F501"] = _f(1)
+        fx.undetermined["F501"] = {**bound, "why": bound["why"] + ": F501 must fail"}
+    else:
+        fx.undetermined["F501"] = {**bound, "why": bound["why"] + ", and whether the "
+                                   "base's own spread elsewhere plus the copies born below a "
+                                   "threshold exceed it is not fixed by the construction"}
     fx.notes.append("A copy adds a face and no vertex or edge: chi = 1 + k. Its three edges, "
                     "interior before, now have three faces (M201: 3k edges, the faces share "
                     "no vertex); boundary loops are unchanged, so 2C - L - chi = -k (T304). "
@@ -536,7 +559,7 @@ def _flip_longest(mesh: TriMesh) -> tuple[np.ndarray, int]:
     out = f.copy()
     out[f1] = np.column_stack([p, r2, r1])
     out[f2] = np.column_stack([r2, q, r1])
-    return out, int(len(f1))
+    return out, len(f1)
 
 
 def diagonals_flipped(base: TriMesh, rng: np.random.Generator) -> Fixture:
@@ -707,7 +730,12 @@ def coincident_nodes(p: TriMesh, rng: np.random.Generator) -> Fixture:
     fx.notes.append("Two disks (chi = 2, R_chi = 1) that touch along the seam in plan view "
                     "without sharing a vertex; each copy is at exactly the same (x, y) as "
                     "its original (S105: one finding per copy). T303 (0 holes) and T304 "
-                    "(2C - L = 2) pass; the two halves only touch, so G406 passes.")
+                    "(2C - L = 2) pass; the two halves only touch, so G406 passes. F501: Qhull "
+                    f"drops the {ns} copies from the Delaunay alternative, which keeps them as "
+                    f"isolated vertices: 1 + {ns} at the top threshold against the mesh's 2, an "
+                    f"envelope width of {ns - 1} that comes from the alternative, not from "
+                    "diagonal choices (under the 25-unit limit here; a longer seam would fail "
+                    "F501 for that reason alone).")
     return fx
 
 
@@ -793,7 +821,7 @@ def moebius_strip(p: TriMesh, rng: np.random.Generator) -> Fixture:
     xs = xs[:ncell + 1]
     sel = np.isin(xy[:, 0], xs) & ((xy[:, 1] == y0) | (xy[:, 1] == y1))
     inside = np.all(sel[p.faces], axis=1)
-    verts, f, old = _compact(p.vertices, p.faces[inside])
+    verts, f, _ = _compact(p.vertices, p.faces[inside])
     vxy = verts[:, :2]
     # glue: the east column's top vertex -> west bottom, east bottom -> west top
     east = vxy[:, 0] == xs[-1]
@@ -889,7 +917,7 @@ def detached_island(p: TriMesh, base: TriMesh, rng: np.random.Generator) -> Fixt
     m = TriMesh(verts, f, coordinates=p.coordinates)
     fx = Fixture("corrupt/detached-island.ply", "detached-island", "ply",
                  f"the patch plus a separate 3x3-cell piece of the base ({len(isl)} faces) "
-                 "three grid steps east of it", {"island_faces": int(len(isl))}, mesh=m)
+                 "three grid steps east of it", {"island_faces": len(isl)}, mesh=m)
     fx.topology = {**_counts(m), "components": 2, "boundary_loops": 2, "holes": 0}
     fx.strict = {"T301": _topo_fail(2), "T302": _f(0, components=2)}
     fx.notes.append("Two disks: chi = 2 (R_chi 1), two components (T302); 2C - L = 2 holds "
@@ -951,8 +979,8 @@ def overlapping_sheets(p: TriMesh, base: TriMesh, rng: np.random.Generator) -> F
     over = overlapping_faces(frame_xy(verts, f, _geo(p), common=True))
     fx = Fixture("corrupt/overlapping-sheets.ply", "overlapping-sheets", "ply",
                  f"a copy of a 4x4-cell block of the patch ({len(blk)} faces) shifted by 0.3 "
-                 "and 0.45 grid steps in x and y, appended as a second sheet", {"sheet_faces": len(blk)},
-                 mesh=m)
+                 "and 0.45 grid steps in x and y, appended as a second sheet",
+                 {"sheet_faces": len(blk)}, mesh=m)
     fx.topology = {**_counts(m), "components": 2, "boundary_loops": 2, "holes": 0}
     fx.strict = {"T301": _topo_fail(2), "T302": _f(0, components=2), "G406": _f(len(over))}
     fx.notes.append("Two disks (chi = 2, two components) over the same ground; the faces "
@@ -1068,7 +1096,7 @@ def quad_element(p: TriMesh, rng: np.random.Generator) -> Fixture:
     other = np.flatnonzero((p.faces == u).any(axis=1) & (p.faces == w).any(axis=1))
     g = int(other[other != fi][0])
     d = int(p.faces[g][(p.faces[g] != u) & (p.faces[g] != w)][0])
-    quad = (s, u, d, w)  # CCW: s-u-w is CCW and d is across u-w
+    # the quad s-u-d-w is CCW: s-u-w is, and d lies across u-w
     keep = np.ones(p.n_faces, bool)
     keep[[fi, g]] = False
     first = min(fi, g)
@@ -1086,7 +1114,8 @@ def quad_element(p: TriMesh, rng: np.random.Generator) -> Fixture:
     fx = Fixture("unreadable/quad-element.14", "quad-element", "fort14",
                  f"faces {fi} and {g} (a grid cell) written as one quadrilateral element "
                  f"({first + 1} 4 ...) in an ADCIRC fort.14", {"faces": [fi, g]}, text=text)
-    fx.read_error = {"line": 3 + p.n_vertices + first, "contains": "is a quadrilateral"}
+    fx.read_error = {"line": 3 + p.n_vertices + first, "contains": "is a quadrilateral",
+                     "with_split_quads": {"strict": {"exit": 0}, "faces": p.n_faces}}
     fx.notes.append("ADCIRC grids are triangles only: the reader refuses the file (exit 2) "
                     "naming the element's line, and suggests --split-quads, with which the "
                     "quad becomes two triangles again and the mesh passes strict.")
@@ -1175,11 +1204,11 @@ def manifest(fixtures: list[Fixture], base_spec: str, seed: int) -> dict[str, An
                 e["expect"] = fx.expect
             e["strict"] = {"exit": 0 if not fx.strict else 1, "fail": copy.deepcopy(fx.strict),
                            "skipped": dict(fx.skipped)}
+            if fx.undetermined:
+                e["strict"]["undetermined"] = copy.deepcopy(fx.undetermined)
             dflt = {c: copy.deepcopy(v) for c, v in fx.strict.items() if c[0] in "SMTG"}
             errors = [c for c in dflt if c[0] != "G"]
             e["default"] = {"exit": 1 if errors else 0, "fail": dflt}
-            if fx.unasserted:
-                e["unasserted"] = fx.unasserted
         e["notes"] = " ".join(fx.notes)
         entries[fx.name] = e
     return {"generator": {"command": f"tinvalidate fixtures write DIR --base '{base_spec}' "

@@ -1,0 +1,161 @@
+"""The fixture generator: the paper's linear response R_chi = k, byte-for-byte regeneration
+of the committed folder, the construction's own invariants, the oracles it derives geometry
+expectations with, and the same families built from another base mesh."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from tinvalidate import fixtures as fx
+from tinvalidate.engine import validate
+from tinvalidate.errors import InputError
+from tinvalidate.io import read_mesh
+from tinvalidate.mesh import TriMesh
+from tinvalidate.samples import load_sample
+
+FIX = Path(__file__).resolve().parents[1] / "fixtures"
+
+
+@pytest.fixture(scope="module")
+def base() -> TriMesh:
+    return load_sample(fx.DEFAULT_BASE)
+
+
+def _chi_bruteforce(faces: np.ndarray, n_vertices: int) -> int:
+    """V - E + F from a Python set of edges: the oracle for the residual."""
+    edges = {tuple(sorted((int(f[i]), int(f[(i + 1) % 3])))) for f in faces.tolist()
+             for i in range(3)}
+    return n_vertices - len(edges) + len(faces)
+
+
+def _residual(mesh: TriMesh) -> Fraction:
+    r = validate(mesh, "strict", select=["T301"])
+    (c,) = [c for layer in r.layers for c in layer.checks if c.code == "T301"]
+    return Fraction(c.measured["residual"])
+
+
+@pytest.mark.parametrize("k", fx.PAPER_K)
+@pytest.mark.parametrize("family,sign", [("missing_facets", -1), ("duplicated_facets", 1),
+                                         ("orphan_vertices", 1)])
+def test_residual_equals_k(base, family, sign, k):
+    """Paper, section 4.5: deleting k isolated interior facets, duplicating k facets or
+    adding k orphans on the stride-4 Jacksboro mesh gives chi = 1 -/+ k and R_chi = k."""
+    f = getattr(fx, family)(base, k, np.random.default_rng([fx.DEFAULT_SEED, k]))
+    m = f.mesh
+    assert _chi_bruteforce(m.faces, m.n_vertices) == 1 + sign * k
+    assert _residual(m) == k
+    assert f.strict["T301"]["measured"] == {"residual": str(k), "chi": 1 + sign * k}
+
+
+def test_negative_controls_keep_residual_zero(base):
+    """8,500 diagonals flipped and the coordinate sliver leave R_chi at exactly 0
+    (paper, sections 4.5 and 4.6)."""
+    flipped = fx.diagonals_flipped(base, np.random.default_rng(1))
+    assert flipped.params["flipped_edges"] == 8500
+    assert (flipped.mesh.faces != base.faces).any(axis=1).sum() == 17000
+    sliver = fx.coordinate_sliver(base, np.random.default_rng(2))
+    for m in (flipped.mesh, sliver.mesh):
+        assert _chi_bruteforce(m.faces, m.n_vertices) == 1
+        assert _residual(m) == 0
+
+
+def test_missing_facets_localise_and_keep_geometry(base):
+    """Paper, sections 4.6-4.7, on the committed file: 10 removed faces change exactly 30
+    vertices by -1/3 against the base, and the retained triangles' minimum angle and q are
+    the base's."""
+    m = read_mesh(FIX / "corrupt/missing-facets-k10.ply")
+    r = validate(m, "strict", reference=base, select=["T305", "G401", "G402"],
+                 max_findings=100)
+    got = {c.code: c for layer in r.layers for c in layer.checks}
+    assert got["T305"].finding_count == 30
+    assert {f.value for f in got["T305"].findings} == {-1 / 3}
+    e = yaml.safe_load((FIX / "manifest.yaml").read_text())["fixtures"][
+        "corrupt/missing-facets-k10.ply"]
+    removed = np.asarray(e["params"]["deleted_faces"])
+    assert sorted(f.index for f in got["T305"].findings) == sorted(
+        base.faces[removed].reshape(-1).tolist())
+    b = validate(base, "strict", select=["G401", "G402"])
+    bg = {c.code: c for layer in b.layers for c in layer.checks}
+    for code in ("G401", "G402"):
+        assert got[code].measured["min"] == bg[code].measured["min"]
+
+
+def test_chosen_faces_are_interior_and_vertex_disjoint(base):
+    e = yaml.safe_load((FIX / "manifest.yaml").read_text())["fixtures"]
+    onb = fx._boundary_vertices(base.faces, base.n_vertices)
+    for name in ("corrupt/missing-facets-k40.ply", "corrupt/duplicated-facets-k10.2dm"):
+        p = e[name]["params"]
+        chosen = base.faces[np.asarray(p.get("deleted_faces", p.get("duplicated_faces")))]
+        assert len(np.unique(chosen)) == chosen.size  # no shared vertex
+        assert not onb[chosen].any()
+
+
+def test_other_seed_other_choices_same_laws(base):
+    a = fx.missing_facets(base, 10, np.random.default_rng([1, 110]))
+    b = fx.missing_facets(base, 10, np.random.default_rng([2, 110]))
+    assert a.params["deleted_faces"] != b.params["deleted_faces"]
+    assert a.strict == b.strict
+
+
+def test_ply_header_is_deterministic(tmp_path):
+    raw = (FIX / "valid/diagonals-flipped.ply").read_bytes()
+    head = raw[:raw.index(b"end_header\n")].decode("ascii").splitlines()
+    assert head[:3] == ["ply", "format binary_little_endian 1.0",
+                        "comment tinvalidate fixture valid/diagonals-flipped.ply"]
+    assert "element vertex 8686" in head and "element face 17000" in head
+
+
+def test_families_from_another_base_meet_their_own_manifest(tmp_path):
+    """Users build the families from their own mesh: on topobathy (another DEM, another
+    seed, written with ``--paper-series``) every file again fails exactly what its
+    construction says."""
+    fx.write_fixtures(tmp_path, "sample:topobathy?stride=2", seed=7, paper_series=True)
+    man = yaml.safe_load((tmp_path / "manifest.yaml").read_text())["fixtures"]
+    for name, e in man.items():
+        if "read_error" in e:
+            with pytest.raises(InputError) as exc:
+                read_mesh(tmp_path / name)
+            assert exc.value.line == e["read_error"]["line"]
+            continue
+        r = validate(read_mesh(tmp_path / name), "strict", expected=e.get("expect"))
+        got = {c.code: c for layer in r.layers for c in layer.checks}
+        failing = {c for c, v in got.items() if v.status == "fail"}
+        open_ = set(e["strict"].get("undetermined", {})) - set(e["strict"]["fail"])
+        assert failing - open_ == set(e["strict"]["fail"]), name
+        for code, exp in e["strict"]["fail"].items():
+            assert got[code].finding_count == exp["findings"], (name, code)
+        assert {c for c, v in got.items() if v.status == "skipped"} == set(
+            e["strict"]["skipped"]), name
+
+
+def test_base_must_be_a_valid_disk(base):
+    holed = TriMesh(base.vertices, np.delete(base.faces, [2 * (40 * 100 + 50)], axis=0))
+    with pytest.raises(InputError, match="disk-like"):
+        fx.build_fixtures(holed)
+    cw = TriMesh(base.vertices, base.faces[:, ::-1])
+    with pytest.raises(InputError, match="counter-clockwise"):
+        fx.build_fixtures(cw)
+
+
+# --- the oracles the geometry expectations come from --------------------------------------
+def test_angle_quality_and_ratio_oracles_on_hand_made_triangles():
+    c = np.array([[[0, 0], [1, 0], [0, 1]], [[0, 0], [2, 0], [1, 1e-3]]], float)
+    ang = fx.face_angles(c)
+    assert np.allclose(ang[0], [90, 45, 45])
+    assert np.isclose(ang[1].max(), 180 - 2 * np.degrees(np.arctan(1e-3)))
+    assert np.isclose(fx.shape_q(np.array([[[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]]))[0], 1)
+    faces = np.array([[0, 1, 2], [2, 1, 3]])
+    sq = np.array([[[0, 0], [1, 0], [0, 1]], [[0, 1], [1, 0], [3, 3]]], float)
+    r = fx.neighbour_ratio(sq, faces)
+    assert np.allclose(r, [5.0, 5.0])  # areas 0.5 and 2.5 across edge 1-2
+
+
+def test_overlap_oracle_touching_is_not_overlapping():
+    t = np.array([[[0, 0], [1, 0], [0, 1]], [[1, 0], [1, 1], [0, 1]],
+                  [[0.2, 0.2], [0.6, 0.2], [0.2, 0.6]], [[5, 5], [6, 5], [5, 6]]], float)
+    assert fx.overlapping_faces(t).tolist() == [0, 2]
