@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 
-def timed(fn, repeat=2):
+def timed(fn, repeat=3):
     """(result, best seconds) over ``repeat`` runs after a warm-up."""
     out = fn()
     best = float("inf")
@@ -90,6 +90,9 @@ def bench_tin(n_faces: float, gudhi_faces: float, kind: str) -> None:
     for name, (w, cpu) in zip(names, stages, strict=True):
         print(f"    {name:<48} {w:6.2f} s wall {cpu:6.2f} s cpu")
     print(f"  exact ECC + beta0 + beta1 total, 401 thresholds        {t_ours:7.2f} s wall")
+    core = stages[0] + stages[1] + stages[3]
+    print(f"  ... without the standalone H2 test (in the engine it reuses M202/T302's cached "
+          f"fans and components): {core[0]:.2f} s wall, {core[1]:.2f} s cpu")
 
     def ecc_only():
         c = MeshContext(mesh)
@@ -196,7 +199,8 @@ def main() -> None:
     kinds = ["jacksboro", "random-walk"] if a.terrain == "both" else [a.terrain]
     for i, kind in enumerate(kinds):
         bench_tin(a.faces, a.gudhi_faces if i == 0 else 0, kind)
-    bench_raster(a.pixels, a.skimage_thresholds)
+    if a.pixels > 0:
+        bench_raster(a.pixels, a.skimage_thresholds)
 
 
 if __name__ == "__main__":
