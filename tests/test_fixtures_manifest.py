@@ -117,3 +117,9 @@ def test_declared_hole_fails_without_the_declaration_and_passes_coastal():
                            "T303": {"findings": 0, "measured": {"holes": 1}}}, name)
     coastal = validate(mesh, "coastal")
     assert coastal.ok and coastal.expected.holes == 1 and coastal.expected.source == "boundaries"
+
+
+def test_readme_lists_every_fixture():
+    readme = (FIX / "README.md").read_text(encoding="utf-8")
+    for name in ENTRIES:
+        assert f"| `{name}` |" in readme, name
