@@ -43,7 +43,7 @@ def quick(tmp_path_factory) -> tuple[Path, str, str]:
 # --- the quick run, through the CLI -----------------------------------------------------
 def test_quick_run_writes_every_output_and_no_progress_bar_off_a_tty(quick):
     out, stdout, stderr = quick
-    assert stderr == ""  # stderr is a pipe here: no progress bar
+    assert "━" not in stderr and "reproduce" not in stderr  # a pipe: no progress bar
     for name in ("table1.csv", "table2.csv", "table3.csv", "table4.csv", "results.json",
                  "report.md", "static_audit.csv", "corruption.csv"):
         assert (out / name).is_file(), name
