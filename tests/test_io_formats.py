@@ -13,6 +13,7 @@ import pytest
 from conftest import run_cli
 
 from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
+from tinvalidate.engine import validate
 from tinvalidate.errors import InputError
 from tinvalidate.io import read_mesh, sniff_format
 from tinvalidate.io.writers import write_2dm, write_fort14
@@ -159,7 +160,11 @@ def test_asc_nodata_becomes_holes_and_coordinates(tmp_path: Path) -> None:
                 keep += all(z[v] != -9999 for v in tri)
     assert m.n_faces == keep == 24 - 6
     assert m.extras["nodata_cells"] == 1
-    assert np.isnan(m.vertices[12, 2])
+    # the nodata sample (row 2, col 2: raster index 12) is not a vertex; labels keep the
+    # raster index of the others
+    assert m.n_vertices == 19 and 12 not in m.vertex_labels.tolist()
+    assert m.vertex_labels[:13].tolist() == list(range(12)) + [13]
+    assert np.all(np.isfinite(m.vertices))
 
 
 def test_npz_named_arrays_rule_and_stride(tmp_path: Path) -> None:
@@ -365,3 +370,48 @@ def test_inputs_are_never_modified(realdata: Path) -> None:
     after = {p: (hashlib.sha256(p.read_bytes()).hexdigest(), os.stat(p).st_mtime_ns)
              for p in paths}
     assert after == before
+
+
+def _nodata_dem(tmp_path: Path, edge_col: int) -> Path:
+    z = np.add.outer(np.arange(8.0), np.arange(9.0)) % 5
+    z[2, 2] = z[5, 5] = z[5, 6] = z[0, edge_col] = np.nan
+    p = tmp_path / f"dem{edge_col}.npz"
+    np.savez(p, z=z)
+    return p
+
+
+@pytest.mark.parametrize("rule", ["main", "anti", "checkerboard", "adaptive"])
+def test_raster_nodata_holes_are_the_expected_topology(tmp_path: Path, rule: str) -> None:
+    """Two interior nodata blobs and one on the edge: the mask says 1 component, 2 holes;
+    with ``expected: from-boundaries`` the TIN of every diagonal rule realises it (an
+    interior nodata sample removes every triangle around it, whatever the diagonals)."""
+    m = read_mesh(f"{_nodata_dem(tmp_path, 8)}?rule={rule}")
+    assert m.extras["expected_topology"]["components"] == 1
+    assert m.extras["expected_topology"]["holes"] == 2
+    assert m.n_vertices == 72 - 4 and m.extras["dropped_samples"] == 4
+    rules = tmp_path / "r.yaml"
+    rules.write_text("extends: default\nexpected: from-boundaries\n")
+    rep = validate(m, str(rules), select=["S", "T301", "T302", "T303"])
+    assert rep.expected.model_dump() == {"chi": -1, "components": 1, "holes": 2,
+                                         "source": "boundaries"}
+    assert rep.ok, [c.message for lay in rep.layers for c in lay.checks]
+    assert rep.mesh.holes == 2
+
+
+@pytest.mark.parametrize("rule", ["main", "anti", "checkerboard", "adaptive"])
+def test_raster_diagonals_can_pinch_a_hole_into_the_edge(tmp_path: Path, rule: str) -> None:
+    """Nodata at (0, 4) on the edge and (2, 2) inside. The anti diagonal of cell (0, 3)
+    joins (1, 3) to (0, 4) and that of cell (1, 2) joins (1, 3) to (2, 2), so with the anti
+    diagonal there (anti, and checkerboard, whose cells (0, 3) and (1, 2) are odd) sample
+    (1, 3) (label 1 * 9 + 3 = 12) lies on both the edge notch and the hole: a pinched
+    boundary node, and the hole merges into the outer loop. Main diagonals avoid it; the
+    adaptive rule picks main in both cells on this surface (z = (r + c) % 5)."""
+    m = read_mesh(f"{_nodata_dem(tmp_path, 4)}?rule={rule}")
+    rules = tmp_path / "r.yaml"
+    rules.write_text("extends: strict\nexpected: from-boundaries\n")
+    r = {c.code: c for lay in validate(m, str(rules), select=["T303", "B704"]).layers
+         for c in lay.checks}
+    pinched = rule in ("anti", "checkerboard")
+    assert r["T303"].status == ("fail" if pinched else "pass")
+    assert r["T303"].measured["holes"] == (1 if pinched else 2)
+    assert [f.label for f in r["B704"].findings] == ([12] if pinched else [])

@@ -42,15 +42,40 @@ def read_raster(path: Path, fmt: str, rule: str = "main", stride: int = 1) -> Tr
             z.shape[1] - 1) // stride < 1:
         raise InputError(f"raster of shape {z.shape} has no cells at stride {stride}",
                          str(path))
-    nodata = int(np.count_nonzero(~np.isfinite(z[::stride, ::stride])))
+    zs = z[::stride, ::stride]
+    nodata = int(np.count_nonzero(~np.isfinite(zs)))
     v, f = grid_tin(z, x, y, rule, stride)  # type: ignore[arg-type]
     if len(f) == 0:
         raise InputError("empty mesh: every raster cell touches nodata", str(path))
+    # nodata samples (and valid ones no triangle reaches) are not TIN vertices: drop them,
+    # keeping the raster index (row * ncols + col) of every vertex as its label
+    used = np.zeros(len(v), bool)
+    used[f.reshape(-1)] = True
+    keep = np.flatnonzero(used)
+    remap = np.full(len(v), -1, np.int64)
+    remap[keep] = np.arange(len(keep))
     geographic = bool(np.all(np.abs(x) <= 360) and np.all(np.abs(y) <= 90)) and crs is None
-    return TriMesh(v, f, source=str(path), format=fmt, crs=crs,
+    return TriMesh(v[keep], remap[f], keep, source=str(path), format=fmt, crs=crs,
                    coordinates="geographic" if geographic and fmt != "asc" else "unknown",
                    extras={"raster": {"shape": list(z.shape), "rule": rule, "stride": stride},
-                           "nodata_cells": nodata})
+                           "nodata_cells": nodata, "dropped_samples": int(len(v) - len(keep)),
+                           "expected_topology": mask_topology(used.reshape(zs.shape))})
+
+
+def mask_topology(valid: np.ndarray) -> dict:
+    """The topology the nodata layout intends, from the mask of TIN samples alone (not from
+    the triangles): components = 4-connected regions of samples, holes = 8-connected
+    regions of dropped samples (nodata) that do not touch the raster edge. Whether the TIN
+    realises it depends on the diagonal rule, which is what T301/T303 then measure
+    (``expected: from-boundaries``)."""
+    from scipy import ndimage
+
+    comps = int(ndimage.label(valid)[1])
+    lab, n = ndimage.label(~valid, structure=np.ones((3, 3), bool))
+    edge = np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))
+    holes = int(n - np.count_nonzero(edge))
+    return {"components": comps, "holes": holes,
+            "basis": "raster nodata mask: interior nodata regions are holes"}
 
 
 def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
