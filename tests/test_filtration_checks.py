@@ -307,3 +307,13 @@ def test_ecc_command_reads_a_single_band_tiff(tmp_path):
     mesh, raster = load_source(str(p), "main", 1)
     assert np.array_equal(raster[0], z) and mesh.n_vertices == 6 and mesh.n_faces == 4
     assert mesh.vertices[:, 2].tolist() == z.ravel().tolist()
+
+
+def test_degenerate_inputs_skip_or_report():
+    bare = TriMesh(np.array([[0, 0, 1.0], [1, 0, 2.0]]), np.zeros((0, 3), int))
+    rep = validate(bare, "strict", select=["F501", "F502"])
+    assert {_result(rep, c).status for c in ("F501", "F502")} == {"skipped"}
+    assert _result(rep, "F501").reason == "the mesh has no faces"
+    line = TriMesh(np.array([[0, 0, 1.0], [1, 0, 2.0], [2, 0, 3.0]]), np.zeros((0, 3), int))
+    d, note = delaunay(line)
+    assert d.n_faces == 0 and note.startswith("no Delaunay triangulation")

@@ -116,11 +116,15 @@ def delaunay(mesh: TriMesh, clip: bool = True) -> tuple[TriMesh, str]:
     a valid plan triangulation for that, the unclipped hull triangulation is returned and
     the note says so. Points Qhull drops as coincident stay as unused vertices.
     """
-    from scipy.spatial import Delaunay
+    from scipy.spatial import Delaunay, QhullError
 
     xy = mesh.vertices[:, :2]
-    tri = Delaunay(xy)
-    faces = tri.simplices.astype(np.int64)
+    try:
+        faces = Delaunay(xy).simplices.astype(np.int64)
+    except (QhullError, ValueError) as exc:  # fewer than 3 points, all collinear, ...
+        reason = str(exc).splitlines()[0]
+        return (TriMesh(mesh.vertices, np.zeros((0, 3), np.int64), mesh.vertex_labels),
+                f"no Delaunay triangulation of the plan-view points ({reason})")
     # CCW in plan view
     o = _orient(xy[faces[:, 0]], xy[faces[:, 1]], xy[faces[:, 2]])
     faces[o < 0] = faces[o < 0][:, ::-1]

@@ -29,8 +29,8 @@ def _limit(min_units: float, per_10k: float, n_vertices: int) -> float:
 
 
 def _grid(ctx: MeshContext, n: int) -> np.ndarray:
-    if ctx.n_vertices == 0:
-        raise SkipCheck("the mesh has no vertices")
+    if ctx.n_faces == 0:
+        raise SkipCheck("the mesh has no faces")
     return ctx.cached(f"filtration.thresholds.{n}", lambda: fl.threshold_grid(ctx, n))
 
 
