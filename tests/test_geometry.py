@@ -350,3 +350,32 @@ def test_default_and_strict_severities():
     strict = _results(validate(m, rules="strict", select=["G"]))
     assert default["G403"].severity == "warning" and strict["G403"].severity == "error"
     assert default["G407"].severity == "warning"
+
+
+def test_numba_kernels_equal_numpy(monkeypatch):
+    from tinvalidate._fast import HAVE_NUMBA
+
+    if not HAVE_NUMBA:
+        pytest.skip("numba not installed")
+    rng = np.random.default_rng(2)
+    n = 4000
+    v = np.column_stack([rng.uniform(-180, 180, n), rng.uniform(-80, 80, n), np.zeros(n)])
+    f = rng.integers(0, n, size=(6000, 3))
+    f[:50, 1] = f[:50, 0]  # repeated indices
+    v[f[50:80, 2], :2] = v[f[50:80, 0], :2] * 0.5 + v[f[50:80, 1], :2] * 0.5  # collinear
+    for frame in (geo.Frame("projected"), geo.Frame("geographic", "per-face"),
+                  geo.Frame("geographic", "mean-latitude", 12.5)):
+        a = geo.face_geometry(v, f, frame, fast=False)
+        b = geo.face_geometry(v, f, frame, fast=True)
+        for k in ("min_angle", "max_angle", "q", "radius_ratio", "area", "orient"):
+            np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
+        assert a.wrapped_faces == b.wrapped_faces
+        assert (a.wrapped_faces > 0) == (frame.system == "geographic")
+        assert a.exact_evaluations == b.exact_evaluations
+    he = rng.permutation(3 * 6000)[:6000].reshape(2, -1)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    slow = geo.neighbour_area_ratio(a.area, [(he[0], he[1])])
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = geo.neighbour_area_ratio(a.area, [(he[0], he[1])])
+    np.testing.assert_array_equal(slow, fast)
+    assert np.isinf(slow).any() and (slow > 1).sum() > 1000

@@ -29,6 +29,8 @@ from typing import Literal
 
 import numpy as np
 
+from ._fast import njit
+
 EARTH_RADIUS_M = 6371008.8  # mean Earth radius (IUGG), metres
 _DEG = np.pi / 180.0
 _K = EARTH_RADIUS_M * _DEG  # metres per degree of latitude
@@ -168,9 +170,9 @@ def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: n
 
 def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(),
                   mode: Literal["plan", "3d"] = "plan", block: int = BLOCK,
-                  dtype: type = np.float32) -> FaceGeometry:
+                  dtype: type = np.float32, fast: bool | None = None) -> FaceGeometry:
     """Per-face minimum/maximum angle, q, radius ratio, signed plan area and exact
-    orientation of a triangle list, in blocks of ``block`` faces.
+    orientation of a triangle list.
 
     Arithmetic is float64; the per-face results are stored as ``dtype`` (float32 by
     default: 7 significant digits are plenty for a quality measure, and at 10 M faces the
@@ -178,7 +180,63 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
 
     ``mode="3d"`` measures angles, q and 2r/R on the 3-D triangles (x, y in the frame's
     metres, z as given); area and orientation always stay plan-view.
+
+    Plan mode on large meshes runs one fused numba loop when numba is installed
+    (``tinvalidate[fast]``; ``fast``/``TINVALIDATE_NUMBA`` as for the topology kernels);
+    otherwise numpy in blocks of ``block`` faces. Both give the same answers (tested).
     """
+    from ._fast import HAVE_NUMBA, use_fast
+
+    if fast is None:
+        fast = use_fast(len(faces))
+    if fast and HAVE_NUMBA and mode == "plan" and len(faces):
+        return _face_geometry_numba(vertices, faces, frame, dtype)
+    return _face_geometry_numpy(vertices, faces, frame, mode, block, dtype)
+
+
+def _exact_fixup(lon: np.ndarray, lat: np.ndarray, faces: np.ndarray, idx: np.ndarray,
+                 frame: Frame, out: FaceGeometry) -> None:
+    """Re-decide orientation and area of faces ``idx`` exactly (after the float filter)."""
+    geo = frame.system == "geographic"
+    for j in idx.tolist():
+        i0, i1, i2 = (int(t) for t in faces[j])
+        x0, x1, x2 = lon[i0], lon[i1], lon[i2]
+        if geo:
+            x1 = x1 - 360.0 * round((x1 - x0) / 360.0) if abs(x1 - x0) > 180 else x1
+            x2 = x2 - 360.0 * round((x2 - x0) / 360.0) if abs(x2 - x0) > 180 else x2
+        det = _det_exact(x1, lat[i1], x2, lat[i2], x0, lat[i0])
+        scale = 1.0
+        if geo:
+            lat_ref = frame.lat0 if frame.kind == "mean-latitude" else (
+                lat[i0] + lat[i1] + lat[i2]) / 3.0
+            scale = _K * math.cos(lat_ref * _DEG) * _K
+        out.orient[j] = (det > 0) - (det < 0)
+        out.area[j] = 0.5 * det * scale
+
+
+def _face_geometry_numba(vertices: np.ndarray, faces: np.ndarray, frame: Frame,
+                         dtype: type) -> FaceGeometry:
+    m = len(faces)
+    out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8))
+    lon = np.ascontiguousarray(vertices[:, 0])
+    lat = np.ascontiguousarray(vertices[:, 1])
+    geo = frame.system == "geographic"
+    k_mean = _K * math.cos(frame.lat0 * _DEG) if geo and frame.kind == "mean-latitude" \
+        else 0.0
+    unsure = np.zeros(m, np.bool_)
+    wrapped = _face_kernel(lon, lat, np.ascontiguousarray(faces), geo, k_mean, _K,
+                           _DEG / 3.0, _CCW_ERRBOUND_A, out.min_angle, out.max_angle, out.q,
+                           out.radius_ratio, out.area, out.orient, unsure)
+    out.wrapped_faces = int(wrapped)
+    idx = np.flatnonzero(unsure)
+    out.exact_evaluations = len(idx)
+    if len(idx):
+        _exact_fixup(lon, lat, faces, idx, frame, out)
+    return out
+
+
+def _face_geometry_numpy(vertices: np.ndarray, faces: np.ndarray, frame: Frame,
+                         mode: str, block: int, dtype: type) -> FaceGeometry:
     m = len(faces)
     out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8),
                        mode=mode)
@@ -223,9 +281,9 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
             n_exact += len(idx)
             exact = np.array([_det_exact(x1[j], y1[j], x2[j], y2[j], x0[j], y0[j])
                               for j in idx.tolist()])
+            # orientation and area exact; the shape measures of these near-degenerate
+            # faces stay as computed in floating point (the numba path does the same)
             o[idx] = np.sign(exact)
-            det[idx] = exact
-            cross_abs[idx] = np.abs(exact)
             area[idx] = 0.5 * exact
         # metric frame: every frame scales x and y by positive factors, so the metric cross
         # product is the raw determinant times kx * ky
@@ -308,9 +366,16 @@ def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.
     ``twins`` yields the two half-edges (``3 f + side``) of interior edges in chunks.
     Faces with zero area next to a nonzero one get ``inf``; faces without neighbours 1.
     """
+    from ._fast import HAVE_NUMBA, use_fast
+
     a = np.abs(area)
-    slot = np.ones(3 * len(area), np.float32)
+    fast = HAVE_NUMBA and use_fast(len(area))
+    best = np.ones(len(area), np.float32) if fast else None
+    slot = None if fast else np.ones(3 * len(area), np.float32)
     for he1, he2 in twins:
+        if fast:
+            _ratio_kernel(a, he1, he2, best)
+            continue
         a1, a2 = a[he1 // 3], a[he2 // 3]
         hi = np.maximum(a1, a2)
         lo = np.minimum(a1, a2, out=a1)
@@ -319,8 +384,23 @@ def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.
         r[hi == 0] = 1.0
         slot[he1] = r
         slot[he2] = r
+    if fast:
+        return best
     out = np.maximum(slot[0::3], slot[1::3])
     return np.maximum(out, slot[2::3], out=out)
+
+
+@njit(cache=True, nogil=True)
+def _ratio_kernel(a, he1, he2, best):  # pragma: no cover - compiled; compared with numpy
+    for j in range(he1.shape[0]):
+        f1, f2 = he1[j] // 3, he2[j] // 3
+        a1, a2 = a[f1], a[f2]
+        hi, lo = max(a1, a2), min(a1, a2)
+        r = 1.0 if hi == 0 else (np.inf if lo == 0 else hi / lo)
+        if r > best[f1]:
+            best[f1] = r
+        if r > best[f2]:
+            best[f2] = r
 
 
 def interior_consistent(flat_faces: np.ndarray,
@@ -437,6 +517,62 @@ def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = Fal
     rest = np.ones(len(candidates), bool)
     rest[part] = False
     return np.concatenate([candidates[part], candidates[rest]])
+
+
+@njit(cache=True, nogil=True)
+def _face_kernel(lon, lat, faces, geo, k_mean, k, deg3, errb, o_min, o_max, o_q, o_rr,
+                 o_area, o_orient, unsure):  # pragma: no cover - compiled; compared with numpy
+    """The numpy path's arithmetic, face by face in one pass (same formulas, same order
+    of operations for the orientation filter). Returns the number of unwrapped faces."""
+    wrapped = 0
+    rad = 180.0 / np.pi
+    s3 = 2.0 * np.sqrt(3.0)
+    for j in range(faces.shape[0]):
+        i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
+        x0, x1, x2 = lon[i0], lon[i1], lon[i2]
+        y0, y1, y2 = lat[i0], lat[i1], lat[i2]
+        ux, wx = x1 - x0, x2 - x0
+        uy, wy = y1 - y0, y2 - y0
+        if geo and (abs(ux) > 180.0 or abs(wx) > 180.0):
+            wrapped += 1
+            x1 = x1 - 360.0 * round(ux / 360.0)
+            x2 = x2 - 360.0 * round(wx / 360.0)
+            ux, wx = x1 - x0, x2 - x0
+        dl = ux * wy
+        dr = uy * wx
+        det = dl - dr
+        ad = abs(det)
+        if ad <= errb * (abs(dl) + abs(dr)) and not (
+                (ux == 0 and uy == 0) or (wx == 0 and wy == 0) or (ux == 0 and wx == 0)
+                or (uy == 0 and wy == 0)):
+            unsure[j] = True
+        o_orient[j] = 1 if det > 0 else (-1 if det < 0 else 0)
+        area = 0.5 * det
+        if geo:
+            kx = k_mean if k_mean != 0.0 else k * np.cos((y0 + y1 + y2) * deg3)
+            ux *= kx
+            wx *= kx
+            uy *= k
+            wy *= k
+            area *= kx * k
+            ad *= kx * k
+        o_area[j] = area
+        lu = ux * ux + uy * uy
+        lw = wx * wx + wy * wy
+        vx, vy = wx - ux, wy - uy
+        lv = vx * vx + vy * vy
+        ssum = lu + lw + lv
+        lmin = min(lu, lw, lv)
+        lmax = max(lu, lw, lv)
+        four_a = ad + ad
+        o_min[j] = np.arctan2(four_a, ssum - 2.0 * lmin) * rad
+        o_max[j] = np.arctan2(four_a, ssum - 2.0 * lmax) * rad
+        o_q[j] = ad / ssum * s3 if ssum > 0 else 0.0
+        den = (np.sqrt(lu) * np.sqrt(lw) * np.sqrt(lv)) * (np.sqrt(lu) + np.sqrt(lw)
+                                                          + np.sqrt(lv))
+        rr = 4.0 * ad * ad / den if den > 0 else 0.0
+        o_rr[j] = rr if rr < 1.0 else 1.0
+    return wrapped
 
 
 # --- plan-view embedding ----------------------------------------------------------------
