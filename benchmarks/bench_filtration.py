@@ -19,13 +19,15 @@ import numpy as np
 
 
 def timed(fn, repeat=3):
-    """(result, best seconds) over ``repeat`` runs after a warm-up."""
-    out = fn()
-    best = float("inf")
+    """(result of the fastest run, its seconds) over ``repeat`` runs after a warm-up."""
+    fn()
+    best, out = float("inf"), None
     for _ in range(repeat):
         t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
+        res = fn()
+        dt = time.perf_counter() - t
+        if dt < best:
+            best, out = dt, res
     return out, best
 
 
