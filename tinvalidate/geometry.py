@@ -132,18 +132,24 @@ def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: n
     ssum += lv
     lmin = np.minimum(lu, lw)
     np.minimum(lmin, lv, out=lmin)
-    lmax = np.maximum(lu, lw)
-    np.maximum(lmax, lv, out=lmax)
+    lmid = np.maximum(lu, lw)
+    np.maximum(lmid, lv, out=lmid)
+    lmid += lmin
+    np.subtract(ssum, lmid, out=lmid)  # the middle squared length
     four_a = cross_abs + cross_abs
-    # tan(angle opposite a) = 4 A / (b^2 + c^2 - a^2): no arccos, no sqrt, exact at 0 and 180
+    # tan(angle opposite a) = 4 A / (b^2 + c^2 - a^2): no arccos, no sqrt, exact at 0. The
+    # smallest and the middle angle are below 90 degrees; the largest is 180 minus both
+    # (accurate near 180, and 180 for every zero-area face)
     lmin *= -2.0
     lmin += ssum
-    lmax *= -2.0
-    lmax += ssum
+    lmid *= -2.0
+    lmid += ssum
     np.arctan2(four_a, lmin, out=lmin)
+    np.arctan2(four_a, lmid, out=lmid)
+    lmid += lmin
+    np.subtract(np.pi, lmid, out=lmid)
     np.multiply(lmin, 180.0 / np.pi, out=out.min_angle[s])
-    np.arctan2(four_a, lmax, out=lmax)
-    np.multiply(lmax, 180.0 / np.pi, out=out.max_angle[s])
+    np.multiply(lmid, 180.0 / np.pi, out=out.max_angle[s])
     with np.errstate(invalid="ignore", divide="ignore"):
         q = np.divide(cross_abs, ssum, out=four_a)  # 4 sqrt(3) A / (a^2 + b^2 + c^2)
         q *= 2.0 * np.sqrt(3.0)
@@ -228,6 +234,16 @@ def _face_geometry_numba(vertices: np.ndarray, faces: np.ndarray, frame: Frame,
                            _DEG / 3.0, _CCW_ERRBOUND_A, out.min_angle, out.max_angle, out.q,
                            out.radius_ratio, out.area, out.orient, unsure)
     out.wrapped_faces = int(wrapped)
+    # the kernel left tan(min angle) in min_angle and tan(middle angle) in max_angle
+    t_min, t_mid = out.min_angle, out.max_angle
+    for c in range(0, m, _CHUNK):
+        sl = slice(c, c + _CHUNK)
+        np.arctan(t_min[sl], out=t_min[sl])
+        np.arctan(t_mid[sl], out=t_mid[sl])
+        t_mid[sl] += t_min[sl]
+        np.subtract(np.pi, t_mid[sl], out=t_mid[sl])
+        t_min[sl] *= 180.0 / np.pi
+        t_mid[sl] *= 180.0 / np.pi
     idx = np.flatnonzero(unsure)
     out.exact_evaluations = len(idx)
     if len(idx):
@@ -525,7 +541,6 @@ def _face_kernel(lon, lat, faces, geo, k_mean, k, deg3, errb, o_min, o_max, o_q,
     """The numpy path's arithmetic, face by face in one pass (same formulas, same order
     of operations for the orientation filter). Returns the number of unwrapped faces."""
     wrapped = 0
-    rad = 180.0 / np.pi
     s3 = 2.0 * np.sqrt(3.0)
     for j in range(faces.shape[0]):
         i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
@@ -564,12 +579,18 @@ def _face_kernel(lon, lat, faces, geo, k_mean, k, deg3, errb, o_min, o_max, o_q,
         ssum = lu + lw + lv
         lmin = min(lu, lw, lv)
         lmax = max(lu, lw, lv)
+        lmid = ssum - lmin - lmax
         four_a = ad + ad
-        o_min[j] = np.arctan2(four_a, ssum - 2.0 * lmin) * rad
-        o_max[j] = np.arctan2(four_a, ssum - 2.0 * lmax) * rad
+        # tangents of the smallest and the middle angle (both below 90 degrees, so their
+        # denominators are positive); arctan runs vectorised afterwards (libm's scalar
+        # atan2 would cost more than everything else here)
+        dmin = ssum - 2.0 * lmin
+        dmid = ssum - 2.0 * lmid
+        o_min[j] = four_a / dmin if dmin > 0 else 0.0
+        o_max[j] = four_a / dmid if dmid > 0 else (np.inf if four_a > 0 else 0.0)
         o_q[j] = ad / ssum * s3 if ssum > 0 else 0.0
-        den = (np.sqrt(lu) * np.sqrt(lw) * np.sqrt(lv)) * (np.sqrt(lu) + np.sqrt(lw)
-                                                          + np.sqrt(lv))
+        sa, sb, sc = np.sqrt(lu), np.sqrt(lw), np.sqrt(lv)
+        den = (sa * sb * sc) * (sa + sb + sc)
         rr = 4.0 * ad * ad / den if den > 0 else 0.0
         o_rr[j] = rr if rr < 1.0 else 1.0
     return wrapped
