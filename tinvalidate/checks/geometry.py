@@ -84,16 +84,25 @@ def _twins(ctx: MeshContext):
 
 
 def _worst(ctx: MeshContext, measure: np.ndarray, largest: bool,
-           exclude: np.ndarray | None) -> list[dict]:
+           exclude: np.ndarray | None, bound: float | None = None) -> list[dict]:
+    """The ``_WORST`` worst faces (ties by position). ``bound`` (the 1st or 99th
+    percentile) narrows the search to the faces beyond it when they are few."""
     m = measure
     if exclude is not None:
         m = np.where(exclude, -np.inf if largest else np.inf, measure)
     n = min(_WORST, len(m))
     if n == 0:
         return []
-    key = -m if largest else m
-    idx = np.argpartition(key, n - 1)[:n] if len(m) > n else np.arange(len(m))
-    idx = idx[np.argsort(key[idx], kind="stable")]
+    idx = None
+    if bound is not None:
+        cand = np.flatnonzero(m >= bound if largest else m <= bound)
+        if n <= len(cand) <= 200_000:
+            idx = cand
+    if idx is None:
+        key = -m if largest else m
+        idx = np.argpartition(key, n - 1)[:n] if len(m) > n else np.arange(len(m))
+    vals = m[idx]
+    idx = idx[np.lexsort((idx, -vals if largest else vals))][:n]
     labels = ctx.mesh.face_label(idx)
     return [{"face": int(i), "label": lab.item() if hasattr(lab, "item") else lab,
              "value": float(m[i])} for i, lab in zip(idx.tolist(), labels, strict=True)
@@ -134,7 +143,8 @@ class _ShapeCheck(Check):
         if rep is not None:
             measured["excluded_repeated_index_faces"] = int(rep.sum())
         data = {"histogram": {**hist, "measure": self.measure, "unit": self.unit},
-                "worst": _worst(ctx, values, self.largest_is_worse, rep)}
+                "worst": _worst(ctx, values, self.largest_is_worse, rep,
+                                stats.get("p99" if self.largest_is_worse else "p1"))}
         word = "above" if self.largest_is_worse else "below"
         extreme = stats.get("max" if self.largest_is_worse else "min")
         ext = f"{extreme:.6g}{self.unit}" if extreme is not None else "n/a"
@@ -410,7 +420,7 @@ class AreaRatio(Check):
         return Outcome(len(bad) == 0, msg, measured, {"max_ratio": p.max_ratio},
                        [fs] if len(bad) else [],
                        {"histogram": {**hist, "measure": "neighbour_area_ratio", "unit": ""},
-                        "worst": _worst(ctx, ratio, True, None)})
+                        "worst": _worst(ctx, ratio, True, None, stats.get("p99"))})
 
 
 CHECKS = [MinAngle, ShapeQuality, MaxAngle, ZeroArea, InvertedFace, PlanViewOverlap,
