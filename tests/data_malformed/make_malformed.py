@@ -65,14 +65,14 @@ def main() -> None:
                                for k, x in enumerate(ELEM_LINES[2:])]
     w["mixed_elements.gr3"] = fort14(elems=quads, head="7 9")
     w["huge_count.14"] = fort14(head="2000000000 1500000000")
-    w["huge_boundary_count.14"] = fort14(bound=BOUND[:2] + ["2000000000 = nodes"] + BOUND[3:])
+    w["huge_boundary_count.14"] = fort14(bound=[*BOUND[:2], "2000000000 = nodes", *BOUND[3:]])
     # valid variants that must read exactly like good.14
     w["crlf.14"] = fort14().replace("\n", "\r\n")
     w["tabs.14"] = fort14().replace(" ", "\t")
     w["comments.14"] = fort14(nodes=[x + " ! node" for x in NODES],
                               elems=[x + "  ! element" for x in ELEM_LINES],
                               head="8 9 ! NE NP")
-    w["crlf_bad.14"] = fort14(nodes=NODES[:4] + ["5 1.0 1,0 12.0"] + NODES[5:]).replace(
+    w["crlf_bad.14"] = fort14(nodes=[*NODES[:4], "5 1.0 1,0 12.0", *NODES[5:]]).replace(
         "\n", "\r\n")
     # Triangle .node/.ele: the .node numbers from 1, the .ele from 0
     w["zero_based.node"] = "4 2 1 0\n1 0 0 5\n2 1 0 6\n3 1 1 7\n4 0 1 8\n"
