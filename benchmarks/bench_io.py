@@ -38,6 +38,34 @@ def build(n_nodes: int):
     return TriMesh(v, f, extras={"boundaries": decl})
 
 
+def islands(side: int, n_holes: int):
+    """A grid with ``n_holes`` single-cell holes, half declared as islands (IBTYPE 21), half
+    as closed mainland rings (IBTYPE 20, classified by point-in-polygon)."""
+    from tinvalidate import TriMesh
+    from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
+    from tinvalidate.triangulate import grid_faces
+
+    x, y = np.meshgrid(np.arange(side, dtype=float), np.arange(side, dtype=float)[::-1])
+    v = np.column_stack([x.ravel(), y.ravel(), np.zeros(side * side)])
+    k = int(np.ceil(np.sqrt(n_holes)))
+    step = (side - 2) // (k + 1)
+    rows = cols = 1 + step * np.arange(1, k + 1)
+    cells = np.array([(r, c) for r in rows for c in cols][:n_holes])
+    valid = np.ones((side - 1, side - 1), bool)
+    valid[cells[:, 0], cells[:, 1]] = False
+    f = grid_faces((side, side), np.ones((side - 1, side - 1), bool))
+    f = f[np.repeat(valid.ravel(), 2)]
+    idx = np.arange(side * side).reshape(side, side)
+    ring = np.concatenate([idx[0, ::-1], idx[1:, 0], idx[-1, 1:], idx[-2:0:-1, -1]])
+    segs = [BoundarySegment("land", 1, 20, np.append(ring, ring[0]), 0)]
+    for j, (r, c) in enumerate(cells):
+        hole = np.array([idx[r, c], idx[r + 1, c], idx[r + 1, c + 1], idx[r, c + 1]])
+        segs.append(BoundarySegment("land", j + 2, 21 if j % 2 else 20,
+                                    hole if j % 2 else np.append(hole, hole[0]), 0))
+    decl = BoundaryDeclarations([], segs, 0, sum(len(s.nodes) for s in segs), 0, 0)
+    return TriMesh(v, f, extras={"boundaries": decl})
+
+
 def timed(fn, repeat: int) -> tuple[float, float, object]:
     """Median wall and CPU seconds (CPU is what the reader costs on a busy machine)."""
     ts, cs, out = [], [], None
@@ -83,6 +111,16 @@ def main() -> None:
         n = mesh.n_vertices
         t, c, _ = timed(lambda: np.loadtxt(p14, skiprows=2, max_rows=n, comments="!"), 1)
         print(f"np.loadtxt, node table only: {t:.2f} s wall, {c:.2f} s CPU (yardstick)")
+        from tinvalidate.boundaries import expectation_from_boundaries
+        from tinvalidate.engine import validate
+
+        isl = islands(1000, 2000)
+        t, c, exp = timed(lambda: expectation_from_boundaries(isl), 1)
+        print(f"expectation from 2,001 declared rings (1,000 by point-in-polygon) on "
+              f"{isl.n_vertices:,} nodes: {t:.2f} s wall, {c:.2f} s CPU -> {exp}")
+        t, c, rep = timed(lambda: validate(isl, "strict", select=["B"]), 1)
+        print(f"B701-B706 on it: {t:.2f} s wall, {c:.2f} s CPU; "
+              f"{rep.verdict}, B timings {dict(list(rep.timings.items())[:8])}")
         tiny = Path(d) / "huge.14"
         tiny.write_text("huge\n2000000000 1500000000\n1 0 0 0\n")
         from tinvalidate.errors import InputError

@@ -164,7 +164,9 @@ def classify_groups(decl: BoundaryDeclarations, mesh: TriMesh) -> tuple[np.ndarr
     n, grp = declared_groups(decl, mesh.n_vertices)
     segs = decl.segments
     xy = mesh.vertices[:, :2]
-    kinds = [[segs[i] for i in np.flatnonzero(grp == g)] for g in range(n)]
+    order = np.argsort(grp, kind="stable")
+    cuts = np.searchsorted(grp[order], np.arange(1, n))
+    kinds = [[segs[i] for i in part] for part in np.split(order, cuts)]
     hole = np.zeros(n, bool)
     undecided = []
     for g, ss in enumerate(kinds):
@@ -175,10 +177,17 @@ def classify_groups(decl: BoundaryDeclarations, mesh: TriMesh) -> tuple[np.ndarr
         else:
             undecided.append(g)
     if undecided and n > 1:
-        polys = [MplPath(_group_polygon(ss, xy)) for ss in kinds]
-        for g in undecided:
-            p = xy[kinds[g][0].nodes[len(kinds[g][0].nodes) // 2]][None, :]
-            hole[g] = any(polys[h].contains_point(p[0]) for h in range(n) if h != g)
+        und = np.array(undecided)
+        pts = np.array([xy[kinds[g][0].nodes[len(kinds[g][0].nodes) // 2]] for g in und])
+        inside = np.zeros(len(und), bool)
+        for h in range(n):  # one vectorised point-in-polygon test per declared group
+            ring = _group_polygon(kinds[h], xy)
+            lo, hi = ring.min(axis=0), ring.max(axis=0)
+            cand = (~inside & (und != h) & np.all(pts >= lo, axis=1)
+                    & np.all(pts <= hi, axis=1))
+            if cand.any():
+                inside[cand] |= MplPath(ring).contains_points(pts[cand])
+        hole[und] = inside
     return grp, hole
 
 

@@ -270,7 +270,7 @@ class DeclaredIslands(Check):
                                    note=["boundary loop declared by several unconnected "
                                          "segment groups"] * len(loops_many)))
         segs = d.segments
-        first_seg = np.array([int(np.flatnonzero(grp == g)[0]) for g in range(ng)], np.int64)
+        first_seg = np.unique(grp, return_index=True)[1].astype(np.int64)
         g_none = np.flatnonzero(loops_per_group == 0)
         g_many = np.flatnonzero(loops_per_group > 1)
         for gs, why in ((g_none, "lies on no boundary loop of the mesh"),
