@@ -42,7 +42,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .context import MeshContext
 from .mesh import TriMesh
-from .topology import twin_pairs
+from .topology import edge_incidence, twin_pairs
 
 #: Keys of ``MeshSet.get_topological_measures()`` (pymeshlab 2022.2 and later) we model.
 MESHLAB_KEYS: tuple[str, ...] = (
@@ -288,6 +288,11 @@ class SkirtedProxy:
         return len(self.faces)
 
 
+def _twins(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``twin_pairs`` of the context's incidence, computed once."""
+    return ctx.cached("crosscheck.twins", lambda: twin_pairs(ctx.incidence))
+
+
 def _reduced_context(ctx: MeshContext) -> tuple[MeshContext, int]:
     """The mesh without faces that repeat a vertex (manifold3d drops them), and their count."""
     def compute() -> tuple[MeshContext, int]:
@@ -316,17 +321,26 @@ def _boundary_successors(ctx: MeshContext, bh: np.ndarray) -> tuple[np.ndarray, 
     nb = len(bh)
     if nb == 0:
         return np.zeros(0, np.int64), 0
-    flat = ctx.faces.reshape(-1)
+    # only faces at boundary vertices matter: every edge the walks cross has the vertex
+    # rotated round as an end, so all of its faces are among them
+    faces = ctx.faces
+    gflat = faces.reshape(-1)
+    on_b = np.zeros(ctx.n_vertices, bool)
+    on_b[gflat[bh]] = True
+    sel = np.flatnonzero(on_b[faces].any(axis=1))
+    sub = faces[sel].astype(np.int64)
+    flat = sub.reshape(-1)
     n_he = len(flat)
-    _, h1, h2 = twin_pairs(ctx.incidence)
+    _, h1, h2 = twin_pairs(edge_incidence(sub, ctx.n_vertices))
     twin = np.full(n_he, -1, np.int64)
     twin[h1] = h2
     twin[h2] = h1
+    lbh = 3 * np.searchsorted(sel, bh // 3) + bh % 3  # local ids of the boundary half-edges
     pos_of_he = np.full(n_he, -1, np.int64)
-    pos_of_he[bh] = np.arange(nb)
+    pos_of_he[lbh] = np.arange(nb)
     succ = np.full(nb, -1, np.int64)
-    target = flat[_next_in_face(bh)]  # the vertex we rotate round
-    cur = _next_in_face(bh)  # a half-edge leaving the target vertex
+    target = flat[_next_in_face(lbh)]  # the vertex we rotate round
+    cur = _next_in_face(lbh)  # a half-edge leaving the target vertex
     active = np.arange(nb)
     steps = int(ctx.face_count.max(initial=0)) + 1
     for _ in range(steps):
@@ -354,7 +368,7 @@ def _boundary_successors(ctx: MeshContext, bh: np.ndarray) -> tuple[np.ndarray, 
         # the k-th open end arriving at a vertex meets the k-th unclaimed one leaving it
         open_out = np.flatnonzero(~claimed)
         key_in = _group_rank_keys(target[open_in], nb)
-        key_out = _group_rank_keys(flat[bh[open_out]], nb)
+        key_out = _group_rank_keys(flat[lbh[open_out]], nb)
         oi, ki = open_in[key_in[0]], key_in[1]
         oo, ko = open_out[key_out[0]], key_out[1]
         j = np.clip(np.searchsorted(ko, ki), 0, max(len(ko) - 1, 0))
@@ -389,14 +403,16 @@ def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> Sk
     largest extent, 1 where that is 0) is the base's distance below the lowest vertex.
     """
     ctx, _ = _reduced_context(as_context(mesh))
-    faces = ctx.faces.astype(np.int64)
+    faces = ctx.faces
     pts = ctx.mesh.vertices
     used = ctx.face_count > 0
     if not used.any():
         return SkirtedProxy(np.zeros((0, 3)), np.zeros((0, 3), np.uint64), np.zeros(3), 0.0,
                             0, 0, 0)
-    up = pts[used]
+    all_used = bool(used.all())
+    up = pts if all_used else pts[used]
     lo, hi = up.min(axis=0), up.max(axis=0)
+    del up
     offset = (lo + hi) / 2
     extent = float((hi - lo).max())
     if depth is None:
@@ -408,8 +424,8 @@ def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> Sk
     bh = inc.order[inc.first[b.edges]]
     nb = len(bh)
     flat = faces.reshape(-1)
-    a_v = flat[bh]
-    b_v = flat[_next_in_face(bh)]
+    a_v = flat[bh].astype(np.int64)
+    b_v = flat[_next_in_face(bh)].astype(np.int64)
     succ, n_left = _boundary_successors(ctx, bh)
     # base vertex ``V + i`` sits under the end of boundary half-edge i
     pred = np.arange(nb)
@@ -429,21 +445,25 @@ def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> Sk
     cx = np.bincount(loop, weights=base_xy[:, 0], minlength=n_loops) / np.maximum(cnt, 1)
     cy = np.bincount(loop, weights=base_xy[:, 1], minlength=n_loops) / np.maximum(cnt, 1)
     verts = np.empty((nv + nb + n_loops, 3), np.float64)
-    verts[:nv] = pts - offset
+    np.subtract(pts, offset, out=verts[:nv])
     verts[nv:nv + nb, :2] = base_xy
     verts[nv:nv + nb, 2] = base_z
     verts[nv + nb:, 0], verts[nv + nb:, 1], verts[nv + nb:, 2] = cx, cy, base_z
-    walls1 = np.column_stack([b_v, a_v, a_base])
-    walls2 = np.column_stack([b_v, a_base, b_base])
-    caps = np.column_stack([c_v, b_base, a_base])
-    allf = np.concatenate([faces, walls1, walls2, caps])
-    # keep only used vertices (manifold3d refuses stray vertices on an otherwise empty mesh)
-    keep = np.zeros(len(verts), bool)
-    keep[allf.reshape(-1)] = True
-    remap = np.cumsum(keep) - 1
-    return SkirtedProxy(np.ascontiguousarray(verts[keep]),
-                        np.ascontiguousarray(remap[allf].astype(np.uint64)), offset, base_z,
-                        len(faces), nb, int(n_loops), int(n_left))
+    nf = len(faces)
+    allf = np.empty((nf + 3 * nb, 3), np.uint64)
+    allf[:nf] = faces
+    w1, w2, cap = allf[nf:nf + nb], allf[nf + nb:nf + 2 * nb], allf[nf + 2 * nb:]
+    w1[:, 0], w1[:, 1], w1[:, 2] = b_v, a_v, a_base  # wall (b, a, a')
+    w2[:, 0], w2[:, 1], w2[:, 2] = b_v, a_base, b_base  # wall (b, a', b')
+    cap[:, 0], cap[:, 1], cap[:, 2] = c_v, b_base, a_base  # cap (c, b', a')
+    if not all_used:
+        # drop stray vertices (manifold3d refuses them on an otherwise empty mesh)
+        keep = np.ones(len(verts), bool)
+        keep[:nv] = used
+        remap = (np.cumsum(keep) - 1).astype(np.uint64)
+        allf = remap[allf]
+        verts = verts[keep]
+    return SkirtedProxy(verts, allf, offset, base_z, nf, nb, int(n_loops), int(n_left))
 
 
 @dataclass(frozen=True)
@@ -470,13 +490,21 @@ def manifold3d_model(mesh: TriMesh | MeshContext) -> Manifold3dModel:
     inc = ctx.incidence
     if ctx.n_faces == 0:
         return Manifold3dModel("NoError", 1, np.zeros(0, np.int64), 0, k, ctx)
-    flat = ctx.faces.reshape(-1).astype(np.int64)
-    end = flat[_next_in_face(np.arange(len(flat)))]
-    sign = np.where(flat < end, 1, -1).astype(np.int64)
-    net = np.add.reduceat(sign[inc.order], inc.first)
     cnt = inc.face_count
-    unbalanced = np.flatnonzero((cnt >= 2) & (net != 0))
-    n_nm = int(np.count_nonzero(cnt > 2))
+    e2, h1, h2 = _twins(ctx)
+    flat = ctx.faces.reshape(-1)
+    bad = [e2[flat[h1] == flat[h2]]]  # two faces running the edge the same way
+    many = np.flatnonzero(cnt > 2)
+    n_nm = len(many)
+    if n_nm:
+        n = cnt[many]
+        pos = np.repeat(inc.first[many], n) + (np.arange(int(n.sum()))
+                                              - np.repeat(np.cumsum(n) - n, n))
+        h = inc.order[pos]
+        sign = np.where(flat[h] < flat[_next_in_face(h)], 1, -1)
+        net = np.add.reduceat(sign, np.cumsum(n) - n)
+        bad.append(many[net != 0])
+    unbalanced = np.sort(np.concatenate(bad))
     status = "NoError" if len(unbalanced) == 0 else "NotManifold"
     genus: int | float | None = None
     if status == "NoError" and n_nm == 0:
@@ -526,7 +554,7 @@ def our_manifold_verdict(mesh: TriMesh | MeshContext) -> dict[str, Any]:
     n_nm_e = int(np.count_nonzero(ctx.edge_face_count > 2))
     deg = int(np.count_nonzero(degenerate_face_mask(ctx.faces))) if ctx.n_faces else 0
     nm_v = int(np.count_nonzero((ctx.fans_per_vertex > 1) & ~ctx.on_nonmanifold_edge))
-    _, h1, h2 = twin_pairs(ctx.incidence)
+    _, h1, h2 = _twins(ctx)
     flat = ctx.faces.reshape(-1)
     inconsistent = int(np.count_nonzero(flat[h1] == flat[h2]))
     return {"manifold": n_nm_e == 0 and nm_v == 0 and inconsistent == 0,
