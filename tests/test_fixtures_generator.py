@@ -110,12 +110,10 @@ def test_ply_header_is_deterministic(tmp_path):
     assert "element vertex 8686" in head and "element face 17000" in head
 
 
-def test_families_from_another_base_meet_their_own_manifest(tmp_path):
-    """Users build the families from their own mesh: on topobathy (another DEM, another
-    seed, written with ``--paper-series``) every file again fails exactly what its
-    construction says."""
-    fx.write_fixtures(tmp_path, "sample:topobathy?stride=2", seed=7, paper_series=True)
-    man = yaml.safe_load((tmp_path / "manifest.yaml").read_text())["fixtures"]
+def _meets_own_manifest(folder: Path) -> dict:
+    doc = yaml.safe_load((folder / "manifest.yaml").read_text())
+    man = doc["fixtures"]
+    tmp_path = folder
     for name, e in man.items():
         if "read_error" in e:
             with pytest.raises(InputError) as exc:
@@ -131,6 +129,51 @@ def test_families_from_another_base_meet_their_own_manifest(tmp_path):
             assert got[code].finding_count == exp["findings"], (name, code)
         assert {c for c, v in got.items() if v.status == "skipped"} == set(
             e["strict"]["skipped"]), name
+    return doc
+
+
+def test_families_from_another_base_meet_their_own_manifest(tmp_path):
+    """Users build the families from their own mesh: on topobathy (another DEM, another
+    seed, written with ``--paper-series``) every file again fails exactly what its
+    construction says."""
+    fx.write_fixtures(tmp_path, "sample:topobathy?stride=2", seed=7, paper_series=True)
+    doc = _meets_own_manifest(tmp_path)
+    assert "families_not_built" not in doc
+    assert len(doc["fixtures"]) == 30 + 10
+
+
+def test_irregular_base_leaves_out_the_grid_families(tmp_path):
+    """On a jittered (non-grid) TIN the families cut along grid rows are left out with the
+    reason, those whose construction does not come out as designed (checked by counting)
+    too, and every file that is written meets its manifest."""
+    b = load_sample("sample:jacksboro?stride=8")
+    rng = np.random.default_rng(5)
+    v = b.vertices.copy()
+    step = [np.diff(np.unique(v[:, i]))[0] for i in (0, 1)]
+    for i in (0, 1):
+        v[:, i] += rng.uniform(-0.08, 0.08, len(v)) * step[i]
+    path = tmp_path / "jittered.ply"
+    path.write_bytes(fx.ply_bytes(TriMesh(v, b.faces), "jittered"))
+    out = tmp_path / "fx"
+    fx.write_fixtures(out, str(path), seed=3)
+    doc = _meets_own_manifest(out)
+    left_out = doc["families_not_built"]
+    assert {"moebius-strip", "detached-island", "overlapping-sheets", "zero-area-face"} <= set(
+        left_out)
+    assert "grid" in left_out["moebius-strip"]
+    assert {e["family"] for e in doc["fixtures"].values()} >= {
+        "missing-facets", "duplicated-facets", "orphan-vertices", "diagonals-flipped",
+        "coordinate-sliver", "coincident-nodes", "bowtie-vertex", "fin-edge"}
+
+
+def test_base_must_pass_strict(tmp_path):
+    b = load_sample("sample:jacksboro?stride=8")
+    v = b.vertices.copy()
+    v[100, 0] += 0.9 * (v[101, 0] - v[100, 0])  # a sliver in the base itself
+    path = tmp_path / "sliver.ply"
+    path.write_bytes(fx.ply_bytes(TriMesh(v, b.faces), "base with a sliver"))
+    with pytest.raises(InputError, match=r"must pass rules/strict\.yaml; it fails G40"):
+        fx.write_fixtures(tmp_path / "out", str(path))
 
 
 def test_base_must_be_a_valid_disk(base):

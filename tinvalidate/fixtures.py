@@ -64,6 +64,11 @@ MANIFEST_README = (
     "every fixture.")
 
 
+class UnsupportedBaseError(InputError):
+    """The base cannot carry this family as constructed (e.g. no grid rows for the Moebius
+    band); the family is left out of the set and the manifest says why."""
+
+
 # --- the fixture record ------------------------------------------------------------------
 @dataclass
 class Fixture:
@@ -310,6 +315,19 @@ def check_base(base: TriMesh) -> None:
                          "area in plan view", base.source)
 
 
+def check_base_passes_strict(base: TriMesh) -> None:
+    """Every expectation is 'what the construction changes': the base itself must pass
+    strict (a base with slivers would add its own G findings to every fixture)."""
+    from .engine import validate
+
+    report = validate(base, "strict")
+    bad = sorted(c.code for layer in report.layers for c in layer.checks
+                 if c.status in ("fail", "error"))
+    if bad:
+        raise InputError(f"fixture base must pass rules/strict.yaml; it fails {', '.join(bad)}",
+                         base.source)
+
+
 def central_patch(base: TriMesh, side: int) -> TriMesh:
     """The faces inside a central box holding about ``side**2`` vertices (box bounds at
     coordinate quantiles), compacted. Must come out a disk."""
@@ -370,6 +388,14 @@ def _interior_vertex(mesh: TriMesh, rng: np.random.Generator) -> int:
     return int(cand[rng.integers(len(cand))])
 
 
+def _need_grid(m: TriMesh, family: str) -> None:
+    """Families that cut along grid rows and columns need a tensor grid of vertices."""
+    xy = m.vertices[:, :2]
+    if len(np.unique(xy[:, 0])) * len(np.unique(xy[:, 1])) != m.n_vertices:
+        raise UnsupportedBaseError(f"{family} is built along grid rows and columns; the base "
+                                   "is not a grid TIN")
+
+
 def _star(faces: np.ndarray, v: int) -> np.ndarray:
     return np.flatnonzero((faces == v).any(axis=1))
 
@@ -414,6 +440,9 @@ def _loops(faces: np.ndarray) -> list[np.ndarray]:
     w = int(faces.max()) + 1
     key, rkey = he[:, 0] * w + he[:, 1], he[:, 1] * w + he[:, 0]
     bnd = he[~np.isin(key, rkey)]
+    if len(np.unique(bnd[:, 0])) != len(bnd):
+        raise UnsupportedBaseError("boundary loops: a vertex starts two boundary half-edges "
+                                   "(pinched or inconsistently oriented mesh)")
     nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist(), strict=True))
     seen: set[int] = set()
     out = []
@@ -422,8 +451,10 @@ def _loops(faces: np.ndarray) -> list[np.ndarray]:
             continue
         loop = [s]
         seen.add(s)
-        while nxt[loop[-1]] != s:
+        while nxt.get(loop[-1], s) != s:
             loop.append(nxt[loop[-1]])
+            if loop[-1] in seen:  # a walk that does not come back to its start
+                raise UnsupportedBaseError("boundary loops: a boundary walk does not close")
             seen.add(loop[-1])
         out.append(np.asarray(loop, np.int64))
     return out
@@ -683,7 +714,9 @@ def zero_area_face(p: TriMesh, rng: np.random.Generator) -> Fixture:
             best = (fi, a, b)
             break
     if best is None:
-        raise InputError("fixture zero-area-face: no axis-aligned edge in the chosen star")
+        raise UnsupportedBaseError("zero-area-face needs an axis-aligned edge (a grid TIN) in "
+                                   "the star of the chosen vertex, so that the moved vertex "
+                                   "is exactly collinear")
     fi, a, b = best
     t = verts[a, :2] + 0.5 * (verts[b, :2] - verts[a, :2])
     verts[v, :2] = t
@@ -703,14 +736,19 @@ def zero_area_face(p: TriMesh, rng: np.random.Generator) -> Fixture:
 
 
 def coincident_nodes(p: TriMesh, rng: np.random.Generator) -> Fixture:
-    """An unmerged seam: the patch cut along a vertical line of vertices, the east half
-    given its own copy of the seam vertices."""
+    """An unmerged seam: the patch cut at a vertical line (a line of vertices on a grid),
+    the faces east of it (by centroid) given their own copy of every vertex they share
+    with the faces west of it."""
     xy = p.vertices[:, :2]
     xs = np.unique(xy[:, 0])
     xcut = xs[len(xs) // 2]
-    on = xy[:, 0] == xcut
     cen = xy[p.faces].mean(axis=1)[:, 0]
     east = cen > xcut
+    used_e = np.zeros(p.n_vertices, bool)
+    used_w = np.zeros(p.n_vertices, bool)
+    used_e[p.faces[east].reshape(-1)] = True
+    used_w[p.faces[~east].reshape(-1)] = True
+    on = used_e & used_w
     seam = np.flatnonzero(on)
     copy_of = np.full(p.n_vertices, -1, np.int64)
     copy_of[seam] = p.n_vertices + np.arange(len(seam))
@@ -722,9 +760,10 @@ def coincident_nodes(p: TriMesh, rng: np.random.Generator) -> Fixture:
     m = TriMesh(verts, f, coordinates=p.coordinates)
     ns = len(seam)
     fx = Fixture("corrupt/coincident-nodes-seam.14", "coincident-nodes", "fort14",
-                 f"the {ns} vertices on the line x = {xcut!r} duplicated; faces east of it use "
-                 "the copies (an unmerged seam between two tiles)", {"seam_vertices": ns},
-                 mesh=m)
+                 f"the {ns} vertices shared across the line x = {float(xcut)!r} duplicated; faces "
+                 "east "
+                 "of it use the copies (an unmerged seam between two tiles)",
+                 {"seam_vertices": ns}, mesh=m)
     fx.topology = {**_counts(m), "components": 2, "boundary_loops": 2, "holes": 0}
     fx.strict = {"S105": _f(ns), "T301": _topo_fail(2), "T302": _f(0, components=2)}
     fx.notes.append("Two disks (chi = 2, R_chi = 1) that touch along the seam in plan view "
@@ -813,6 +852,7 @@ def reversed_face(p: TriMesh, rng: np.random.Generator) -> Fixture:
 
 def moebius_strip(p: TriMesh, rng: np.random.Generator) -> Fixture:
     """One row of cells of the patch whose last column is glued to the first with a twist."""
+    _need_grid(p, "moebius-strip")
     xy = p.vertices[:, :2]
     ys = np.unique(xy[:, 1])
     y0, y1 = ys[len(ys) // 2], ys[len(ys) // 2 + 1]
@@ -898,6 +938,7 @@ def punched_hole(p: TriMesh, rng: np.random.Generator) -> Fixture:
 
 def detached_island(p: TriMesh, base: TriMesh, rng: np.random.Generator) -> Fixture:
     """The patch plus a 3x3-cell piece of the base from outside the patch box."""
+    _need_grid(base, "detached-island")
     xy = base.vertices[:, :2]
     pxy = p.vertices[:, :2]
     x1 = pxy[:, 0].max()
@@ -907,7 +948,7 @@ def detached_island(p: TriMesh, base: TriMesh, rng: np.random.Generator) -> Fixt
     yc = np.median(pxy[:, 1])
     i = int(np.searchsorted(ys, yc))
     if j + 3 >= len(xs):
-        raise InputError("fixture detached-island: no room east of the patch in the base")
+        raise UnsupportedBaseError("detached-island: no room east of the patch in the base")
     inside = ((xy[:, 0] >= xs[j]) & (xy[:, 0] <= xs[j + 3]) & (xy[:, 1] >= ys[i])
               & (xy[:, 1] <= ys[i + 3]))
     isl = base.faces[np.all(inside[base.faces], axis=1)]
@@ -962,6 +1003,7 @@ def fold_over(p: TriMesh, rng: np.random.Generator) -> Fixture:
 def overlapping_sheets(p: TriMesh, base: TriMesh, rng: np.random.Generator) -> Fixture:
     """A second copy of a 4x4-cell block of the patch, shifted by (0.3, 0.45) grid steps:
     two sheets over the same ground, as when overlapping tiles are concatenated."""
+    _need_grid(p, "overlapping-sheets")
     xy = p.vertices[:, :2]
     xs, ys = np.unique(xy[:, 0]), np.unique(xy[:, 1])
     i0, j0 = len(xs) // 2 - 2, len(ys) // 2 - 2
@@ -1020,7 +1062,8 @@ def pinched_boundary(p: TriMesh, rng: np.random.Generator) -> Fixture:
         if all(e in interior for e in es):
             mid = fi
     if mid is None:
-        raise InputError("fixture pinched-boundary: no middle face found")
+        raise UnsupportedBaseError("pinched-boundary: no boundary vertex with three faces "
+                                   "whose middle face has only interior edges")
     keep = np.ones(len(f), bool)
     keep[mid] = False
     m = TriMesh(p.vertices, f[keep], coordinates=p.coordinates)
@@ -1145,12 +1188,16 @@ def _skips(fx: Fixture) -> dict[str, str]:
     return {c: out[c] for c in enabled if c in out}
 
 
-def build_fixtures(base: TriMesh, seed: int = DEFAULT_SEED, patch_side: int = 24,
-                   ks: tuple[int, ...] = PAPER_K, paper_series: bool = False) -> list[Fixture]:
-    """Every family from ``base``; each family draws from its own seeded generator, so one
-    family's choices do not depend on another's. ``ks`` are the missing-facet counts;
-    duplicated facets and orphans are written for k = 10 (all ``ks`` with
-    ``paper_series``)."""
+def build_fixture_set(base: TriMesh, seed: int = DEFAULT_SEED, patch_side: int = 24,
+                      ks: tuple[int, ...] = PAPER_K, paper_series: bool = False,
+                      ) -> tuple[list[Fixture], dict[str, str]]:
+    """Every family from ``base``, and the families this base cannot carry (with why).
+
+    Each family draws from its own seeded generator, so one family's choices do not depend
+    on another's. ``ks`` are the missing-facet counts; duplicated facets and orphans are
+    written for k = 10 (all ``ks`` with ``paper_series``). The paper's families need only a
+    valid disk; some patch families cut along grid rows (Moebius band, sheets, island,
+    zero-area face) and are left out on an irregular TIN."""
     check_base(base)
     base = TriMesh(base.vertices, base.faces, coordinates=base.coordinates
                    if base.coordinates != "unknown" else ("geographic" if _geo(base)
@@ -1174,20 +1221,71 @@ def build_fixtures(base: TriMesh, seed: int = DEFAULT_SEED, patch_side: int = 24
         reversed_face, moebius_strip, punched_hole, fold_over, nan_coordinate,
         pinched_boundary, missing_boundary_edges, looped_open_boundary, antimeridian,
         quad_element]
-    for i, fam in enumerate(patch_families):
-        out.append(fam(p, rng(10 + i)))
-    out.append(detached_island(p, base, rng(40)))
-    out.append(overlapping_sheets(p, base, rng(41)))
+    calls: list[tuple[str, Callable[[], Fixture]]] = [
+        (fam.__name__, (lambda fam=fam, i=i: fam(p, rng(10 + i))))
+        for i, fam in enumerate(patch_families)]
+    calls += [("detached_island", lambda: detached_island(p, base, rng(40))),
+              ("overlapping_sheets", lambda: overlapping_sheets(p, base, rng(41)))]
+    not_built: dict[str, str] = {}
+    for what, call in calls:
+        try:
+            fx = call()
+            verify_topology(fx)
+        except UnsupportedBaseError as exc:
+            not_built[what.replace("_", "-")] = exc.message
+            continue
+        out.append(fx)
     for fx in out:
         if fx.read_error is None:
             fx.skipped = _skips(fx)
-    return sorted(out, key=lambda f: f.name)
+    return sorted(out, key=lambda f: f.name), not_built
 
 
-def manifest(fixtures: list[Fixture], base_spec: str, seed: int) -> dict[str, Any]:
+def build_fixtures(base: TriMesh, seed: int = DEFAULT_SEED, patch_side: int = 24,
+                   ks: tuple[int, ...] = PAPER_K, paper_series: bool = False) -> list[Fixture]:
+    """The fixtures of :func:`build_fixture_set`, without the families left out."""
+    return build_fixture_set(base, seed, patch_side, ks, paper_series)[0]
+
+
+def _components(faces: np.ndarray, n: int) -> int:
+    """Components of faces joined through shared vertices (orphans not counted)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(faces)
+    g = coo_matrix((np.ones(3 * m), (np.repeat(np.arange(m), 3), m + faces.reshape(-1))),
+                   shape=(m + n, m + n))
+    _, lab = connected_components(g, directed=False)
+    return len(np.unique(lab[:m])) if m else 0
+
+
+def verify_topology(fx: Fixture) -> None:
+    """Check the construction's own bookkeeping on the base it was given (chi, components,
+    and boundary loops where the mesh is a manifold without pinches), by brute-force
+    counting: a base on which a construction does not come out as designed (a quadrant cut
+    that is not two disks, a seam that does not split) raises :class:`UnsupportedBaseError`."""
+    if fx.mesh is None or not fx.topology:
+        return
+    m = fx.mesh
+    if m.faces.size and (m.faces.min() < 0 or m.faces.max() >= m.n_vertices):
+        return
+    t = fx.topology
+    got = {**_counts(m), "components": _components(m.faces, m.n_vertices)}
+    u, c = _edge_counts(m.faces)
+    bdeg = np.bincount(u[c == 1].reshape(-1), minlength=m.n_vertices)
+    he = m.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    oriented = len(np.unique(he, axis=0)) == len(he)
+    if c.max(initial=0) <= 2 and bdeg.max(initial=0) <= 2 and oriented:
+        got["boundary_loops"] = len(_loops(m.faces))
+    for key, value in got.items():
+        if key in t and t[key] != value:
+            raise UnsupportedBaseError(f"{fx.family}: on this base the construction gives {key} = "
+                              f"{value}, not the designed {t[key]}")
+
+
+def manifest(fixtures: list[Fixture], base_spec: str, seed: int,
+             not_built: dict[str, str] | None = None) -> dict[str, Any]:
     """The manifest as plain data (written as YAML)."""
-    from . import __version__
-
     entries = {}
     for fx in fixtures:
         e: dict[str, Any] = {"family": fx.family, "format": fx.fmt, "valid": fx.valid,
@@ -1213,10 +1311,11 @@ def manifest(fixtures: list[Fixture], base_spec: str, seed: int) -> dict[str, An
         entries[fx.name] = e
     return {"generator": {"command": f"tinvalidate fixtures write DIR --base '{base_spec}' "
                           f"--seed {seed}", "base": base_spec, "seed": seed,
-                          "tinvalidate": __version__},
+                          },
             "rules": {"strict": "rules/strict.yaml (every check, every failure an error)",
                       "default": "rules/default.yaml (S, M, T errors; G warnings)"},
             "reading": MANIFEST_README,
+            **({"families_not_built": not_built} if not_built else {}),
             "fixtures": entries}
 
 
@@ -1228,7 +1327,9 @@ def write_fixtures(directory: str | Path, base_spec: str = DEFAULT_BASE,
     from .io import read_mesh
 
     base = read_mesh(base_spec)
-    fixtures = build_fixtures(base, seed, paper_series=paper_series)
+    check_base(base)
+    check_base_passes_strict(base)
+    fixtures, not_built = build_fixture_set(base, seed, paper_series=paper_series)
     root = Path(directory)
     paths = []
     for fx in fixtures:
@@ -1236,7 +1337,8 @@ def write_fixtures(directory: str | Path, base_spec: str = DEFAULT_BASE,
         p.parent.mkdir(parents=True, exist_ok=True)
         p.write_bytes(fx.payload())
         paths.append(p)
-    text = yaml.safe_dump(manifest(fixtures, base_spec, seed), sort_keys=False, width=96,
+    text = yaml.safe_dump(manifest(fixtures, base_spec, seed, not_built), sort_keys=False,
+                          width=96,
                           allow_unicode=True)
     mp = root / "manifest.yaml"
     mp.write_text("# Generated by `tinvalidate fixtures write`; expectations derived from each "
