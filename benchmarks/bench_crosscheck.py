@@ -10,6 +10,10 @@ Each size: one warm-up run, then ``--repeat`` runs of ``strict`` with ``X`` igno
 ``strict`` in full; medians are reported, with the engine's own per-check timings for X601
 and X602 and the parts inside them (the pymeshlab child, the proxy, manifold3d). Peak RSS
 of this process and of the pymeshlab children is printed at the end (Linux ``ru_maxrss``).
+
+``--memory`` instead runs each library once per size in a fresh process (pymeshlab in that
+process, manifold3d on the skirted proxy) and prints its peak memory above the process's
+state just before the call, per face: the figures behind the size-guard messages.
 """
 
 from __future__ import annotations
@@ -66,11 +70,41 @@ def parts(mesh: TriMesh) -> dict[str, float]:
     return out
 
 
+def memory_probe(which: str, n_faces: float) -> None:
+    """One library, once, in this (fresh) process: peak RSS growth per face."""
+    mesh = grid(n_faces)
+    ctx = MeshContext(mesh)
+    _ = ctx.boundary  # the gate's own data, computed before the library runs
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t = time.perf_counter()
+    if which == "pymeshlab":
+        xc.pymeshlab_measures(mesh.vertices, ctx.faces, isolate=False)
+    else:
+        xc.manifold3d_verdict(xc.skirted_proxy(ctx))
+    dt = time.perf_counter() - t
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f"{which:10s} {mesh.n_faces:>11,} faces {dt:7.2f} s  before {base / 2**20:5.2f} GiB "
+          f"peak {peak / 2**20:5.2f} GiB  -> {(peak - base) * 1024 / mesh.n_faces:4.0f} B/face")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--faces", type=float, nargs="+", default=[1e6, 1e7])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--memory", action="store_true", help="peak memory per face instead")
+    ap.add_argument("--probe", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.probe:
+        memory_probe(args.probe[0], float(args.probe[1]))
+        return 0
+    if args.memory:
+        import subprocess
+
+        for nf in args.faces:
+            for which in ("pymeshlab", "manifold3d"):
+                subprocess.run([sys.executable, __file__, "--probe", which, str(nf)],
+                               check=True)
+        return 0
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}, "
           f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}, "
           f"{os.cpu_count()} cpus")

@@ -18,7 +18,8 @@ does not reach them all (our M202); holes are boundary loops (a disk has 1) and,
 genus ``-((V_ref + F - E + holes - 2C) / 2)`` (C++ integer division, truncating towards
 zero), are reported as ``-1`` unless the mesh is two-manifold. vcg documents its face-face
 topology as undefined on faces that repeat a vertex, so on such meshes only the counts that
-do not depend on it are compared.
+do not depend on it are compared. pymeshlab is called in a child process: repeated calls in
+one process corrupt its non-manifold edge count (see :func:`pymeshlab_measures`).
 
 manifold3d accepts only closed, oriented solids, so it is asked about a *skirted proxy*
 (:func:`skirted_proxy`): the patch with a vertical wall down from every boundary edge to a
@@ -44,7 +45,7 @@ from .context import MeshContext
 from .mesh import TriMesh
 from .topology import edge_incidence, twin_pairs
 
-#: Keys of ``MeshSet.get_topological_measures()`` (pymeshlab 2022.2 and later) we model.
+#: Keys of ``MeshSet.get_topological_measures()`` we model (checked on pymeshlab 2025.7).
 MESHLAB_KEYS: tuple[str, ...] = (
     "vertices_number", "edges_number", "faces_number", "unreferenced_vertices",
     "boundary_edges", "connected_components_number", "non_two_manifold_edges",
@@ -56,8 +57,8 @@ MESHLAB_KEYS: tuple[str, ...] = (
 TOPOLOGY_FREE_KEYS: tuple[str, ...] = (
     "vertices_number", "edges_number", "faces_number", "unreferenced_vertices")
 
-#: Rough peak memory per face, measured on this machine (benchmarks/bench_crosscheck.py):
-#: used only to word the size-guard message.
+#: Peak memory per face on top of the gate's own data, measured at 10M faces on this machine
+#: (``benchmarks/bench_crosscheck.py --memory``): used only to word the size-guard message.
 PYMESHLAB_BYTES_PER_FACE = 250
 MANIFOLD3D_BYTES_PER_FACE = 430
 
