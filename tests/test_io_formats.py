@@ -415,3 +415,11 @@ def test_raster_diagonals_can_pinch_a_hole_into_the_edge(tmp_path: Path, rule: s
     assert r["T303"].status == ("fail" if pinched else "pass")
     assert r["T303"].measured["holes"] == (1 if pinched else 2)
     assert [f.label for f in r["B704"].findings] == ([12] if pinched else [])
+
+
+def test_binary_content_beats_a_text_suffix(tmp_path: Path) -> None:
+    """A GMT-style ``.grd`` that is really netCDF is read as netCDF, not as a fort.14."""
+    p = tmp_path / "bathy.grd"
+    _ugrid_classic(p, np.array([[1, 2, 3, -999], [1, 3, 4, -999]]), start=1, fill=-999)
+    assert sniff_format(p) == "ugrid"
+    assert read_mesh(p).faces.tolist() == [[0, 1, 2], [0, 2, 3]]

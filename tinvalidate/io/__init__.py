@@ -26,18 +26,30 @@ FORMATS = ("adcirc", "schism", "2dm", "triangle", "ugrid", "npz", "asc", "geotif
 RASTER_FORMATS = ("npz", "asc", "geotiff")
 
 
-def _sniff_content(path: Path) -> str | None:
+def _head(path: Path) -> bytes:
     try:
         with open(path, "rb") as fh:
-            raw = fh.read(4096)
+            return fh.read(4096)
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc}", str(path)) from None
+
+
+def _magic(raw: bytes) -> str | None:
+    """Binary containers, whatever the suffix says (a GMT ``.grd`` is netCDF)."""
     if raw[:3] == b"CDF" or raw[:8] == b"\x89HDF\r\n\x1a\n":
         return "ugrid"
     if raw[:4] == b"PK\x03\x04":
         return "npz"
     if raw[:4] in (b"II*\x00", b"MM\x00*"):
         return "geotiff"
+    return None
+
+
+def _sniff_content(path: Path) -> str | None:
+    raw = _head(path)
+    magic = _magic(raw)
+    if magic:
+        return magic
     head = raw.decode("utf-8", "replace").splitlines()
     first = head[0].split() if head else []
     if first[:1] == ["MESH2D"]:
@@ -57,6 +69,10 @@ def sniff_format(path: Path) -> str:
     """The reader for a path: by suffix, else by content (``fort.14`` has no suffix)."""
     name = path.name.lower()
     suffix = path.suffix.lower()
+    if suffix not in MESHIO_SUFFIXES:
+        magic = _magic(_head(path))
+        if magic:
+            return magic
     if name.startswith("fort.14") or name.startswith("fort.grd"):
         return "adcirc"
     if name.startswith("hgrid"):
