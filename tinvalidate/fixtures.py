@@ -295,6 +295,27 @@ def geometry_expectation(vertices: np.ndarray, faces: np.ndarray, geographic: bo
     return out
 
 
+def orientation_overlap_expectation(vertices: np.ndarray, faces: np.ndarray,
+                                    geographic: bool, moved: int) -> dict[str, dict[str, Any]]:
+    """G405/G406 after moving vertex ``moved`` (plan view only): faces turned clockwise
+    (zero-area faces are G404's) and faces overlapping another, searched among the faces
+    within two rings of the moved vertex (the only ones whose plan view changed or that
+    can meet one that did). On a convex star both are empty."""
+    c = frame_xy(vertices, faces, geographic)
+    ori = _signed_area2_c(c)
+    out: dict[str, dict[str, Any]] = {}
+    n_cw = int(np.count_nonzero(ori < 0))
+    if n_cw:
+        out["G405"] = _f(min(n_cw, int(np.count_nonzero(ori > 0))))
+    ring1 = np.unique(faces[(faces == moved).any(axis=1)])
+    near = np.flatnonzero(np.isin(faces, ring1).any(axis=1))
+    cc = frame_xy(vertices, faces[near], geographic, common=True)
+    over = overlapping_faces(cc)
+    if len(over):
+        out["G406"] = _f(len(over))
+    return out
+
+
 # --- base and patch --------------------------------------------------------------------------
 def check_base(base: TriMesh) -> None:
     """The base must be a valid disk (one component, one boundary loop, manifold, every
@@ -623,7 +644,8 @@ def coordinate_sliver(base: TriMesh, rng: np.random.Generator) -> Fixture:
                  f"midpoint of the opposite edge {a}-{b} of face {fi}; z and connectivity kept",
                  {"vertex": v, "face": fi, "t": 0.01}, mesh=m)
     fx.topology = {**_counts(m), "components": 1, "boundary_loops": 1, "holes": 0}
-    fx.strict = geometry_expectation(verts, base.faces, _geo(base))
+    fx.strict = {**geometry_expectation(verts, base.faces, _geo(base)),
+                 **orientation_overlap_expectation(verts, base.faces, _geo(base), v)}
     fx.notes.append("The paper's geometry-only control: chi, R_chi and every S/M/T/B check "
                     "are unchanged; the star of the moved vertex stays inside its convex "
                     "link, so no face inverts and G405/G406 pass. The G counts are computed "
@@ -725,7 +747,8 @@ def zero_area_face(p: TriMesh, rng: np.random.Generator) -> Fixture:
                  f"vertex {v} moved onto the midpoint of the axis-aligned edge {a}-{b} of face "
                  f"{fi} (plan view; one coordinate equal, so exactly collinear)",
                  {"vertex": v, "face": fi}, mesh=m)
-    g = geometry_expectation(verts, p.faces, _geo(p))
+    g = {**geometry_expectation(verts, p.faces, _geo(p)),
+         **orientation_overlap_expectation(verts, p.faces, _geo(p), v)}
     fx.strict = {"G404": _f(1), **g}
     fx.notes.append("Only plan coordinates move: topology checks pass. The collinear face "
                     "has angles 0, 0 and 180 degrees (G401, G402, G403) and zero area (G404, "
