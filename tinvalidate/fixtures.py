@@ -183,23 +183,6 @@ def _signed_area2(xy: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
 
 
-def _boundary_loop(faces: np.ndarray) -> np.ndarray:
-    """The single boundary loop of a CCW disk, as vertices in order, from its smallest."""
-    he = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    key = he[:, 0] * (faces.max() + 1) + he[:, 1]
-    rkey = he[:, 1] * (faces.max() + 1) + he[:, 0]
-    bnd = he[~np.isin(key, rkey)]
-    nxt = dict(zip(bnd[:, 0].tolist(), bnd[:, 1].tolist(), strict=True))
-    start = int(bnd[:, 0].min())
-    loop = [start]
-    while True:
-        v = nxt[loop[-1]]
-        if v == start:
-            break
-        loop.append(v)
-    return np.asarray(loop, np.int64)
-
-
 def frame_xy(vertices: np.ndarray, faces: np.ndarray, geographic: bool,
              common: bool = False) -> np.ndarray:
     """Corner coordinates (M, 3, 2) in a local metric frame: longitudes unwrapped across
@@ -439,7 +422,7 @@ def outer_declarations(faces: np.ndarray, uncovered: int = 0, looped_open: bool 
     boundary over the rest back to its start; ``uncovered`` edges before the start left
     undeclared; ``looped_open``: one open boundary over the whole loop, first node
     repeated at the end; ``islands``: IBTYPE 1 rings."""
-    loop = _boundary_loop(faces) if islands is None else _outer_loop(faces)
+    loop = _outer_loop(faces)
     n = len(loop)
     if looped_open:
         opens = [_seg("open", 1, None, np.append(loop, loop[0]))]
@@ -482,6 +465,7 @@ def _loops(faces: np.ndarray) -> list[np.ndarray]:
 
 
 def _outer_loop(faces: np.ndarray) -> np.ndarray:
+    """The longest boundary loop (the outer one on the patches), from its smallest vertex."""
     loops = _loops(faces)
     return max(loops, key=len)
 
