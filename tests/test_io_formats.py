@@ -163,7 +163,7 @@ def test_asc_nodata_becomes_holes_and_coordinates(tmp_path: Path) -> None:
     # the nodata sample (row 2, col 2: raster index 12) is not a vertex; labels keep the
     # raster index of the others
     assert m.n_vertices == 19 and 12 not in m.vertex_labels.tolist()
-    assert m.vertex_labels[:13].tolist() == list(range(12)) + [13]
+    assert m.vertex_labels[:13].tolist() == [*range(12), 13]
     assert np.all(np.isfinite(m.vertices))
 
 
@@ -423,3 +423,32 @@ def test_binary_content_beats_a_text_suffix(tmp_path: Path) -> None:
     _ugrid_classic(p, np.array([[1, 2, 3, -999], [1, 3, 4, -999]]), start=1, fill=-999)
     assert sniff_format(p) == "ugrid"
     assert read_mesh(p).faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+
+
+def test_line_tables_match_a_python_parse_across_chunks(tmp_path: Path, monkeypatch) -> None:
+    """The vectorised table parser against float() on every field: contiguous and selected
+    lines, ragged rows, comments, CR/tab noise, and chunk boundaries every 7 lines."""
+    from tinvalidate.io import _text
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for i in range(200):
+        k = int(rng.integers(2, 6))
+        vals = rng.normal(size=k) * 10.0 ** rng.integers(-3, 6, size=k)
+        sep = ["\t", " ", "  "][i % 3]
+        rows.append(sep.join(repr(float(v)) for v in vals) + (" ! c 1 2" if i % 5 == 0 else "")
+                    + ("\r" if i % 4 == 0 else ""))
+    p = tmp_path / "t.txt"
+    p.write_text("\n".join(rows))  # no newline at the end
+    monkeypatch.setattr(_text, "CHUNK_LINES", 7)
+    with _text.LineFile(p) as lf:
+        sel = np.sort(rng.choice(200, 90, replace=False))
+        for lines in (None, sel):
+            vals, counts = lf.table(0, 200, 2, 4, "row", lines=lines)
+            want = [rows[i].split("!")[0].split() for i in (range(200) if lines is None
+                                                             else sel)]
+            assert counts.tolist() == [len(w) for w in want]
+            for got, w in zip(vals, want, strict=True):
+                ref = [float(x) for x in w[:4]]
+                assert got[:len(ref)].tolist() == ref
+                assert np.all(np.isnan(got[len(ref):]))
