@@ -152,3 +152,16 @@ def test_override_from_rules_and_validate():
                              select=["G401"]))["G401"].measured
     assert proj["coordinates"] == "projected" and proj["min"] == pytest.approx(45, abs=1e-5)
     assert auto["min"] < 45  # cos(latitude) shortens the east-west legs
+
+
+def test_longitude_cut_avoids_every_face():
+    for m in (across_antimeridian(), lonlat_grid(np.arange(-84.5, -84.0, 0.1),
+                                                 np.arange(36.7, 36.4, -0.1))):
+        g = geo.face_geometry(m.vertices, m.faces, geo.Frame("geographic"))
+        for hint in (None, g.wrapped_faces):
+            cut = geo.longitude_cut(m.vertices[:, 0], m.faces, hint)
+            assert cut is not None
+            shifted = np.mod(m.vertices[m.faces, 0] - cut, 360.0)
+            assert np.ptp(shifted, axis=1).max() < 180, (cut, hint)
+    band = lonlat_grid(np.arange(0.0, 360.0, 10.0), np.array([10.0, 0.0]), periodic=True)
+    assert geo.longitude_cut(band.vertices[:, 0], band.faces) is None

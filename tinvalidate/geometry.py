@@ -338,12 +338,22 @@ def _face_geometry_numpy(vertices: np.ndarray, faces: np.ndarray, frame: Frame,
     return out
 
 
-def longitude_cut(lon: np.ndarray, faces: np.ndarray) -> float | None:
+def longitude_cut(lon: np.ndarray, faces: np.ndarray, wrapped_faces: int | None = None
+                  ) -> float | None:
     """A meridian that no face crosses (the middle of the widest longitude gap between the
     faces, each face unwrapped to its own short span), or None when the faces cover every
-    longitude (the mesh wraps the whole globe)."""
+    longitude (the mesh wraps the whole globe).
+
+    ``wrapped_faces == 0`` (from ``face_geometry``) says no face needed unwrapping, so the
+    faces lie within the raw longitude range and the cut is simply opposite it.
+    """
     if len(faces) == 0:
         return None
+    if wrapped_faces == 0:
+        used = lon[faces.reshape(-1)] if len(lon) > 3 * len(faces) else lon
+        lo, hi = float(used.min()), float(used.max())
+        if hi - lo < 360.0:
+            return float(np.mod(hi + (360.0 - (hi - lo)) / 2.0, 360.0))
     c = lon[faces]
     c = c - 360.0 * np.round((c - c[:, :1]) / 360.0)
     start = np.mod(c.min(axis=1), 360.0)

@@ -338,7 +338,7 @@ class PlanViewOverlap(Check):
         cut = None
         xy = mesh.vertices[:, :2]
         if s.system == "geographic":
-            cut = geo.longitude_cut(mesh.vertices[:, 0], faces)
+            cut = geo.longitude_cut(mesh.vertices[:, 0], faces, g.wrapped_faces)
             if cut is not None:
                 xy = np.column_stack([np.mod(xy[:, 0] - cut, 360.0), xy[:, 1]])
         if rep is not None:
