@@ -20,6 +20,7 @@ SUFFIX_FORMAT = {
     ".node": "triangle", ".ele": "triangle", ".nc": "ugrid", ".nc4": "ugrid",
     ".npz": "npz", ".asc": "asc", ".tif": "geotiff", ".tiff": "geotiff",
 }
+ADCIRC_SUFFIXES = {s for s, f in SUFFIX_FORMAT.items() if f in ("adcirc", "schism")}
 MESHIO_SUFFIXES = {".ply", ".obj", ".off", ".vtk", ".vtu", ".stl", ".msh", ".xdmf", ".xmf",
                    ".med", ".mesh", ".inp"}
 FORMATS = ("adcirc", "schism", "2dm", "triangle", "ugrid", "npz", "asc", "geotiff", "meshio")
