@@ -6,9 +6,13 @@ Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_geometry.py [--rows 2000 --c
 main-diagonal grid TIN of 2000 x 2500 vertices (9,990,002 faces) in projected metres; the
 geographic variant maps the same grid to lon/lat and runs the per-face frame.
 
-Timings: medians of ``--repeat`` runs after one warm-up. "G4xx" is the seven checks run by
-the engine on a context whose edge incidence (shared with the M/T layers, which compute it
-in every normal run) is already built; "cold" adds building it.
+Timings: medians of ``--repeat`` runs after one warm-up, wall clock and process CPU time
+(user + system; every kernel here is single-threaded, so on a quiet machine wall equals
+CPU, while on a shared one the CPU time is the fairer figure). "All G4xx" is the seven
+checks' ``run`` on a fresh context that already holds the edge incidence, boundary loops
+and interior twin pairs, which the M/T layers build in every normal run before G4xx. With
+numba installed (``tinvalidate[fast]``) the per-face pass is one fused loop; run with
+``TINVALIDATE_NUMBA=0`` for the numpy-only figure.
 """
 
 from __future__ import annotations
@@ -75,14 +79,15 @@ def run_engine(mesh: TriMesh, rules, warm: MeshContext) -> float:
     return time.perf_counter() - t0
 
 
-def run_pymeshlab(mesh: TriMesh) -> float:
+def run_pymeshlab(mesh: TriMesh) -> tuple[float, float]:
+    """(wall, CPU) seconds of one aspect-ratio pass (mesh construction not counted)."""
     import pymeshlab
 
     ms = pymeshlab.MeshSet()
     ms.add_mesh(pymeshlab.Mesh(mesh.vertices, mesh.faces.astype(np.int32)))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ms.compute_scalar_by_aspect_ratio_per_face()
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def main() -> None:
@@ -123,10 +128,12 @@ def main() -> None:
         if not a.no_pymeshlab and not geographic:
             run_pymeshlab(mesh)
             pm = [run_pymeshlab(mesh) for _ in range(a.repeat)]
-            pmm = statistics.median(pm)
-            print(f"  pymeshlab compute_scalar_by_aspect_ratio_per_face: median {pmm:.3f} s "
-                  f"{[round(x, 3) for x in pm]}")
-            print(f"  ratio all-G4xx wall / pymeshlab one metric: {tw / pmm:.2f}")
+            pmw = statistics.median(x[0] for x in pm)
+            pmc = statistics.median(x[1] for x in pm)
+            print(f"  pymeshlab compute_scalar_by_aspect_ratio_per_face: wall median "
+                  f"{pmw:.3f} s {[round(x[0], 3) for x in pm]}, CPU median {pmc:.3f} s")
+            print(f"  ratio all-G4xx / pymeshlab one metric: wall {tw / pmw:.2f}, "
+                  f"CPU {tc / pmc:.2f}")
         del mesh, warm
 
 
