@@ -382,3 +382,29 @@ def test_numba_kernels_equal_numpy(monkeypatch):
     fast = geo.neighbour_area_ratio(a.area, [(he[0], he[1])])
     np.testing.assert_array_equal(slow, fast)
     assert np.isinf(slow).any() and (slow > 1).sum() > 1000
+
+
+def test_fold_search_is_confined_to_the_minority_faces_and_finds_every_overlap():
+    """A fold in a consistently connected mesh: one interior vertex dragged 2.6 cells east.
+    The boundary still certifies, so overlaps can only lie inside the clockwise faces; the
+    confined search must find exactly the pairs a search over all faces finds."""
+    from tinvalidate.triangulate import grid_tin
+
+    n = 60
+    v, f = grid_tin(np.zeros((n, n)), np.arange(float(n)), np.arange(float(n))[::-1])
+    moved = 30 * n + 30
+    v[moved, 0] += 2.6
+    mesh = TriMesh(v, f, coordinates="projected")
+    r = _results(validate(mesh, rules={"extends": "default",
+                                       "checks": {"G406": {"max_pairwise_faces": 200}}},
+                          select=["G405", "G406", "M203"]))
+    assert r["M203"].status == "pass"
+    assert r["G406"].status == "fail"
+    assert r["G406"].measured["certificate"] == "faces have both orientations"
+    assert r["G406"].measured["search"].startswith("confined to the ")
+    corners = v[f][:, :, :2]
+    pa, pb = geo.overlapping_face_pairs(corners)  # every face: the unconfined oracle
+    assert r["G406"].measured["overlapping_pairs"] == len(pa) > 0
+    assert r["G406"].finding_count == len(set(pa.tolist()) | set(pb.tolist()))
+    cw = {x.index for x in r["G405"].findings}
+    assert cw and cw <= set(pa.tolist()) | set(pb.tolist())

@@ -656,6 +656,10 @@ class EmbeddingCertificate:
     reason: str
     rings: int = 0
     ring_winding: np.ndarray | None = None  # winding number just inside each ring
+    # True when only minority-orientation (or zero-area) faces stand in the way: every
+    # overlap then lies inside a minority face, so the search can be confined to the
+    # faces whose bounding boxes meet theirs
+    localizable: bool = False
 
 
 def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
@@ -675,16 +679,37 @@ def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
     ``he_start``/``he_end`` the vertex positions of the boundary half-edges in face order;
     ``interior_ok`` says every interior edge has two faces of opposite direction (and no
     edge has more than two).
-    """
-    import shapely
 
+    Localisation: when the boundary passes for the dominant orientation but some faces
+    have the other one, the cover count at ``y`` is ``n+(y) + n-(y)`` while the winding
+    gives ``n+(y) - n-(y)`` in {0, 1}; so ``y`` is covered twice exactly where some
+    minority face lies, and every overlapping pair meets inside a minority face.
+    """
     if not interior_ok:
         return EmbeddingCertificate(False, "the mesh is not a consistently oriented manifold")
-    if len(orient) and (orient == 0).any():
-        return EmbeddingCertificate(False, "some faces have zero area")
-    sign = int(orient[0]) if len(orient) else 1
-    if len(orient) and (orient != sign).any():
-        return EmbeddingCertificate(False, "faces have both orientations")
+    n_pos = int(np.count_nonzero(orient > 0))
+    n_neg = int(np.count_nonzero(orient < 0))
+    sign = 1 if n_pos >= n_neg else -1
+    problem = None
+    if n_pos + n_neg < len(orient):
+        problem = "some faces have zero area"
+    elif n_pos and n_neg:
+        problem = "faces have both orientations"
+    cert = _certify_rings(xy, sign, he_start, he_end)
+    if problem is None or not cert.certified:
+        return cert if problem is None else EmbeddingCertificate(
+            False, problem, cert.rings, cert.ring_winding)
+    # the boundary is fine: the cover count is n+ - n- = winding in {0, 1}, so faces
+    # overlap exactly where a minority face lies (see ``localizable``)
+    return EmbeddingCertificate(False, problem, cert.rings, cert.ring_winding,
+                                localizable=True)
+
+
+def _certify_rings(xy: np.ndarray, sign: int, he_start: np.ndarray,
+                   he_end: np.ndarray) -> EmbeddingCertificate:
+    """The boundary part of ``certify_embedding`` for faces of orientation ``sign``."""
+    import shapely
+
     nb = len(he_start)
     if nb == 0:
         return EmbeddingCertificate(False, "no boundary: a closed surface cannot be embedded "
@@ -736,6 +761,24 @@ def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
     return EmbeddingCertificate(True, f"consistently oriented faces inside {n_rings} simple, "
                                 "disjoint boundary loops: every plan point is covered at "
                                 "most once", n_rings, winding)
+
+
+def faces_near(corners: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Faces whose bounding box meets the bounding box of one of the faces ``targets``
+    (sorted positions; the targets included)."""
+    import shapely
+
+    lo, hi = corners.min(axis=1), corners.max(axis=1)
+    tl, th = lo[targets], hi[targets]
+    if len(targets) <= 64:
+        near = np.zeros(len(corners), bool)
+        for k in range(len(targets)):
+            near |= ((lo[:, 0] <= th[k, 0]) & (hi[:, 0] >= tl[k, 0]) &
+                     (lo[:, 1] <= th[k, 1]) & (hi[:, 1] >= tl[k, 1]))
+        return np.flatnonzero(near)
+    tree = shapely.STRtree(shapely.box(tl[:, 0], tl[:, 1], th[:, 0], th[:, 1]))
+    hit, _ = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    return np.unique(hit)
 
 
 def _orient_pts(ax, ay, bx, by, cx, cy):
