@@ -112,8 +112,11 @@ def test_2dm_matches_fort14_and_keeps_corners_of_e6t(tmp_path: Path) -> None:
                  "ND 15 0 1 6\nE6T 1 10 11 12 13 14 15 1\n"
                  "NS 10 11 -12 bank\nNS 14\tNS_cont\n")
     e = read_mesh(p)
-    assert e.faces.tolist() == [[0, 2, 4]]  # corners 10, 12, 14
-    assert [s.tolist() for s in e.extras["nodestrings"]] == [[0, 1, 2]]
+    # corners 10, 12, 14; the mid-side nodes 11, 13, 15 are not vertices of the linear mesh
+    assert e.faces.tolist() == [[0, 1, 2]] and e.vertex_labels.tolist() == [10, 12, 14]
+    assert e.vertices[:, 2].tolist() == [1, 3, 5]
+    assert e.extras["midside_nodes_dropped"] == 3
+    assert [s.tolist() for s in e.extras["nodestrings"]] == [[0, 1]]  # 10, (11), 12
 
 
 def test_2dm_interleaved_cards_and_quads_split(tmp_path: Path) -> None:
@@ -138,6 +141,11 @@ def test_triangle_node_ele_zero_and_one_based(tmp_path: Path) -> None:
         assert m.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
         assert m.vertices[:, 2].tolist() == [5, 6, 7, 8]
         assert m.extras["numbering"] == base
+    (tmp_path / "q.node").write_text("6 2 0 0\n1 0 0\n2 2 0\n3 0 2\n4 1 0\n5 1 1\n6 0 1\n")
+    (tmp_path / "q.ele").write_text("1 6 0\n1 1 2 3 5 6 4\n")  # corners, then mid-sides
+    q = read_mesh(tmp_path / "q.node")
+    assert q.faces.tolist() == [[0, 1, 2]] and q.vertex_labels.tolist() == [1, 2, 3]
+    assert q.extras["midside_nodes_dropped"] == 3
 
 
 def test_asc_nodata_becomes_holes_and_coordinates(tmp_path: Path) -> None:

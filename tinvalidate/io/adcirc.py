@@ -54,6 +54,18 @@ def _integral(a: np.ndarray) -> np.ndarray:
     return np.isfinite(a) & (a == np.round(a)) & (np.abs(a) < 2**62)
 
 
+def drop_midside(n: int, faces: np.ndarray, mids: np.ndarray) -> np.ndarray | None:
+    """Keep-mask of vertices for quadratic elements: nodes used only as mid-side nodes
+    (never as a corner) are not vertices of the linear mesh that is validated; None when
+    nothing is dropped."""
+    corner = np.zeros(n, bool)
+    corner[faces.reshape(-1)] = True
+    mid = np.zeros(n, bool)
+    mid[mids.reshape(-1)] = True
+    drop = mid & ~corner
+    return ~drop if drop.any() else None
+
+
 def split_quads(vertices: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Two triangles per quad ``(a, b, c, d)`` along its shorter diagonal (plan view),
     keeping the quad's winding: ``a-c`` gives (a, b, c), (a, c, d); ``b-d`` (a, b, d),

@@ -4,7 +4,8 @@
 Each line starts with a card; lines are classified by their card with byte masks and every
 card's lines are parsed as one vectorised table, so interleaved cards cost nothing extra.
 E6T (quadratic triangles, nodes listed corner, mid-side, corner, …) keep their corners
-n1, n3, n5; E4Q are an input error unless split on request; any other element card
+n1, n3, n5 (nodes used only as mid-side nodes are dropped, ``extras["midside_nodes_dropped"]``
+counts them); E4Q are an input error unless split on request; any other element card
 (E8Q, E9Q, E2L, E3L, …) is an input error naming it. ``z`` is the file's elevation as
 written (SMS stores elevation, positive up). Node strings go to ``extras["nodestrings"]``
 (vertex positions per string); they carry no boundary type, so they are not boundary
@@ -20,7 +21,7 @@ import numpy as np
 from ..errors import InputError
 from ..mesh import TriMesh
 from ._text import LineFile, first_bad_row
-from .adcirc import _integral, _label_index, lookup, split_quads
+from .adcirc import _integral, _label_index, drop_midside, lookup, split_quads
 
 ELEMENT_CARDS = ("E2L", "E3L", "E3T", "E6T", "E4Q", "E8Q", "E9Q")
 
@@ -77,7 +78,7 @@ def _read(lf: LineFile, want_split: bool) -> TriMesh:
                          int(nd[bad]) + 1)
     labels = nodes[:, 0].astype(np.int64)
     sl, order = _label_index(labels, sp, nd + 1, "node id")
-    parts, plabels, plines = [], [], []
+    parts, plabels, plines, mids = [], [], [], []
     for card, ncorner, corners in (("E3T", 3, [0, 1, 2]), ("E6T", 6, [0, 2, 4]),
                                    ("E4Q", 4, [0, 1, 2, 3])):
         rows = np.flatnonzero(_is(cards, card))
@@ -100,6 +101,15 @@ def _read(lf: LineFile, want_split: bool) -> TriMesh:
             raise InputError(f"{card} {int(vals[bad, 0])} refers to node {missing}, which is "
                              "not defined", sp, int(rows[bad]) + 1)
         el = vals[:, 0].astype(np.int64)
+        if card == "E6T":
+            mref = vals[:, 1:7][:, [1, 3, 5]].astype(np.int64)
+            mpos, mfound = lookup(sl, order, mref)
+            bad = first_bad_row(~mfound.all(axis=1))
+            if bad is not None:
+                raise InputError(f"E6T {int(vals[bad, 0])} refers to node "
+                                 f"{int(mref[bad][~mfound[bad]][0])}, which is not defined",
+                                 sp, int(rows[bad]) + 1)
+            mids.append(mpos)
         if card == "E4Q":
             verts_xy = nodes[:, 1:3]
             pos = split_quads(verts_xy, pos)
@@ -115,9 +125,17 @@ def _read(lf: LineFile, want_split: bool) -> TriMesh:
     # file order, as the user reads it
     o = np.argsort(np.concatenate(plines), kind="stable")
     faces, flab = faces[o], flab[o]
-    extras: dict = {"nodestrings": _nodestrings(lf, np.flatnonzero(_is(cards, "NS")), sl,
-                                                order)}
-    return TriMesh(nodes[:, 1:4], faces, labels, flab, source=sp, format="2dm",
+    strings = _nodestrings(lf, np.flatnonzero(_is(cards, "NS")), sl, order)
+    verts = nodes[:, 1:4]
+    extras: dict = {}
+    keep = drop_midside(len(verts), faces, np.concatenate(mids)) if mids else None
+    if keep is not None:
+        remap = np.cumsum(keep) - 1
+        verts, labels, faces = verts[keep], labels[keep], remap[faces]
+        strings = [remap[ns[keep[ns]]] for ns in strings]
+        extras["midside_nodes_dropped"] = int((~keep).sum())
+    extras["nodestrings"] = strings
+    return TriMesh(verts, faces, labels, flab, source=sp, format="2dm",
                    coordinates="unknown", extras=extras)
 
 

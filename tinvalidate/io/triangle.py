@@ -5,7 +5,8 @@ line ``id x y [attributes…] [marker]`` per vertex. ``.ele``: ``<#triangles> <n
 triangle 3|6> <#attributes>``, then ``id n1 n2 n3 […]``. ``#`` starts a comment. Numbering
 starts at 0 or 1, as the first vertex of the ``.node`` file says; the ``.ele`` must use the
 same numbering (an element naming vertex 0 in a 1-based file is an input error that says
-so). ``z`` is the first vertex attribute when there is one (elevation in tRIBS), else 0.
+so). Six-node triangles keep their corners (nodes used only as mid-side nodes are
+dropped). ``z`` is the first vertex attribute when there is one (elevation in tRIBS), else 0.
 Either file may be given; the other is found beside it.
 """
 
@@ -18,7 +19,7 @@ import numpy as np
 from ..errors import InputError
 from ..mesh import TriMesh
 from ._text import LineFile, first_bad_row
-from .adcirc import _integral, _label_index, lookup
+from .adcirc import _integral, _label_index, drop_midside, lookup
 
 
 def _header(lf: LineFile, what: str, n: int) -> tuple[int, list[int]]:
@@ -118,5 +119,19 @@ def read_triangle(path: Path) -> TriMesh:
             raise InputError(f"triangle {int(vals[bad, 0])} refers to vertex {missing}, which "
                              f"is not defined{hint}", lf.path, int(rows[bad]) + 1)
         flab = vals[:, 0].astype(np.int64)
+        extras: dict = {"numbering": base_no}
+        if npt == 6:  # corners first, then the three mid-side nodes (Triangle's order)
+            mref = vals[:, 4:7].astype(np.int64)
+            mpos, mfound = lookup(sl, order, mref)
+            bad = first_bad_row(~mfound.all(axis=1))
+            if bad is not None:
+                raise InputError(f"triangle {int(vals[bad, 0])} refers to vertex "
+                                 f"{int(mref[bad][~mfound[bad]][0])}, which is not defined",
+                                 lf.path, int(rows[bad]) + 1)
+            keep = drop_midside(len(verts), pos, mpos)
+            if keep is not None:
+                remap = np.cumsum(keep) - 1
+                verts, labels, pos = verts[keep], labels[keep], remap[pos]
+                extras["midside_nodes_dropped"] = int((~keep).sum())
     return TriMesh(verts, pos, labels, flab, source=str(path), format="triangle",
-                   coordinates="unknown", extras={"numbering": base_no})
+                   coordinates="unknown", extras=extras)
