@@ -27,7 +27,7 @@ def residual(v, f) -> str:
 def disjoint_interior_faces(nr, nc, k, rng):
     """k faces whose vertices are pairwise disjoint and interior (no boundary vertex)."""
     cells = [(r, c) for r in range(1, nr - 2, 2) for c in range(1, nc - 2, 2)]
-    pick = rng.choice(len(cells), size=k, replace=False)
+    pick = rng.choice(len(cells), size=min(k, len(cells)), replace=False)
     return [2 * (cells[i][0] * (nc - 1) + cells[i][1]) for i in pick]
 
 
@@ -46,7 +46,7 @@ def test_valid_grid_tins_have_chi_one_and_zero_residual(nr, nc, rule, seed):
 def test_corruptions_give_residual_k(n, k, seed):
     rng = np.random.default_rng(seed)
     v, f = grid(n, n, "adaptive", seed)
-    cells = disjoint_interior_faces(n, n, min(k, ((n - 3) // 2 + 1) ** 2), rng)
+    cells = disjoint_interior_faces(n, n, k, rng)
     kk = len(cells)
     assert residual(v, np.delete(f, cells, axis=0)) == str(kk)
     assert residual(v, np.vstack([f, f[rng.choice(len(f), kk, replace=False)]])) == str(kk)
