@@ -22,7 +22,8 @@ def command() -> None:
 @command.command("write")
 @click.argument("directory", type=click.Path(file_okay=False))
 @click.option("--base", default=DEFAULT_BASE, show_default=True,
-              help="Valid disk-like TIN the families are built from (a mesh file or sample:).")
+              help="The TIN the families are built from (a mesh file or sample:): one "
+                   "component, no holes, counter-clockwise, passing rules/strict.yaml.")
 @click.option("--seed", type=int, default=DEFAULT_SEED, show_default=True,
               help="Seed of every random choice (which faces, which vertex).")
 @click.option("--paper-series", is_flag=True,
@@ -37,3 +38,9 @@ def write(directory: str, base: str, seed: int, paper_series: bool) -> None:
     size = sum(p.stat().st_size for p in paths)
     click.echo(f"wrote {len(paths) - 1} fixtures and manifest.yaml to {root} "
                f"({size / 1e6:.1f} MB) from {base} with seed {seed}")
+    import yaml
+
+    left = yaml.safe_load((root / "manifest.yaml").read_text(encoding="utf-8")).get(
+        "families_not_built") or {}
+    for family, why in left.items():
+        click.echo(f"not built: {family}: {why}", err=True)
