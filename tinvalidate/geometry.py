@@ -354,10 +354,13 @@ def longitude_cut(lon: np.ndarray, faces: np.ndarray, wrapped_faces: int | None 
         lo, hi = float(used.min()), float(used.max())
         if hi - lo < 360.0:
             return float(np.mod(hi + (360.0 - (hi - lo)) / 2.0, 360.0))
-    c = lon[faces]
-    c = c - 360.0 * np.round((c - c[:, :1]) / 360.0)
-    start = np.mod(c.min(axis=1), 360.0)
-    end = start + np.ptp(c, axis=1)
+    ref = lon[faces[:, 0]]
+    c1, c2 = lon[faces[:, 1]], lon[faces[:, 2]]
+    c1 = c1 - 360.0 * np.round((c1 - ref) / 360.0)
+    c2 = c2 - 360.0 * np.round((c2 - ref) / 360.0)
+    lo, hi = _min3(ref, c1, c2)
+    start = np.mod(lo, 360.0)
+    end = start + (hi - lo)
     over = end > 360.0  # split intervals running past 360
     start = np.concatenate([start, np.zeros(int(over.sum()))])
     end = np.concatenate([np.minimum(end, 360.0), end[over] - 360.0])
@@ -763,22 +766,41 @@ def _certify_rings(xy: np.ndarray, sign: int, he_start: np.ndarray,
                                 "most once", n_rings, winding)
 
 
-def faces_near(corners: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """Faces whose bounding box meets the bounding box of one of the faces ``targets``
-    (sorted positions; the targets included)."""
-    import shapely
+def _min3(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(elementwise min, max) of three arrays (``min(axis=1)`` on (N, 3) is 10x slower)."""
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    return np.minimum(lo, c, out=lo), np.maximum(hi, c, out=hi)
 
-    lo, hi = corners.min(axis=1), corners.max(axis=1)
-    tl, th = lo[targets], hi[targets]
-    if len(targets) <= 64:
-        near = np.zeros(len(corners), bool)
-        for k in range(len(targets)):
-            near |= ((lo[:, 0] <= th[k, 0]) & (hi[:, 0] >= tl[k, 0]) &
-                     (lo[:, 1] <= th[k, 1]) & (hi[:, 1] >= tl[k, 1]))
-        return np.flatnonzero(near)
-    tree = shapely.STRtree(shapely.box(tl[:, 0], tl[:, 1], th[:, 0], th[:, 1]))
-    hit, _ = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-    return np.unique(hit)
+
+def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """Faces whose bounding box meets the bounding box of one of the faces ``targets``
+    (sorted positions, the targets included), in the vertex plan map ``xy``."""
+    t = xy[faces[targets]]
+    tl, th = t.min(axis=1), t.max(axis=1)
+    union_lo, union_hi = tl.min(axis=0), th.max(axis=0)
+    x, y = xy[:, 0], xy[:, 1]
+    # vertices inside the targets' overall box: a face can only meet a target box if its
+    # own box meets the overall box, so the exact test runs on those faces only
+    out = []
+    for c in range(0, len(faces), _CHUNK):
+        i0, i1, i2 = faces[c:c + _CHUNK].T.astype(np.intp)
+        lo_x, hi_x = _min3(x[i0], x[i1], x[i2])
+        lo_y, hi_y = _min3(y[i0], y[i1], y[i2])
+        cand = np.flatnonzero((lo_x <= union_hi[0]) & (hi_x >= union_lo[0]) &
+                              (lo_y <= union_hi[1]) & (hi_y >= union_lo[1]))
+        if len(cand) == 0:
+            continue
+        bl = np.column_stack([lo_x[cand], lo_y[cand]])
+        bh = np.column_stack([hi_x[cand], hi_y[cand]])
+        near = np.zeros(len(cand), bool)
+        for k0 in range(0, len(targets), 256):
+            ttl, tth = tl[k0:k0 + 256], th[k0:k0 + 256]
+            hit = ((bl[:, None, 0] <= tth[None, :, 0]) & (bh[:, None, 0] >= ttl[None, :, 0]) &
+                   (bl[:, None, 1] <= tth[None, :, 1]) & (bh[:, None, 1] >= ttl[None, :, 1]))
+            near |= hit.any(axis=1)
+        out.append(c + cand[near])
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
 def _orient_pts(ax, ay, bx, by, cx, cy):

@@ -362,28 +362,26 @@ class PlanViewOverlap(Check):
         keep = g.orient != 0
         if rep is not None:
             keep &= ~rep
-        corners = None
-        candidates = np.flatnonzero(keep)
         if cert.localizable:
-            corners = geo.corner_plan_coordinates(mesh.vertices, faces, s.system, cut)
             dominant = 1 if np.count_nonzero(g.orient > 0) >= np.count_nonzero(g.orient < 0) \
                 else -1
             minority = np.flatnonzero(g.orient == -dominant)
-            near = geo.faces_near(corners, minority) if len(minority) else minority
+            near = geo.faces_near(xy, faces, minority) if len(minority) else minority
             candidates = near[keep[near]]
             measured["search"] = (f"confined to the {len(candidates)} faces around the "
                                   f"{len(minority)} minority-orientation faces")
+        else:
+            candidates = np.flatnonzero(keep)
         if len(candidates) > p.max_pairwise_faces:
             measured["pairwise_search"] = "skipped"
             return Outcome(False, f"plan view not certified ({cert.reason}); the pairwise "
                            f"overlap search is skipped above {p.max_pairwise_faces} faces",
                            {"count": None, **measured},
                            {"max_pairwise_faces": p.max_pairwise_faces})
-        if corners is None:
-            corners = geo.corner_plan_coordinates(mesh.vertices, faces, s.system, cut)
+        corners = geo.corner_plan_coordinates(mesh.vertices, faces[candidates], s.system, cut)
         pa, pb = geo.overlapping_face_pairs(
-            corners, candidates,
-            period=360.0 if s.system == "geographic" and cut is None else None)
+            corners, period=360.0 if s.system == "geographic" and cut is None else None)
+        pa, pb = candidates[pa], candidates[pb]
         both = np.concatenate([pa, pb])
         partner = np.concatenate([pb, pa])
         bad, first, n_over = np.unique(both, return_index=True, return_counts=True)
