@@ -73,7 +73,7 @@ def test_fixtures_write_reproduces_the_committed_folder(tmp_path):
     assert "wrote 30 fixtures and manifest.yaml" in out
     made = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
     committed = sorted(str(p.relative_to(FIX)) for p in FIX.rglob("*")
-                       if p.is_file() and p.name != "README.md")
+                       if p.is_file() and p.name not in ("README.md", ".gitattributes"))
     assert made == committed
     for rel in made:
         assert (tmp_path / rel).read_bytes() == (FIX / rel).read_bytes(), rel

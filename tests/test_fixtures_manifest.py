@@ -48,8 +48,9 @@ def _assert_fails(checks: dict, expected: dict, where: str,
 
 
 def test_manifest_covers_every_file_and_every_family():
+    hand = ("manifest.yaml", "README.md", ".gitattributes")
     on_disk = sorted(str(p.relative_to(FIX)) for p in FIX.rglob("*")
-                     if p.is_file() and p.name not in ("manifest.yaml", "README.md"))
+                     if p.is_file() and p.name not in hand)
     assert on_disk == sorted(ENTRIES)
     families = {e["family"] for e in ENTRIES.values()}
     # the list: the paper's five and the nineteen beyond it
