@@ -176,10 +176,12 @@ def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
 
 
 def _pymeshlab_child(vertices: np.ndarray, faces: np.ndarray, conn: Any) -> None:
+    wall, cpu = time.perf_counter(), time.process_time()
     try:
-        conn.send(("ok", _pymeshlab_here(vertices, faces)))
+        out = _pymeshlab_here(vertices, faces)
+        conn.send(("ok", out, time.process_time() - cpu, time.perf_counter() - wall))
     except BaseException as exc:  # reported to the parent, whatever it is
-        conn.send(("error", f"{type(exc).__name__}: {exc}"))
+        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0))
     finally:
         conn.close()
 
@@ -204,11 +206,13 @@ class PendingMeasures:
                                  daemon=True)
         self._proc.start()
         send.close()
-        self.seconds: float | None = None
+        self.seconds: float | None = None  # wall time seen from here, start to result
+        self.child_cpu_seconds = 0.0  # CPU and wall time of the call inside the child
+        self.child_seconds = 0.0
 
     def result(self) -> dict[str, Any]:
         try:
-            kind, payload = self._recv.recv()
+            kind, payload, self.child_cpu_seconds, self.child_seconds = self._recv.recv()
         except EOFError:
             kind, payload = "error", "the pymeshlab process died"
         finally:

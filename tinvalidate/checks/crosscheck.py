@@ -69,7 +69,10 @@ class PymeshlabAgreement(Check):
             data["why_not_compared"] = ("faces repeat a vertex (S102): MeshLab's face-face "
                                         "topology is undefined on them")
         measured = {"mismatches": len(mism), "keys_compared": len(compared),
-                    "pymeshlab_seconds": round(seconds, 4)}
+                    "pymeshlab_seconds": round(seconds, 4),
+                    "pymeshlab_child_seconds": round(getattr(pending, "child_seconds", 0.0), 4),
+                    "pymeshlab_child_cpu_seconds": round(
+                        getattr(pending, "child_cpu_seconds", 0.0), 4)}
         if not mism:
             msg = f"pymeshlab agrees on all {len(compared)} compared measures"
             if skipped:
