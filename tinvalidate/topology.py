@@ -105,6 +105,11 @@ def vertex_face_counts(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     return np.bincount(faces.reshape(-1), minlength=n_vertices).astype(np.int64)
 
 
+def cached_twin_pairs(inc: EdgeIncidence) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``twin_pairs(inc)`` if some check already computed it, else None (costs nothing)."""
+    return inc.__dict__.get("_twins")
+
+
 def twin_pairs(inc: EdgeIncidence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For every edge with exactly two face sides: (edge ids, half-edge 1, half-edge 2).
 

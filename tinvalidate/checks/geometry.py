@@ -15,6 +15,7 @@ from pydantic import Field
 
 from .. import geometry as geo
 from ..context import MeshContext
+from ..topology import cached_twin_pairs
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity, SkipCheck
 
 _BASE = ("S101", "S106")
@@ -77,7 +78,7 @@ def _twins(ctx: MeshContext):
     """Interior half-edge pairs: the ones M203 already cached on the incidence, else
     computed a chunk at a time (no 15 M-entry arrays kept)."""
     inc = ctx.incidence
-    cached = inc.__dict__.get("_twins")
+    cached = cached_twin_pairs(inc)
     if cached is not None:
         return [cached[1:]]
     return geo.twin_chunks(inc.face_count, inc.first, inc.order)
