@@ -92,6 +92,9 @@ def main() -> int:
     ap.add_argument("--faces", type=float, nargs="+", default=[1e6, 1e7])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--memory", action="store_true", help="peak memory per face instead")
+    ap.add_argument("--ignore-also", nargs="*", default=[], metavar="CODE",
+                    help="leave these out of both runs too (e.g. F, to see the ratio without "
+                         "the filtration layer)")
     ap.add_argument("--probe", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.probe:
@@ -111,17 +114,22 @@ def main() -> int:
     for nf in args.faces:
         mesh = grid(nf)
         print(f"\n== grid TIN: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces")
-        timed_run(mesh, ["X"])  # warm-up
+        also = list(args.ignore_also)
+        if also:
+            print(f"(both runs also ignore {', '.join(also)})")
+        timed_run(mesh, ["X", *also])  # warm-up
         base, full, x601, x602 = [], [], [], []
         for _ in range(args.repeat):
-            base.append(timed_run(mesh, ["X"])[0])
-            t, tim, verdict = timed_run(mesh, [])
+            base.append(timed_run(mesh, ["X", *also])[0])
+            t, tim, verdict = timed_run(mesh, also)
             full.append(t)
             x601.append(tim.get("X601", float("nan")))
             x602.append(tim.get("X602", float("nan")))
         b, f = statistics.median(base), statistics.median(full)
         a1, a2 = statistics.median(x601), statistics.median(x602)
         print(f"strict without X : {b:7.2f} s")
+        if also:
+            print(f"  (and without {', '.join(also)})")
         print(f"strict with X    : {f:7.2f} s   (verdict {verdict})")
         print(f"  X601 pymeshlab : {a1:7.2f} s")
         print(f"  X602 manifold3d: {a2:7.2f} s")
