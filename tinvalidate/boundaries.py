@@ -195,7 +195,7 @@ def expectation_from_boundaries(mesh: TriMesh) -> ResolvedExpectation:
     """The topology the boundary section declares: components = outer declared loops,
     holes = island loops, ``chi = components - holes`` (source ``"boundaries"``).
 
-    A raster TIN's nodata layout is its declaration: ``extras["expected_topology"]`` (from
+    A raster TIN's nodata layout is its declaration (source ``"raster-mask"``): ``extras["expected_topology"]`` (from
     the mask alone, see :func:`tinvalidate.io.raster.mask_topology`) is used when there is
     no boundary section. Any other mesh falls back to the default disk (source
     ``"default"``, visible in the report), so one coastal rule file serves every input;
@@ -206,7 +206,7 @@ def expectation_from_boundaries(mesh: TriMesh) -> ResolvedExpectation:
         mt = mesh.extras.get("expected_topology")
         if isinstance(mt, dict) and "components" in mt and "holes" in mt:
             c, h = int(mt["components"]), int(mt["holes"])
-            return ResolvedExpectation(chi=c - h, components=c, holes=h, source="boundaries")
+            return ResolvedExpectation(chi=c - h, components=c, holes=h, source="raster-mask")
         return ResolvedExpectation.resolve(None, "default")
     _, hole = classify_groups(decl, mesh)
     holes = int(hole.sum())

@@ -66,6 +66,8 @@ def expand_inputs(specs: tuple[str, ...] | list[str]) -> list[str]:
         p = Path(spec)
         if spec.startswith("sample:") or p.is_file():
             out.append(spec)
+        elif "?" in spec and Path(spec.split("?", 1)[0]).is_file():
+            out.append(spec)  # a raster with options: dem.asc?rule=adaptive&stride=2
         elif p.is_dir():
             found = sorted(str(q) for q in p.rglob("*") if _is_mesh_file(q, suffixes))
             if not found:
@@ -230,7 +232,8 @@ def _read(spec: str, format_in: str | None, split_quads: bool) -> Any:
 @click.option("--reference", default=None, help="Reference mesh on the same vertices (T305).")
 @click.option("--max-findings", type=click.IntRange(min=0), default=None,
               help="Findings listed per check (all are counted).")
-@click.option("--format-in", default=None, help="Force the input reader (adcirc, meshio, …).")
+@click.option("--format-in", default=None, help="Force the input reader (adcirc, schism, 2dm, triangle, ugrid, npz, asc, "
+                   "geotiff, meshio).")
 @click.option("--split-quads", is_flag=True,
               help="Split quadrilateral elements into two triangles when reading.")
 @click.option("--coordinates", type=click.Choice(["auto", "projected", "geographic"]),

@@ -187,6 +187,8 @@ class Engine:
             tool=ToolInfo(version=__version__),
             input=InputInfo(path=mesh.source, format=mesh.format, sha256=_sha256(mesh.source),
                             coordinates=mesh.coordinates, crs=mesh.crs,
+                            z=mesh.extras.get("z") if isinstance(mesh.extras.get("z"), str)
+                            else None,
                             vertices=mesh.n_vertices, faces=mesh.n_faces),
             rules=RulesInfo(name=self.rules.name, path=self.rules.path,
                             sha256=self.rules.sha256, select=self.rules.select,

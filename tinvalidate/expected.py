@@ -23,7 +23,7 @@ class ResolvedExpectation(BaseModel):
     chi: int
     components: int | None
     holes: int | None
-    source: Literal["default", "rules", "cli", "boundaries"]
+    source: Literal["default", "rules", "cli", "boundaries", "raster-mask"]
 
     @classmethod
     def resolve(cls, declared: ExpectedTopology | None, source: str) -> ResolvedExpectation:

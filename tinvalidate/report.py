@@ -25,6 +25,8 @@ class InputInfo(BaseModel):
     sha256: str | None
     coordinates: str
     crs: str | None = None
+    z: str | None = Field(None, description="how z was derived: '-depth' for fort.14/gr3 "
+                                            "(depth is positive down there)")
     vertices: int
     faces: int
 
