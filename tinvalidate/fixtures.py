@@ -776,12 +776,9 @@ def coincident_nodes(p: TriMesh, rng: np.random.Generator) -> Fixture:
     fx.notes.append("Two disks (chi = 2, R_chi = 1) that touch along the seam in plan view "
                     "without sharing a vertex; each copy is at exactly the same (x, y) as "
                     "its original (S105: one finding per copy). T303 (0 holes) and T304 "
-                    "(2C - L = 2) pass; the two halves only touch, so G406 passes. F501: Qhull "
-                    f"drops the {ns} copies from the Delaunay alternative, which keeps them as "
-                    f"isolated vertices: 1 + {ns} at the top threshold against the mesh's 2, an "
-                    f"envelope width of {ns - 1} that comes from the alternative, not from "
-                    "diagonal choices (under the 25-unit limit here; a longer seam would fail "
-                    "F501 for that reason alone).")
+                    "(2C - L = 2) pass; the two halves only touch, so G406 passes. The "
+                    "filtration checks need S105 (alternative triangulations of coincident "
+                    "points are ill-defined) and are skipped.")
     return fx
 
 

@@ -20,7 +20,9 @@ from .. import filtration as fl
 from ..context import MeshContext
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
-_REQ = ("S101", "S102", "S106")
+# S105: with coincident vertices "other triangulations of the same points" is ill-defined
+# (Delaunay drops the copies, which then count as isolated vertices in the envelope).
+_REQ = ("S101", "S102", "S106", "S105")
 Ensemble = Literal["auto", "raster", "points"]
 
 
