@@ -170,6 +170,13 @@ def test_numba_kernels_equal_numpy_kernels(seed, monkeypatch):
     assert np.array_equal(fast.boundary.closed, slow.boundary.closed)
     assert fast.n_components == slow.n_components
     assert np.array_equal(fast.vertex_component, slow.vertex_component)
+    from tinvalidate import _fast
+    from tinvalidate.topology import twin_pairs
+
+    e2, h1, h2 = twin_pairs(slow.incidence)
+    flat = slow.faces.reshape(-1)
+    assert np.array_equal(_fast.inconsistent_edges(fast.faces, fast.incidence),
+                          np.sort(e2[flat[h1] == flat[h2]]))
 
 
 @pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,

@@ -41,23 +41,25 @@ def use_fast(n_faces: int) -> bool:
 def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
     n_he = flat.shape[0]
     cnt = np.zeros(n_vertices + 1, np.int64)
-    for h in range(n_he):
-        a = flat[h]
-        b = flat[h + 1 - 3 if h % 3 == 2 else h + 1]
+    for h0 in range(0, n_he, 3):  # per face: no modulo in the loop
+        a, b, c = flat[h0], flat[h0 + 1], flat[h0 + 2]
         cnt[min(a, b) + 1] += 1
+        cnt[min(b, c) + 1] += 1
+        cnt[min(c, a) + 1] += 1
     for v in range(n_vertices):
         cnt[v + 1] += cnt[v]
     pos = cnt[:-1].copy()
-    hi = np.empty(n_he, np.int64)
-    hid = np.empty(n_he, np.int64)
-    for h in range(n_he):
-        a = flat[h]
-        b = flat[h + 1 - 3 if h % 3 == 2 else h + 1]
-        lo = min(a, b)
-        p = pos[lo]
-        hi[p] = max(a, b)
-        hid[p] = h
-        pos[lo] = p + 1
+    hi = np.empty(n_he, flat.dtype)  # int32 faces: half the memory to touch
+    hid = np.empty(n_he, flat.dtype)
+    for h0 in range(0, n_he, 3):
+        for s in range(3):
+            a = flat[h0 + s]
+            b = flat[h0 + (s + 1 if s < 2 else 0)]
+            lo = min(a, b)
+            p = pos[lo]
+            hi[p] = max(a, b)
+            hid[p] = h0 + s
+            pos[lo] = p + 1
     # stable insertion sort of each bucket by hi (buckets hold the few edges of one vertex)
     for v in range(n_vertices):
         s, e = cnt[v], cnt[v + 1]
@@ -134,7 +136,7 @@ def _corner_of(flat, f, v):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _fans(flat, edges, counts, order, first, n_vertices):  # pragma: no cover - compiled
     n_c = flat.shape[0]
-    parent = np.arange(n_c)
+    parent = np.arange(n_c).astype(flat.dtype)
     for e in range(edges.shape[0]):
         if counts[e] != 2:
             continue
@@ -144,7 +146,7 @@ def _fans(flat, edges, counts, order, first, n_vertices):  # pragma: no cover - 
             v = edges[e, k]
             _union(parent, _corner_of(flat, f1, v), _corner_of(flat, f2, v))
     fans = np.zeros(n_vertices, np.int64)
-    label = np.empty(n_c, np.int64)
+    label = np.empty(n_c, flat.dtype)
     for c in range(n_c):
         r = _find(parent, c)
         label[c] = r
@@ -241,3 +243,20 @@ def _duplicate_faces(faces, n_vertices):  # pragma: no cover - compiled
 def duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     """Positions of faces whose vertex set equals an earlier face's."""
     return _duplicate_faces(np.ascontiguousarray(faces), n_vertices)
+
+
+@njit(cache=True, nogil=True)
+def _inconsistent_edges(flat, counts, order, first):  # pragma: no cover - compiled
+    n = 0
+    out = np.empty(counts.shape[0], np.int64)
+    for e in range(counts.shape[0]):
+        if counts[e] == 2 and flat[order[first[e]]] == flat[order[first[e] + 1]]:
+            out[n] = e
+            n += 1
+    return out[:n]
+
+
+def inconsistent_edges(faces: np.ndarray, inc) -> np.ndarray:
+    """Edges with two faces that both traverse them in the same direction (sorted ids)."""
+    return _inconsistent_edges(np.ascontiguousarray(faces).reshape(-1), inc.face_count,
+                               inc.order, inc.first)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _fast
 from ..context import MeshContext
 from ..topology import twin_pairs
 from .base import Check, CheckParams, FindingSet, Layer, Outcome
@@ -60,9 +61,12 @@ class InconsistentOrientation(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        e2, h1, h2 = twin_pairs(ctx.incidence)
-        flat = ctx.faces.reshape(-1)
-        bad = np.sort(e2[flat[h1] == flat[h2]])
+        if _fast.use_fast(ctx.n_faces):
+            bad = _fast.inconsistent_edges(ctx.faces, ctx.incidence)
+        else:
+            e2, h1, h2 = twin_pairs(ctx.incidence)
+            flat = ctx.faces.reshape(-1)
+            bad = np.sort(e2[flat[h1] == flat[h2]])
         return self.count_outcome(FindingSet("edge", bad), "interior edges with both faces "
                                   "in the same direction")
 
