@@ -195,11 +195,12 @@ def expectation_from_boundaries(mesh: TriMesh) -> ResolvedExpectation:
     """The topology the boundary section declares: components = outer declared loops,
     holes = island loops, ``chi = components - holes`` (source ``"boundaries"``).
 
-    A raster TIN's nodata layout is its declaration (source ``"raster-mask"``): ``extras["expected_topology"]`` (from
-    the mask alone, see :func:`tinvalidate.io.raster.mask_topology`) is used when there is
-    no boundary section. Any other mesh falls back to the default disk (source
-    ``"default"``, visible in the report), so one coastal rule file serves every input;
-    the B checks then report that they were skipped and why.
+    A raster TIN's nodata layout is its declaration (source ``"raster-mask"``):
+    ``extras["expected_topology"]`` (from the mask alone, see
+    :func:`tinvalidate.io.raster.mask_topology`) is used when there is no boundary
+    section. Any other mesh falls back to the default disk (source ``"default"``, visible
+    in the report), so one coastal rule file serves every input; the B checks then report
+    that they were skipped and why.
     """
     decl = declarations(mesh)
     if decl is None:

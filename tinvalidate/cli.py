@@ -232,7 +232,8 @@ def _read(spec: str, format_in: str | None, split_quads: bool) -> Any:
 @click.option("--reference", default=None, help="Reference mesh on the same vertices (T305).")
 @click.option("--max-findings", type=click.IntRange(min=0), default=None,
               help="Findings listed per check (all are counted).")
-@click.option("--format-in", default=None, help="Force the input reader (adcirc, schism, 2dm, triangle, ugrid, npz, asc, "
+@click.option("--format-in", default=None,
+              help="Force the input reader (adcirc, schism, 2dm, triangle, ugrid, npz, asc, "
                    "geotiff, meshio).")
 @click.option("--split-quads", is_flag=True,
               help="Split quadrilateral elements into two triangles when reading.")
