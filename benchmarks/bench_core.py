@@ -3,7 +3,9 @@ and trimesh on the same arrays, in one run (issue: core gate, performance).
 
 Each tool runs in its own subprocess (so peak memory is its own): one warm-up, then the
 median of ``--repeat`` runs. Run:  MALLOC_MMAP_MAX_=0 python benchmarks/bench_core.py
-(the malloc setting is printed; see ../shared/PERFORMANCE.md for why it matters here).
+(the malloc setting is printed; see ../shared/PERFORMANCE.md for why it matters here:
+freed memory that glibc trims goes back to the host and costs 1.2-2.6 s per GiB when touched
+again, so ``MALLOC_TRIM_THRESHOLD_=68719476736`` keeps it for the next run).
 """
 
 from __future__ import annotations
@@ -57,7 +59,14 @@ def trimesh_run(v, f):
             "adjacency": len(m.face_adjacency)}
 
 
-TOOLS = {"tinvalidate": ours, "pymeshlab": pymeshlab_run, "trimesh": trimesh_run}
+def ours_numpy(v, f):
+    """The same layers with the optional numba kernels turned off."""
+    os.environ["TINVALIDATE_NUMBA"] = "0"
+    return ours(v, f)
+
+
+TOOLS = {"tinvalidate": ours, "tinvalidate-numpy": ours_numpy, "pymeshlab": pymeshlab_run,
+         "trimesh": trimesh_run}
 
 
 def child(tool: str, nr: int, nc: int, repeat: int) -> None:
@@ -88,7 +97,8 @@ def main() -> None:
         child(a.child, a.rows, a.cols, a.repeat)
         return
     print(f"grid {a.rows} x {a.cols} vertices, {2 * (a.rows - 1) * (a.cols - 1):,} faces; "
-          f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', 'unset')}; "
+          f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', 'unset')}, "
+          f"MALLOC_TRIM_THRESHOLD_={os.environ.get('MALLOC_TRIM_THRESHOLD_', 'unset')}; "
           f"{os.cpu_count()} cores")
     res = {}
     for tool in a.tools.split(","):
