@@ -120,3 +120,14 @@ def test_python_api_matches_cli(tmp_path):
                                                   for c in lay["checks"]]
     mesh = tinvalidate.TriMesh(np.array(SQUARE_V, float), np.array([(0, 1, 2), (0, 2, 3)]))
     assert tinvalidate.validate(mesh, rules={"select": ["T"]}).check("T301").status == "pass"
+
+
+def test_text_output_keeps_brackets_in_messages():
+    import handmade as hm
+
+    from tinvalidate import validate
+    from tinvalidate.render.text import render
+
+    r = validate(hm.square(), rules={"select": ["S101"]})
+    r.layers[0].checks[0].message = "install with pip install 'tinvalidate[geometry]'"
+    assert "tinvalidate[geometry]" in render(r)

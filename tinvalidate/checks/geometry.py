@@ -327,7 +327,7 @@ class PlanViewOverlap(Check):
         try:
             import shapely  # noqa: F401
         except ImportError:
-            raise SkipCheck("shapely is not installed (pip install 'tinvalidate[geometry]')"
+            raise SkipCheck("shapely is not installed (pip install shapely)"
                             ) from None
         g = face_geometry(ctx)
         s = setup(ctx)

@@ -7,6 +7,7 @@ import os
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from ..report import CheckResult, Report
@@ -51,7 +52,8 @@ def render(report: Report, color: bool | None = None, width: int = 110,
     con = Console(file=buf, force_terminal=color, no_color=not color or "NO_COLOR" in os.environ,
                   width=width, highlight=False)
     m = report.mesh
-    con.print(f"tinvalidate {report.tool.version} · {report.input.path} · rules "
+    # every text that comes from data is escaped: "[geometry]" in a message is not markup
+    con.print(f"tinvalidate {report.tool.version} · {escape(str(report.input.path))} · rules "
               f"{report.rules.name} · expected chi {report.expected.chi} "
               f"({report.expected.source})", soft_wrap=True)
     con.print(f"V={m.vertices} E={m.edges} F={m.faces} boundary edges={m.boundary_edges} "
@@ -63,7 +65,7 @@ def render(report: Report, color: bool | None = None, width: int = 110,
     checks = sorted(report.all_checks(), key=lambda c: _ORDER[c.status])  # stable: layer order
     for c in checks:
         tab.add_row(f"[{_STYLE[c.status]}]{_status(c)}[/]", c.code, c.name,
-                    str(c.finding_count) if c.finding_count else "", c.message)
+                    str(c.finding_count) if c.finding_count else "", escape(c.message))
     con.print(tab)
     for c in checks:
         if c.status != "fail" or not c.findings:
@@ -71,7 +73,7 @@ def render(report: Report, color: bool | None = None, width: int = 110,
         con.print(f"[bold]{c.code} {c.name}[/]: first {min(max_listed, len(c.findings))} of "
                   f"{c.finding_count}")
         for f in c.findings[:max_listed]:
-            con.print(f"  - {_where(f)}")
+            con.print(f"  - {escape(_where(f))}")
     style = "bold green" if report.ok else "bold red"
-    con.print(f"[{style}]{summary_line(report)}[/]", soft_wrap=True)
+    con.print(f"[{style}]{escape(summary_line(report))}[/]", soft_wrap=True)
     return buf.getvalue()
