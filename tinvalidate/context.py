@@ -62,7 +62,7 @@ class MeshContext:
     # --- edges -------------------------------------------------------------------------
     @cached_property
     def incidence(self) -> topo.EdgeIncidence:
-        return topo.edge_incidence(self.faces.astype(np.int64), self.n_vertices)
+        return topo.edge_incidence(self.faces, self.n_vertices)
 
     @property
     def edges(self) -> np.ndarray:
