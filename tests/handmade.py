@@ -100,3 +100,35 @@ def double_cone() -> TriMesh:
     f = [(0, 1 + i, 1 + (i + 1) % 4) for i in range(4)]
     f += [(0, 5 + (i + 1) % 4, 5 + i) for i in range(4)]
     return TriMesh(v, f)
+
+
+def write_ugrid(path, xy: np.ndarray, tris: np.ndarray, bnd: list[tuple[int, int]] | None = None,
+                x_attrs: dict | None = None, y_attrs: dict | None = None) -> None:
+    """A UGRID NetCDF file (scipy's netcdf3 writer): a ``mesh2d`` topology with node
+    coordinates ``x``, ``y`` (with ``x_attrs``/``y_attrs`` as their attributes), 1-based
+    ``faces`` from the 0-based ``tris`` and, with ``bnd``, 1-based boundary edges ``bnd``
+    as its ``boundary_node_connectivity``."""
+    from scipy.io import netcdf_file
+
+    with netcdf_file(str(path), "w") as f:
+        f.createDimension("nNodes", len(xy))
+        f.createDimension("nFaces", len(tris))
+        f.createDimension("Three", 3)
+        m = f.createVariable("mesh2d", "i", ())
+        m.cf_role, m.topology_dimension = "mesh_topology", 2
+        m.node_coordinates, m.face_node_connectivity = "x y", "faces"
+        for name, col, attrs in (("x", 0, x_attrs), ("y", 1, y_attrs)):
+            v = f.createVariable(name, "d", ("nNodes",))
+            v[:] = xy[:, col]
+            for key, value in (attrs or {}).items():
+                setattr(v, key, value)
+        c = f.createVariable("faces", "i", ("nFaces", "Three"))
+        c.start_index = 1
+        c[:] = np.asarray(tris) + 1
+        if bnd is not None:
+            f.createDimension("nBnd", len(bnd))
+            f.createDimension("Two", 2)
+            m.boundary_node_connectivity = "bnd"
+            b = f.createVariable("bnd", "i", ("nBnd", "Two"))
+            b.start_index = 1
+            b[:] = np.array(bnd) + 1

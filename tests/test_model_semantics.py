@@ -392,32 +392,13 @@ def test_nothing_declared_is_the_default_disk_and_says_how_to_declare(tmp_path: 
 
 
 def test_ugrid_boundary_node_connectivity_declares_the_holes(tmp_path: Path) -> None:
-    from scipy.io import netcdf_file
+    from handmade import write_ugrid
 
     xy, tris = ring_mesh()
     bnd = [(a, b) for ring in (OUTER0, ISLAND0) for a, b in zip(ring, ring[1:] + ring[:1],
                                                                  strict=True)]
     p = tmp_path / "m.nc"
-    with netcdf_file(str(p), "w") as f:
-        f.createDimension("nNodes", len(xy))
-        f.createDimension("nFaces", len(tris))
-        f.createDimension("nBnd", len(bnd))
-        f.createDimension("Three", 3)
-        f.createDimension("Two", 2)
-        m = f.createVariable("mesh2d", "i", ())
-        m.cf_role = "mesh_topology"
-        m.topology_dimension = 2
-        m.node_coordinates = "x y"
-        m.face_node_connectivity = "faces"
-        m.boundary_node_connectivity = "bnd"
-        f.createVariable("x", "d", ("nNodes",))[:] = xy[:, 0] * 1000.0
-        f.createVariable("y", "d", ("nNodes",))[:] = xy[:, 1] * 1000.0
-        c = f.createVariable("faces", "i", ("nFaces", "Three"))
-        c.start_index = 1
-        c[:] = tris + 1
-        b = f.createVariable("bnd", "i", ("nBnd", "Two"))
-        b.start_index = 1
-        b[:] = np.array(bnd) + 1
+    write_ugrid(p, xy * 1000.0, tris, bnd)
     mesh = read_mesh(p)
     exp = expectation_from_boundaries(mesh)
     assert (exp.components, exp.holes, exp.source) == (1, 1, "boundary-lines")

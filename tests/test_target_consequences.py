@@ -269,28 +269,13 @@ def test_gmsh_boundary_lines_are_checked_against_the_mesh(tmp_path: Path) -> Non
 
 
 def test_ugrid_boundary_edges_are_checked_against_the_mesh(tmp_path: Path) -> None:
-    from scipy.io import netcdf_file
+    from handmade import write_ugrid
     from test_model_semantics import OUTER0, ring_mesh
 
     xy, tris = ring_mesh()
     bnd = [(a, b) for a, b in zip(OUTER0, OUTER0[1:] + OUTER0[:1], strict=True)]
     p = tmp_path / "m.nc"
-    with netcdf_file(str(p), "w") as f:
-        for dim, size in (("nNodes", len(xy)), ("nFaces", len(tris)), ("nBnd", len(bnd)),
-                          ("Three", 3), ("Two", 2)):
-            f.createDimension(dim, size)
-        m = f.createVariable("mesh2d", "i", ())
-        m.cf_role, m.topology_dimension = "mesh_topology", 2
-        m.node_coordinates, m.face_node_connectivity = "x y", "faces"
-        m.boundary_node_connectivity = "bnd"
-        f.createVariable("x", "d", ("nNodes",))[:] = xy[:, 0] * 1000.0
-        f.createVariable("y", "d", ("nNodes",))[:] = xy[:, 1] * 1000.0
-        c = f.createVariable("faces", "i", ("nFaces", "Three"))
-        c.start_index = 1
-        c[:] = tris + 1
-        b = f.createVariable("bnd", "i", ("nBnd", "Two"))
-        b.start_index = 1
-        b[:] = np.array(bnd) + 1
+    write_ugrid(p, xy * 1000.0, tris, bnd)
     r = _b710(read_mesh(str(p)))
     assert r.status == "fail" and r.finding_count == 4
     assert r.message == "UGRID bnd: 4 boundary edges no line declares"

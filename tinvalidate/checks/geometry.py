@@ -161,9 +161,11 @@ class _ShapeCheck(Check[P]):
     unit: str = ""
     largest_is_worse: bool = False
     hist_range: tuple[float, float] = (0.0, 1.0)
+    #: the Params field holding the threshold (its name is the report's threshold key)
+    limit_param: str = ""
 
-    def threshold(self, p: P) -> tuple[str, float]:  # pragma: no cover - abstract
-        raise NotImplementedError
+    def threshold(self, p: P) -> tuple[str, float]:
+        return self.limit_param, getattr(p, self.limit_param)
 
     def extra_measured(self, g: FaceGeometry, keep: np.ndarray | None) -> dict:
         return {}
@@ -223,14 +225,11 @@ class MinAngle(_ShapeCheck["MinAngle.Params"]):
     """
 
     code, name = "G401", "min-angle"
-    measure, unit, label = "min_angle", " deg", "angle"
+    measure, unit, label, limit_param = "min_angle", " deg", "angle", "min_deg"
     hist_range = (0.0, 60.0)
 
     class Params(CheckParams):
         min_deg: float = Field(10.0, ge=0, le=60, description="fail below this angle")
-
-    def threshold(self, p: Params) -> tuple[str, float]:
-        return "min_deg", p.min_deg
 
 
 class ShapeQuality(_ShapeCheck["ShapeQuality.Params"]):
@@ -250,14 +249,11 @@ class ShapeQuality(_ShapeCheck["ShapeQuality.Params"]):
     """
 
     code, name = "G402", "shape-quality"
-    measure, unit, label = "q", "", "q"
+    measure, unit, label, limit_param = "q", "", "q", "q_min"
     hist_range = (0.0, 1.0)
 
     class Params(CheckParams):
         q_min: float = Field(0.3, ge=0, le=1, description="fail below this q")
-
-    def threshold(self, p: Params) -> tuple[str, float]:
-        return "q_min", p.q_min
 
     def extra_measured(self, g: FaceGeometry, keep: np.ndarray | None) -> dict:
         rr = g.radius_ratio if keep is None else g.radius_ratio[keep]
@@ -281,15 +277,12 @@ class MaxAngle(_ShapeCheck["MaxAngle.Params"]):
     """
 
     code, name = "G403", "max-angle"
-    measure, unit, label = "max_angle", " deg", "angle"
+    measure, unit, label, limit_param = "max_angle", " deg", "angle", "max_deg"
     largest_is_worse = True
     hist_range = (60.0, 180.0)
 
     class Params(CheckParams):
         max_deg: float = Field(150.0, ge=60, le=180, description="fail above this angle")
-
-    def threshold(self, p: Params) -> tuple[str, float]:
-        return "max_deg", p.max_deg
 
 
 class ZeroArea(Check["ZeroArea.Params"]):
@@ -466,7 +459,6 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
         mesh = ctx.mesh
         measured: dict = {**s.measured()}
         faces = ctx.faces
-        flat = faces.reshape(-1)
         rep = repeated_index(ctx)
         if on_sphere(ctx):
             return self._run_sphere(ctx, p, g, measured)
@@ -481,22 +473,13 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
         elif s.system == "geographic" and cut is None:
             cert = EmbeddingCertificate(False, "the mesh wraps all longitudes")
         else:
-            inc = ctx.incidence
-            interior_ok = bool((ctx.edge_face_count <= 2).all()) and interior_consistent(
-                flat, _twins(ctx))
-            bedges = np.flatnonzero(inc.face_count == 1)
-            h = inc.order[inc.first[bedges]]
-            nxt = h - h % 3 + (h % 3 + 1) % 3
-            cert = certify_embedding(xy, g.orient, flat[h].astype(np.int64),
-                                         flat[nxt].astype(np.int64), interior_ok)
-        measured.update({"certified": cert.certified, "certificate": cert.reason,
-                         "boundary_rings": cert.rings})
+            hs, he, interior_ok = self._boundary_half_edges(ctx)
+            cert = certify_embedding(xy, g.orient, hs, he, interior_ok)
+        self._record_certificate(cert, measured)
         if cert.certified:
             return Outcome(True, f"plan view is an embedding: {cert.reason}",
                            {"count": 0, **measured}, {"max_count": 0})
-        keep = g.orient != 0
-        if rep is not None:
-            keep &= ~rep
+        keep = self._searchable(g, rep)
         if cert.localizable:
             dominant = 1 if np.count_nonzero(g.orient > 0) >= np.count_nonzero(g.orient < 0) \
                 else -1
@@ -518,6 +501,19 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
             corners, period=360.0 if s.system == "geographic" and cut is None else None)
         pa, pb = candidates[pa], candidates[pb]
         return self._pairs_outcome(ctx, pa, pb, cert, measured)
+
+    @staticmethod
+    def _record_certificate(cert: EmbeddingCertificate, measured: dict) -> None:
+        measured.update({"certified": cert.certified, "certificate": cert.reason,
+                         "boundary_rings": cert.rings})
+
+    @staticmethod
+    def _searchable(g: FaceGeometry, rep: np.ndarray | None) -> np.ndarray:
+        """Faces the pairwise search looks at: oriented, without a repeated index."""
+        keep = g.orient != 0
+        if rep is not None:
+            keep &= ~rep
+        return keep
 
     @staticmethod
     def _boundary_half_edges(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -545,14 +541,11 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
             hs, he, interior_ok = self._boundary_half_edges(ctx)
             cert = sphere.sphere_certificate(pts, g.solid_angle_sum, g.orient, hs, he,
                                              interior_ok)
-        measured.update({"certified": cert.certified, "certificate": cert.reason,
-                         "boundary_rings": cert.rings})
+        self._record_certificate(cert, measured)
         if cert.certified:
             return Outcome(True, f"no two faces overlap: {cert.reason}",
                            {"count": 0, **measured}, {"max_count": 0})
-        keep = g.orient != 0
-        if rep is not None:
-            keep &= ~rep
+        keep = self._searchable(g, rep)
         candidates = np.flatnonzero(keep)
         minority = None
         if cert.localizable:
