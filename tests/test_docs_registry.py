@@ -86,21 +86,42 @@ def test_duplicate_codes_are_refused(monkeypatch):
         registry.all_checks.cache_clear()
 
 
-def test_every_invalid_example_fails_its_check():
-    """Each check's documented invalid example, run alone, fails that check; every S, M, T
-    (but T305, which needs a reference mesh) and G check carries one."""
+# the cross-checks compare two right answers: they fail only on a bug (their docstrings
+# say so in a "No invalid example:" paragraph; tests/test_crosscheck*.py perturb one side)
+NO_INVALID_EXAMPLE = {"X601", "X602", "X603"}
+
+
+@pytest.mark.parametrize("code", sorted(all_checks()))
+def test_every_check_is_documented_in_fixed_sections(code):
+    """What it checks, why it matters, an invalid example (or why none can fail it) and its
+    parameters, for every registered check."""
+    from tinvalidate.docs import _check_markdown, check_sections
+
+    cls = all_checks()[code]
+    s = check_sections(cls.doc())
+    assert s.checks and len(s.checks[0]) > 20, f"{code}: no summary"
+    assert s.why or cls.consequence, f"{code}: no 'Why it matters:' paragraph"
+    assert all(len(p) > 60 for p in s.why), f"{code}: a why paragraph says nothing"
+    if code in NO_INVALID_EXAMPLE:
+        assert s.example is None and s.no_example, code
+    else:
+        assert s.example is not None and s.no_example is None, f"{code}: no invalid example"
+    md = _check_markdown(cls)
+    for heading in ("#### What it checks", "#### Why it matters", "#### Invalid example",
+                    "#### Parameters"):
+        assert heading in md, (code, heading)
+
+
+@pytest.mark.parametrize("code", sorted(set(all_checks()) - NO_INVALID_EXAMPLE))
+def test_every_invalid_example_fails_its_check(code):
+    """Each check's documented invalid example, run alone, fails that very check (not
+    skipped: an example needs no optional library)."""
     from tinvalidate.docs import run_example
 
-    with_example = set()
-    for code in all_checks():
-        r = run_example(code)
-        if r is None:
-            continue
-        with_example.add(code)
-        assert r.status == "fail", f"{code}'s invalid example does not fail it: {r.message}"
-    must = {c for c in all_checks() if c[0] in "SMTG" and c != "T305"}
-    assert must - with_example == set()
-    assert {"B703", "B704", "B709"} <= with_example
+    r = run_example(code)
+    assert r.code == code
+    assert r.status == "fail", f"{code}'s invalid example does not fail it: {r.message}"
+    assert r.message
 
 
 def test_docstring_sections_by_label():
@@ -119,3 +140,5 @@ def test_docstring_sections_by_label():
     assert example_values(s.example) == {"vertices": [(0, 0, 0)], "faces": [(0, 0, 0)]}
     with pytest.raises(ValueError):
         example_values("import os")
+    none = check_sections("A check.\n\nNo invalid example: it compares two right answers.")
+    assert (none.example, none.no_example) == (None, "it compares two right answers.")

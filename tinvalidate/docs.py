@@ -8,7 +8,11 @@ A check's docstring is read in fixed sections, each paragraph by its label:
   assignments (``vertices = [...]``, ``faces = [...]``, optionally ``coordinates``,
   ``rules`` for the check's parameters, or ``fort14 = [lines]`` for a whole file):
   **Invalid example**, a tiny mesh that fails the check (val3dity's error pages do the
-  same); ``tests/test_docs_registry.py`` runs every example;
+  same); ``tests/test_docs_registry.py`` runs every example. Besides the mesh a block may
+  give what the check compares against: ``reference_vertices``/``reference_faces`` (a
+  ``--reference`` mesh), ``dt`` (``--dt``, seconds), or a whole gmsh file ``msh = [lines]``;
+* ``No invalid example: ...``: in **Invalid example**, why no input can fail the check
+  (a cross-check that fails only where a library or our model of it is wrong);
 * ``Source: ...``: **Source**, the model manual or reader source a rule comes from.
 
 Parameters come from the check's ``Params``, consequences from ``consequence``.
@@ -24,7 +28,8 @@ from typing import Any
 from .checks.base import Layer
 from .checks.registry import all_checks
 
-_LABEL = re.compile(r"(Model consequence[^:\n]*|Why it matters|Source|Invalid example[^:\n]*):")
+_LABEL = re.compile(r"(Model consequence[^:\n]*|Why it matters|Source|No invalid example"
+                    r"|Invalid example[^:\n]*):")
 
 
 @dataclass
@@ -35,6 +40,7 @@ class CheckSections:
     why: list[str] = field(default_factory=list)
     example_intro: str | None = None
     example: str | None = None  # the literal block, dedented
+    no_example: str | None = None  # why no input fails the check, where none can
     source: list[str] = field(default_factory=list)
 
 
@@ -57,6 +63,8 @@ def check_sections(doc: str) -> CheckSections:
             out.example = "\n".join(ln[4:] for ln in "\n\n".join(block).splitlines())
         elif label == "Source":
             out.source.append(p[m.end():].lstrip())
+        elif label == "No invalid example":
+            out.no_example = p[m.end():].lstrip()
         elif label:
             out.why.append(p)
         else:
@@ -106,8 +114,8 @@ def _check_markdown(c: Any) -> list[str]:
         out += [p, ""]
     if s.why or c.consequence:
         out += ["#### Why it matters", ""]
-        for p in s.why:
-            out += [p, ""]
+        for p in s.why:  # the heading says it: no "Why it matters:" in front again
+            out += [p.removeprefix("Why it matters:").lstrip(), ""]
         if c.consequence:
             out += ["What the target model does with a failure (leads the message of a "
                     "failing error under a rule set with `target:`):", ""]
@@ -115,6 +123,8 @@ def _check_markdown(c: Any) -> list[str]:
     if s.example is not None:
         out += ["#### Invalid example", "", s.example_intro or "", "", "```python",
                 s.example, "```", ""]
+    elif s.no_example is not None:
+        out += ["#### Invalid example", "", "None can be given: " + s.no_example, ""]
     out += ["#### Parameters", ""]
     params = c.Params.model_fields
     if params:
@@ -137,28 +147,38 @@ def run_example(code: str) -> Any:
     import os
     import tempfile
 
-    import numpy as np
-
     from .engine import validate
     from .io import read_mesh
-    from .mesh import TriMesh
 
     cls = all_checks()[code]
     block = check_sections(cls.doc()).example
     if block is None:
         return None
     v = example_values(block)
-    if "fort14" in v:
+    files = {"fort14": "example.14", "msh": "example.msh"}
+    kind = next((k for k in files if k in v), None)
+    if kind is not None:
         with tempfile.TemporaryDirectory() as d:
-            path = os.path.join(d, "example.14")
+            path = os.path.join(d, files[kind])
             with open(path, "w", encoding="utf-8") as f:
-                f.write("\n".join(v["fort14"]) + "\n")
+                f.write("\n".join(v[kind]) + "\n")
             mesh = read_mesh(path)
     else:
-        mesh = TriMesh(np.array(v["vertices"], dtype=np.float64),
-                       np.array(v["faces"], dtype=np.int64).reshape(-1, 3),
-                       coordinates=v.get("coordinates", "projected"))
+        mesh = _example_mesh(v["vertices"], v["faces"], v.get("coordinates", "projected"))
+    reference = None
+    if "reference_vertices" in v:
+        reference = _example_mesh(v["reference_vertices"], v["reference_faces"],
+                                  v.get("coordinates", "projected"))
     rules: dict[str, Any] = {"select": [code]}
     if "rules" in v:
         rules["checks"] = {code: v["rules"]}
-    return validate(mesh, rules=rules).check(code)
+    return validate(mesh, rules=rules, reference=reference, dt=v.get("dt")).check(code)
+
+
+def _example_mesh(vertices: list, faces: list, coordinates: str) -> Any:
+    import numpy as np
+
+    from .mesh import TriMesh
+
+    return TriMesh(np.array(vertices, dtype=np.float64),
+                   np.array(faces, dtype=np.int64).reshape(-1, 3), coordinates=coordinates)

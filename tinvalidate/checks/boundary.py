@@ -117,6 +117,12 @@ B701_TWICE = ("ADCIRC imposes both segments' conditions on an edge two of them d
 class BoundaryCoverage(Check):
     """The declared segments run along mesh boundary edges, each edge declared once.
 
+    Invalid example: edge 2-3 is in the open boundary and in the land boundary::
+
+        fort14 = ["square", "2 4", "1 0 0 5", "2 100 0 5", "3 100 100 5", "4 0 100 5",
+                  "1 3 1 2 3", "2 3 1 3 4",
+                  "1", "3", "3", "1", "2", "3", "1", "4", "4 0", "2", "3", "4", "1"]
+
     Findings: edges covered twice (an edge both an open and a land boundary claims gets two
     conditions), consecutive declared nodes that share no mesh edge or share an interior
     edge (ADCIRC computes the boundary normal from consecutive nodes, so it is wrong there),
@@ -215,6 +221,12 @@ def _coverage_consequence(measured: dict[str, int]) -> dict[str, str]:
 class BoundaryCounts(Check):
     """The header totals of the boundary section match its node lists (NETA the open
     boundary nodes, NVEL the land boundary nodes), and nothing follows the last section.
+
+    Invalid example: NETA says 4 open boundary nodes, the segment lists 3::
+
+        fort14 = ["square", "2 4", "1 0 0 5", "2 100 0 5", "3 100 100 5", "4 0 100 5",
+                  "1 3 1 2 3", "2 3 1 3 4",
+                  "1", "4", "3", "1", "2", "3", "1", "3", "3 0", "3", "4", "1"]
 
     Barrier pairs (IBTYPE 4/24/64/5/25) count twice in NVEL, as ADCIRC counts them.
     ADCIRC recounts both totals and only warns ("Number of open boundary nodes was set to
@@ -386,6 +398,20 @@ class DeclaredIslands(Check):
     every mesh loop is declared by exactly one group of connected segments, every declared
     group lies on exactly one mesh loop, and the declared holes equal the mesh's holes.
 
+    Invalid example: the mesh's island 5-6-7-8 is in no segment (only the outer boundary is
+    declared)::
+
+        fort14 = ["ring", "8 8", "1 0 0 5", "2 3 0 5", "3 3 3 5", "4 0 3 5", "5 1 1 5",
+                  "6 2 1 5", "7 2 2 5", "8 1 2 5", "1 3 1 2 6", "2 3 1 6 5", "3 3 2 3 7",
+                  "4 3 2 7 6", "5 3 3 4 8", "6 3 3 8 7", "7 3 4 1 5", "8 3 4 5 8",
+                  "1", "3", "3", "1", "2", "3", "1", "3", "3 0", "3", "4", "1"]
+
+    Why it matters: an island in the mesh but not in the declarations has no land condition of its
+    own (ADCIRC imposes boundary conditions only at listed nodes, see B709), and a declared island
+    the mesh does not have means the boundary section and the mesh come from different versions, the
+    usual mix-up when a mesh is edited and its boundary section kept; the expected topology read
+    from the declarations (``expected: from-boundaries``) is then wrong too.
+
     The declared topology (:func:`tinvalidate.boundaries.expectation_from_boundaries`,
     ``expected: from-boundaries``): a group with an open segment is an outer boundary, a
     group of island (1/11/21) or barrier segments is a hole, a mainland-only group is a hole
@@ -463,6 +489,12 @@ class DeclaredIslands(Check):
 class HangingNode(Check["HangingNode.Params"]):
     """A boundary loop that encloses no area: a hanging node (T-junction) or a slit, where an
     element edge has a node of its neighbours lying on it.
+
+    Invalid example: node 6 lies on edge 4-5 of face 1 (a T-junction)::
+
+        vertices = [(-1, -1, 0), (3, -1, 0), (3, 1, 0), (-1, 1, 0), (0, 0, 0), (2, 0, 0),
+                    (1, 0, 0)]
+        faces = [(0, 1, 5), (0, 5, 4), (0, 4, 3), (1, 2, 5), (4, 6, 3), (6, 5, 2), (6, 2, 3)]
 
     On a conforming mesh every node on an element edge is one of its two ends. A hanging
     node ``v`` on edge ``a-b`` leaves ``a-b``, ``a-v`` and ``v-b`` as boundary edges: a
@@ -556,6 +588,12 @@ def _vew_slits(ctx: MeshContext) -> np.ndarray:
 class BoundaryType(Check):
     """Every land boundary type is one the target model reads.
 
+    Invalid example: land boundary IBTYPE 7 is not an ADCIRC type::
+
+        fort14 = ["square", "2 4", "1 0 0 5", "2 100 0 5", "3 100 100 5", "4 0 100 5",
+                  "1 3 1 2 3", "2 3 1 3 4",
+                  "1", "3", "3", "1", "2", "3", "1", "3", "3 7", "3", "4", "1"]
+
     Findings: the first node of each segment with a rejected type, with the header's line.
 
     Source: ADCIRC's ``read14_findDims`` (adcirc/adcirc ``src/mesh.F``, the version with
@@ -597,6 +635,13 @@ class BoundaryType(Check):
 class BarrierPairs(Check["BarrierPairs.Params"]):
     """Every barrier or periodic pair (IBCONN of IBTYPE 4/24/64/5/25, the partner of 94)
     joins two different nodes at the distance its type requires.
+
+    Invalid example: the internal barrier (IBTYPE 24) pairs node 3 with itself::
+
+        fort14 = ["square", "2 4", "1 0 0 5", "2 100 0 5", "3 100 100 5", "4 0 100 5",
+                  "1 3 1 2 3", "2 3 1 3 4",
+                  "1", "3", "3", "1", "2", "3", "2", "5", "3 0", "3", "4", "1",
+                  "1 24", "3 3 1.0 1.0 1.0"]
 
     ADCIRC passes flow across each pair (weir formula between front and back node, adcirc/
     adcirc ``src/weir_boundary.F``), so a pair is its only link between the two faces:
@@ -790,6 +835,18 @@ class BoundaryLines(Check):
     """Declared boundary lines lie on the mesh boundary, and every mesh boundary edge is on
     one: gmsh line elements (physical curves) and UGRID ``boundary_node_connectivity``,
     checked against the mesh as B701/B709 check a fort.14 boundary section.
+
+    Invalid example: the gmsh line elements cover edges 1-2 and 2-3, not 3-4 and 4-1::
+
+        msh = ["$MeshFormat", "2.2 0 8", "$EndMeshFormat", "$Nodes", "4", "1 0 0 0",
+               "2 1 0 0", "3 1 1 0", "4 0 1 0", "$EndNodes", "$Elements", "4",
+               "1 1 2 1 1 1 2", "2 1 2 1 1 2 3", "3 2 2 2 2 1 2 3", "4 2 2 2 2 1 3 4",
+               "$EndElements"]
+
+    Why it matters: the physical tags are what a converter turns into boundary conditions (gmsh or
+    UGRID to fort.14 or hgrid.gr3): a line off the mesh boundary becomes a declared segment on an
+    interior edge (B701's error in the converted file), and an edge on no line a boundary with no
+    condition (B709).
 
     gmsh writes a physical curve's line elements on the model's boundary curves (gmsh
     reference manual, MSH file format: elements of dimension 1 carry the curve's physical

@@ -39,6 +39,14 @@ def _guard(ctx: MeshContext, max_faces: int, library: str, bytes_per_face: int) 
 class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
     """pymeshlab's ``get_topological_measures`` agrees with our own counts, key by key.
 
+    No invalid example: the check compares two counts of one quantity under one definition, so on
+    every input both are right and it passes unless pymeshlab or our model of it has a bug; no tiny
+    mesh fails it. Its tests make it fail by perturbing one side (``tests/test_crosscheck.py``).
+
+    Why it matters: two independent implementations count the same things; a disagreement means one
+    of them, ours or MeshLab's, is wrong on this mesh, and the structure and manifold counts the
+    report gives cannot be trusted until it is explained.
+
     The raw vertex and face arrays go to ``pymeshlab.Mesh`` (no merging, no cleaning) and
     every key is compared with our count under MeshLab's own definitions: unique edges,
     unreferenced vertices, boundary edges, components joined across *edges* (a bowtie is two
@@ -99,6 +107,14 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
 
 class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
     """manifold3d's verdict on a closed, skirted proxy of the patch agrees with ours.
+
+    No invalid example: the check compares two counts of one quantity under one definition, so on
+    every input both are right and it passes unless manifold3d or our model of it has a bug; no tiny
+    mesh fails it. Its tests make it fail by perturbing one side (``tests/test_crosscheck.py``).
+
+    Why it matters: two independent implementations count the same things; a disagreement means one
+    of them, ours or manifold3d's, is wrong on this mesh, and the manifold verdict and genus the
+    report gives cannot be trusted until it is explained.
 
     manifold3d only accepts closed oriented solids, so the patch is closed first: a wall
     down from every boundary edge to a flat base below the lowest vertex and a fan cap on
@@ -192,6 +208,15 @@ def _edge_ids_in(ctx: MeshContext, pairs: np.ndarray) -> np.ndarray:
 
 class SkimageAgreement(Check["SkimageAgreement.Params"]):
     """scikit-image's ``euler_number`` agrees with our raster 4/8-neighbour Euler curves.
+
+    No invalid example: the check compares two counts of one quantity under one definition, so on
+    every input both are right and it passes unless scikit-image or our model of it has a bug; no
+    tiny mesh fails it. Its tests make it fail by perturbing one side
+    (``tests/test_crosscheck_skimage.py``).
+
+    Why it matters: two independent implementations count the same things; a disagreement means one
+    of them, ours or scikit-image's, is wrong on this mesh, and the raster Euler curves (and the
+    F50x raster ensemble built on them) the report gives cannot be trusted until it is explained.
 
     For a grid TIN that carries its source raster (``sample:``, ``.npz``, ``.asc``, GeoTIFF;
     ``TriMesh.raster``), the strided raster's sublevel mask ``z <= h`` (nodata, any

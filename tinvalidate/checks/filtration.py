@@ -98,6 +98,19 @@ class EccEnvelope(Check["EccEnvelope.Params"]):
     triangulations of the mesh's vertices is larger than ``max(min_units, per_10k * V /
     10,000)``.
 
+    Invalid example: the long diagonal 0-2 joins the two low corners; Delaunay picks 1-3 and splits
+    them (tightened limits: a 4-vertex mesh stays under the default floor)::
+
+        vertices = [(0, 0, 0), (2, -1, 1), (4, 0, 0), (2, 1, 1)]
+        faces = [(0, 1, 2), (0, 2, 3)]
+        rules = {"min_units": 0, "per_10k": 0}
+
+    Why it matters: the topology descriptors (ECC, Betti curves, which depressions connect at which
+    water level) are only evidence about the terrain where they do not hinge on arbitrary diagonal
+    choices; a wide envelope says that a pit, a channel connection or a ridge is an artefact of how
+    the points were triangulated, so a hydrological conclusion drawn from it is not supported by the
+    data.
+
     The ensemble is the four diagonal rules of the source raster for a grid TIN, else the
     mesh and the triangulations of its points that have its boundary
     (``tinvalidate.alternatives``): the constrained Delaunay triangulation with the boundary
@@ -152,6 +165,17 @@ class EccEnvelope(Check["EccEnvelope.Params"]):
 class EccOutsideEnvelope(Check["EccOutsideEnvelope.Params"]):
     """The mesh's own ECC leaves the envelope of plausible triangulations of its points by
     more than a tolerance (Euler units) at some threshold.
+
+    Invalid example: the diagonal 0-2 joins two low corners across the high ones; every alternative
+    splits them (tightened limits, as for F501)::
+
+        vertices = [(0, 0, 0), (2, -1, 1), (4, 0, 0), (2, 1, 1)]
+        faces = [(0, 1, 2), (0, 2, 3)]
+        rules = {"points_min_units": 0, "points_per_10k": 0}
+
+    Why it matters: connectivity that no standard triangulation of the same points produces (an edge
+    bridging two basins across a ridge, a channel cut through a sill) changes what floods at which
+    water level, and no manifold or geometry check sees it.
 
     The envelope is spanned by the alternatives only, not by the mesh itself: connectivity
     that no standard triangulation of the same points produces (bridging edges, fans of
@@ -211,6 +235,18 @@ class EccOutsideEnvelope(Check["EccOutsideEnvelope.Params"]):
 class EccReference(Check["EccReference.Params"]):
     """The ECC differs from a reference mesh's (``--reference``) by more than ``max_abs``
     Euler units at some threshold.
+
+    Invalid example: diagonal 1-3 where the accepted mesh has 0-2, which joined the low corners 0
+    and 2::
+
+        vertices = [(0, 0, 0), (1, 0, 2), (1, 1, 0), (0, 1, 2)]
+        faces = [(0, 1, 3), (1, 2, 3)]
+        reference_vertices = [(0, 0, 0), (1, 0, 2), (1, 1, 0), (0, 1, 2)]
+        reference_faces = [(0, 1, 2), (0, 2, 3)]
+
+    Why it matters: a regression gate: after a mesh is regenerated or cleaned, any change of its
+    sublevel topology against the accepted mesh (a channel closed, a depression opened) is flagged
+    before it changes a model's results.
 
     Both curves are sampled on ``thresholds`` values spanning the union of the two elevation
     ranges; the result reports the maximum and mean absolute difference and where the

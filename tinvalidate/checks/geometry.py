@@ -208,6 +208,11 @@ class MinAngle(_ShapeCheck["MinAngle.Params"]):
     """Smallest interior angle of each face, in plan view (degrees); faces below
     ``min_deg`` fail.
 
+    Why it matters: small angles make a linear element's stiffness matrix ill-conditioned (Shewchuk
+    2002, "What is a good linear finite element?"), and a sliver's short edge is the shortest edge
+    at its nodes, which sets their Courant number (R801): one sliver can force a smaller time step
+    on the whole run.
+
     Invalid example: a sliver whose smallest angle is 2.3 degrees::
 
         vertices = [(0, 0, 0), (10, 0, 0), (5, 0.2, 0)]
@@ -235,6 +240,11 @@ class MinAngle(_ShapeCheck["MinAngle.Params"]):
 class ShapeQuality(_ShapeCheck["ShapeQuality.Params"]):
     """Shape quality ``q = 4*sqrt(3)*A / (a^2 + b^2 + c^2)`` of each face (1 equilateral,
     0 degenerate), plan view; faces below ``q_min`` fail.
+
+    Why it matters: q is small for both failures of G401 and G403 (small angles: ill-conditioned
+    equations; angles near 180 degrees: large gradient errors, Shewchuk 2002), in the one number
+    mesh generators and their users compare (OceanMesh2D and ADMESH report element quality
+    distributions); the short edges of low-q elements also lower the stable time step (R801).
 
     Invalid example: a sliver with q = 0.046::
 
@@ -265,6 +275,11 @@ class ShapeQuality(_ShapeCheck["ShapeQuality.Params"]):
 class MaxAngle(_ShapeCheck["MaxAngle.Params"]):
     """Largest interior angle of each face, in plan view (degrees); faces above
     ``max_deg`` fail.
+
+    Why it matters: as an angle approaches 180 degrees the error of the linearly interpolated
+    gradient inside the element grows without bound (Babuska and Aziz 1976; Shewchuk 2002), and
+    gradients are what the shallow-water equations act on: the surface slope that drives the flow,
+    the velocity derivatives of the advection and viscous terms.
 
     Invalid example: a sliver whose largest angle is 175.4 degrees::
 
@@ -588,6 +603,11 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
 
 class AreaRatio(Check["AreaRatio.Params"]):
     """Neighbouring faces whose areas differ by more than ``max_ratio`` (SMS guidance: 2).
+
+    Why it matters: an abrupt change of element size reflects and scatters waves numerically and
+    lowers the local accuracy of the finite-element solution; mesh generators bound the grading for
+    this reason (OceanMesh2D's edge-length gradation limit, SMS's guidance of a ratio of 2 between
+    neighbours).
 
     Invalid example: face 1 has 19 times the area of its neighbour::
 

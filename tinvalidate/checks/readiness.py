@@ -89,6 +89,18 @@ class Courant(Check["Courant.Params"]):
     """Courant number of every node for the time step ``dt``, against the model's limits;
     reports the largest stable dt (what ``--dt`` would pass).
 
+    Invalid example: a 10 m element in 10 m of water run at dt = 1 s has C = 0.99::
+
+        vertices = [(0, 0, -10), (10, 0, -10), (0, 10, -10)]
+        faces = [(0, 1, 2)]
+        dt = 1.0
+
+    Why it matters: above its stability limit an explicit solver is unstable: the error in
+    ADCIRC's explicit (lumped-mass) solution grows from step to step until the run fails, often
+    hours into a queued job, and SCHISM below CFL 0.4 diffuses the solution numerically (SCHISM
+    manual, grid generation). The largest stable dt, known before the run, bounds the fort.15
+    DTDP.
+
     ``C(v) = dt * (sqrt(g h) + |u_ref| + a sqrt(g / h)) / dx(v)`` with ``dx(v)`` the shortest
     edge at node v (great-circle metres on ADCIRC's sphere for lon/lat, the file's units for
     projected meshes) and ``h = max(depth(v), min_depth_m)``: dry and very shallow nodes are
@@ -189,6 +201,17 @@ class Courant(Check["Courant.Params"]):
 class Depth(Check["Depth.Params"]):
     """Minimum depth and the dry-node fraction against what the run expects.
 
+    Invalid example: node 2 is 2 m above the datum and wetting/drying is off::
+
+        vertices = [(0, 0, -5), (100, 0, -5), (0, 100, 2)]
+        faces = [(0, 1, 2)]
+
+    Why it matters: without wetting and drying a node at or above the datum has no water column, and
+    the depth-integrated equations divide fluxes by the total depth there; ADCIRC runs with NOLIFA =
+    0/1 assume every node stays wet (fort.15 documentation), so the run fails or computes nonsense
+    at that node (consequence reasoned). With wetting and drying on, a large dry fraction is mesh
+    spent on land that rarely floods.
+
     Depth is positive down (fort.14 and gr3 store depth below the datum, so a node above
     it has a negative depth); a node is dry when ``depth <= dry_depth_m``. Without wetting
     and drying (``wetting_drying: false``) every node must be wet: in ADCIRC only
@@ -256,6 +279,16 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
     """Relative depth change across each element, ``|grad h| dx / h``, above
     ``2 pi / slope_nodes`` (OceanMesh2D's slope criterion).
 
+    Invalid example: one element spans a drop from 60 m to 200 m over 100 m::
+
+        vertices = [(0, 0, -60), (100, 0, -60), (0, 100, -200)]
+        faces = [(0, 1, 2)]
+
+    Why it matters: a steep slope crossed by too few elements is an under-resolved depth field: the
+    model sees a smoothed or stair-stepped shelf break, its pressure gradients are wrong there, and
+    such places are where ADCIRC and SCHISM runs go unstable (the reason OceanMesh2D sizes elements
+    by this criterion, Roberts et al. 2019).
+
     OceanMesh2D's slope edge-length function (``edgefx.slpfx``; Roberts et al. 2019, GMD
     12, 1847) sizes elements as ``dx <= (2 pi / R) h / |grad h|`` so that R elements resolve
     the topographic length scale ``h / |grad h|``; an element breaking it is under-resolved,
@@ -303,6 +336,17 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
 class WaveResolution(Check["WaveResolution.Params"]):
     """Wavelength-to-element-size ratio ``T sqrt(g h) / dx`` below ``min_ratio``.
 
+    Invalid example: 20 km elements in 10 m of water resolve the M2 tide with 15.7 elements
+    per wavelength::
+
+        vertices = [(0, 0, -10), (20000, 0, -10), (0, 20000, -10)]
+        faces = [(0, 1, 2)]
+
+    Why it matters: a tide or long wave resolved by too few elements per wavelength is numerically
+    damped and its phase drifts, so the amplitude and timing at the coast, what tidal models are
+    validated on, come out wrong (the reason for OceanMesh2D's wavelength criterion,
+    ``edgefx.wlfx``).
+
     A shallow-water wave of period T (default the M2 tide, 12.42 h) has wavelength
     ``T sqrt(g h)``; OceanMesh2D's wavelength edge-length function (``edgefx.wlfx``) sizes
     elements as ``dx <= T sqrt(g h) / wl``, i.e. ``wl`` elements per wavelength, and
@@ -345,6 +389,16 @@ class WaveResolution(Check["WaveResolution.Params"]):
 class NodeValence(Check["NodeValence.Params"]):
     """Elements per node outside ``[min_interior_elements, max_elements]``; reports the
     histogram.
+
+    Invalid example: node 3 is interior with only three elements::
+
+        vertices = [(0, 0, -5), (4, 0, -5), (2, 3, -5), (2, 1, -5)]
+        faces = [(0, 1, 3), (1, 2, 3), (2, 0, 3)]
+
+    Why it matters: in ADCIRC+SWAN, SWAN stops or corrupts its memory on a node with more than 10
+    elements (the ADCIRC Surge Guidance System's checkAdcircMesh, cited below); an interior node
+    with three elements has angles near 120 degrees round it and stretched elements beside it, and a
+    node with many elements has small angles (G401) and short edges (R801).
 
     ADCIRC sizes its node-neighbour table (``NeiTab(MNP, MNEI)``, src/mesh.F; MNEI is set
     from the mesh, src/sizes.F) so ADCIRC alone has no fixed bound, but SWAN, which runs on
@@ -404,6 +458,18 @@ class NodeValence(Check["NodeValence.Params"]):
 class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
     """Nodes that become coincident and elements that change orientation when the
     coordinates are rounded to a stored precision.
+
+    Invalid example: at x = 500 km, 1 cm apart, nodes 0 and 1 coincide in float32 (spacing 3.1 cm
+    there)::
+
+        vertices = [(500000, 0, -5), (500000.01, 0, -5), (500000, 1, -5)]
+        faces = [(0, 1, 2)]
+
+    Why it matters: a mesh that is right in double precision can be wrong once written or stored:
+    nodes that merge give zero-length edges and zero-area elements the file never had (S102/G404
+    inside the model), and faces that flip are inverted elements (G405) that ADCIRC and SCHISM
+    compute with a negative area. ADCIRC's ``src/sizes.F`` warns about this at 7 significant digits
+    (NPREC).
 
     Two precisions are tried: ``decimals`` places (the precision a writer will use; null:
     the precision the file was written with, inferred as the fewest decimals that reproduce

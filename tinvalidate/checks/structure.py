@@ -211,6 +211,12 @@ class OrphanVertex(Check):
 class CoincidentVertices(Check):
     """Distinct vertices at identical plan-view (x, y): an unmerged seam.
 
+    Why it matters: an unmerged seam cuts one water body in two along a line where the elements
+    share no nodes. Both models build their element neighbours from shared nodes (ADCIRC's neighbour
+    tables, adcirc/adcirc ``src/mesh.F``; SCHISM's sides from shared node pairs, ``aquire_hgrid``),
+    so no water crosses the seam: it is a wall nobody declared, with a boundary of its own on each
+    side (B709 finds its edges undeclared; T302/T303 count a component or a hole too many).
+
     Invalid example: vertices 1 and 3 stand at the same point (an unmerged seam)::
 
         vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 0, 0), (2, 0, 0), (2, 1, 0)]

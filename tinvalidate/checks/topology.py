@@ -126,6 +126,14 @@ class EulerResidual(Check):
     """The topology checksum ``R_chi = |sum_v k(v) - chi_expected|`` with local Euler
     curvature ``k(v) = 1 - d(v)/2 + t(v)/3``.
 
+    Why it matters: chi is what every topology descriptor of the report starts from (the components
+    and holes the modeller declared, the ECC curves of F50x); a residual means the mesh is not the
+    topology that was declared. A missing facet is a hole whose edges no segment declares, which
+    ADCIRC takes as a no-normal-flow wall (no boundary term on undeclared edges,
+    ``src/boundaries/gwce_bc_forcing_impl.F90``, see B709): water flows round an obstacle that is
+    not there. Neither ADCIRC's ``read14`` nor SCHISM's ``aquire_hgrid`` compares a mesh's topology
+    with anything, so the gate is where it is seen.
+
     Invalid example: two separate triangles: chi = 2, not the disk's 1::
 
         vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (3, 0, 0), (4, 0, 0), (3, 1, 0)]
@@ -161,6 +169,12 @@ class ComponentCount(Check):
     """Connected components (faces joined through shared vertices) against the expected
     number.
 
+    Why it matters: a stray component (a few faces left over from clipping, a lake cut off by a
+    missing element) is a water body that exchanges nothing with the rest of the domain; both models
+    run it (neither reader counts components), its boundary is usually in no declared segment
+    (B709), and it adds a beta0 step to the ECC curves. A missing component (two basins joined by a
+    sliver bridge) lets water through where the modeller drew land.
+
     Invalid example: two components where one is expected::
 
         vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (3, 0, 0), (4, 0, 0), (3, 1, 0)]
@@ -191,6 +205,12 @@ class ComponentCount(Check):
 class HoleCount(Check):
     """Holes (boundary loops beyond one per component with a boundary) against the
     expected number.
+
+    Why it matters: an unintended hole is an island nobody drew: its boundary gets no declared
+    condition, which ADCIRC takes as a no-normal-flow wall
+    (``src/boundaries/gwce_bc_forcing_impl.F90`` adds boundary terms only for listed nodes, see
+    B709), so flow is diverted round it; an island that should be there and is not floods land. The
+    hole count is also the beta1 of the whole mesh the ECC descriptors start from.
 
     Invalid example: a ring of eight faces round a square hole::
 
@@ -225,6 +245,12 @@ class IntrinsicEuler(Check):
     """The identity ``chi = 2C - L`` (C components, L boundary loops) that every planar
     triangulated patch, and every closed sphere, satisfies.
 
+    Why it matters: every planar patch satisfies the identity, so a defect says the mesh is not a
+    patch at all (a handle, a non-manifold junction, a duplicated face): the sublevel-set
+    descriptors of F50x then measure the defect as much as the terrain, and the models' element
+    neighbour tables, which assume two elements per side, are wrong there. It needs no declared
+    topology, so it catches these on every mesh.
+
     Invalid example: a bowtie: one component, two boundary loops, chi = 1, so 2C - L - chi = -1::
 
         vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0)]
@@ -252,6 +278,18 @@ class IntrinsicEuler(Check):
 
 class ReferenceCurvatureDelta(Check):
     """Per-vertex change of local Euler curvature against a reference mesh (``--reference``).
+
+    Invalid example: the mesh lost face 1 of the reference (vertex 3 is left orphaned)::
+
+        vertices = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+        faces = [(0, 1, 2)]
+        reference_vertices = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+        reference_faces = [(0, 1, 2), (0, 2, 3)]
+
+    Why it matters: after an edit (a cleaning tool, a remesh, a hand fix) the vertices whose
+    one-ring changed are exactly where the topology was touched, so a mesh engineer reviews those
+    places instead of the whole mesh; a non-zero sum says the edit changed chi (faces lost or
+    gained), not only flipped diagonals.
 
     ``delta k(v) = k_mesh(v) - k_reference(v)`` on the same vertices (paper, eq. 17): the
     vertices whose one-ring changed, each with its exact change; the changes sum to the
