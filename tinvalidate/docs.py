@@ -115,7 +115,8 @@ def _check_markdown(c: Any) -> list[str]:
     if s.why or c.consequence:
         out += ["#### Why it matters", ""]
         for p in s.why:  # the heading says it: no "Why it matters:" in front again
-            out += [p.removeprefix("Why it matters:").lstrip(), ""]
+            text = p.removeprefix("Why it matters:").lstrip()
+            out += [text[:1].upper() + text[1:], ""]
         if c.consequence:
             out += ["What the target model does with a failure (leads the message of a "
                     "failing error under a rule set with `target:`):", ""]
