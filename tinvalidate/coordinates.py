@@ -5,9 +5,11 @@ One decision per run, in this order (the first that applies wins):
 1. ``coordinates: projected|geographic`` in the rule file or ``--coordinates``;
 2. a CRS, from ``--crs``/``geometry.crs`` or carried by the file (GeoTIFF, UGRID grid
    mapping): geographic iff pyproj says the CRS is geographic;
-3. what the file format itself declares (a UGRID coordinate variable with
-   ``standard_name`` longitude/latitude or ``units`` degrees_east/north, a raster's
-   ``lon``/``lat`` axes, a built-in sample);
+3. what the file format itself declares, as its reader hands it over
+   (:class:`tinvalidate.mesh.CoordinateEvidence`: a UGRID coordinate variable with
+   ``standard_name`` longitude/latitude or ``units`` degrees_east/north, an ``.npz``
+   raster's ``longitude``/``latitude`` axes, a built-in sample), named in the evidence; the
+   range test below adds its objection when numbers declared degrees cannot be;
 4. a guess from the numbers, which says it is one and gives its evidence.
 
 The guess errs towards projected. It is geographic only when all three hold:
@@ -34,6 +36,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import InputError
+from .mesh import CoordinateEvidence
 
 System = Literal["projected", "geographic"]
 Source = Literal["rules", "crs", "input", "guess"]
@@ -87,16 +90,29 @@ def _circular_span(x: np.ndarray) -> float:
     return max(0.0, 360.0 - gap / 10.0)
 
 
-def guess(vertices: np.ndarray, faces: np.ndarray | None = None) -> Coordinates:
-    """The guess of rule 4 of the module docstring, with its evidence."""
+def _finite_xy(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     xy = vertices[:, :2]
     fin = np.isfinite(xy).all(axis=1) if len(xy) else np.zeros(0, bool)
-    if not fin.any():
-        return Coordinates("projected", "guess", "no finite coordinates")
-    x, y = xy[fin, 0], xy[fin, 1]
+    return (xy[fin, 0], xy[fin, 1]) if fin.any() else None
+
+
+def _range_test(x: np.ndarray, y: np.ndarray) -> tuple[str, bool, tuple[float, ...]]:
+    """(the bounding box as text, whether it fits longitude/latitude ranges: every x in
+    -180..360 spanning at most 360, every |y| <= 90; the box x0, x1, y0, y1)."""
     x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
     box = f"x in [{x0:.6g}, {x1:.6g}], y in [{y0:.6g}, {y1:.6g}]"
-    if not (x0 >= -180 and x1 <= 360 and x1 - x0 <= 360 and y0 >= -90 and y1 <= 90):
+    fits = x0 >= -180 and x1 <= 360 and x1 - x0 <= 360 and y0 >= -90 and y1 <= 90
+    return box, fits, (x0, x1, y0, y1)
+
+
+def guess(vertices: np.ndarray, faces: np.ndarray | None = None) -> Coordinates:
+    """The guess of rule 4 of the module docstring, with its evidence."""
+    finite = _finite_xy(vertices)
+    if finite is None:
+        return Coordinates("projected", "guess", "no finite coordinates")
+    x, y = finite
+    box, fits, (x0, x1, y0, _) = _range_test(x, y)
+    if not fits:
         return Coordinates("projected", "guess", f"{box}: outside longitude/latitude ranges")
     if x0 == 0 and y0 == 0:
         return Coordinates("projected", "guess", f"{box}: fits lon/lat, but the box starts at "
@@ -134,10 +150,13 @@ def crs_is_geographic(crs: str) -> bool:
 
 
 def decide(option: str, option_crs: str | None, declared: str, file_crs: str | None,
-           vertices: np.ndarray, faces: np.ndarray | None = None) -> Coordinates:
+           vertices: np.ndarray, faces: np.ndarray | None = None,
+           evidence: CoordinateEvidence | None = None) -> Coordinates:
     """The decision of the module docstring. ``option``: the rules' ``coordinates``
     (auto/projected/geographic); ``option_crs``: ``--crs``/``geometry.crs``; ``declared``:
-    the reader's kind (projected/geographic/unknown); ``file_crs``: the file's CRS."""
+    the reader's kind (projected/geographic/unknown); ``file_crs``: the file's CRS;
+    ``evidence``: where the reader found ``declared`` (named in the decision's evidence,
+    with the range test's contradiction when numbers said to be degrees cannot be)."""
     crs = option_crs or file_crs
     crs_geo = None
     if option_crs:
@@ -156,10 +175,25 @@ def decide(option: str, option_crs: str | None, declared: str, file_crs: str | N
         kind = "geographic" if crs_geo else "projected"
         where = "--crs" if option_crs else "the file's CRS"
         return Coordinates(kind, "crs", f"{where} {crs} is {kind}", crs)
+    if evidence is not None:
+        return Coordinates(evidence.kind, "input", _with_range_test(evidence, vertices), crs)
     if declared in ("projected", "geographic"):
         return Coordinates(declared, "input", "the file declares it", crs)  # type: ignore[arg-type]
     g = guess(vertices, faces)
     return Coordinates(g.system, g.source, g.evidence, crs)
+
+
+def _with_range_test(evidence: CoordinateEvidence, vertices: np.ndarray) -> str:
+    """The reader's evidence as report text, and the range test's objection to it: degrees
+    whose numbers lie outside longitude/latitude ranges are said so (the declaration still
+    decides: the numbers may be wrong, not the units)."""
+    text = evidence.where
+    finite = _finite_xy(vertices) if evidence.kind == "geographic" else None
+    if finite is not None:
+        box, fits, _ = _range_test(*finite)
+        if not fits:
+            text += f"; but {box} is outside longitude/latitude ranges"
+    return text
 
 
 def coordinates_of(ctx) -> Coordinates:
@@ -170,5 +204,6 @@ def coordinates_of(ctx) -> Coordinates:
         option, crs = ("auto", None) if opt is None else (opt.coordinates, opt.crs)
         m = ctx.mesh
         faces = m.faces if ctx.index_valid else None
-        return decide(option, crs, m.coordinates, m.crs, m.vertices, faces)
+        return decide(option, crs, m.coordinates, m.crs, m.vertices, faces,
+                      m.coordinate_evidence)
     return ctx.cached("coordinates", compute)

@@ -26,6 +26,20 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return view
 
 
+@dataclass(frozen=True)
+class CoordinateEvidence:
+    """What a reader found about how x, y are read: the kind, and where it found it
+    (``where``: an attribute, an array name, said in the report's coordinate evidence).
+    ``basis`` says what the evidence is about: ``"units"`` (the file names the axes or their
+    units: CF ``standard_name``/``units``, a raster's ``longitude`` axis) holds for any
+    coordinates on those axes; ``"range"`` (inferred from the numbers themselves) no longer
+    holds once the coordinates change, so :meth:`TriMesh.with_vertices` drops it."""
+
+    kind: Literal["projected", "geographic"]
+    where: str
+    basis: Literal["units", "range"] = "units"
+
+
 @dataclass(frozen=True, eq=False)
 class SourceRaster:
     """The raster a grid TIN was built from: elevations ``z`` (rows along ``y``, NaN for
@@ -58,7 +72,8 @@ class TriMesh:
     ``face_labels`` are what the user sees in their file (fort.14 node numbers are labels, not
     positions), so findings can name them; ``labels`` says what they are when that is not
     obvious. ``coordinates`` and ``crs`` are what the file declares (the run decides, see
-    :mod:`tinvalidate.coordinates`). ``boundaries`` (fort.14/gr3 boundary sections),
+    :mod:`tinvalidate.coordinates`), ``coordinate_evidence`` what the reader found the kind
+    from (it sets ``coordinates``). ``boundaries`` (fort.14/gr3 boundary sections),
     ``boundary_lines`` (gmsh, UGRID), ``nodestrings`` (2dm), ``expected_topology`` (a raster's
     nodata layout, ``{"components": C, "holes": H}``) are the file's declarations; ``raster``
     the source raster of a grid TIN; ``title`` the file's title line; ``elevation`` how z
@@ -86,8 +101,15 @@ class TriMesh:
     elevation: str | None = None
     # file lines of the vertices and faces, from the text readers (None: not a text file)
     lines: SourceLines | None = None
+    coordinate_evidence: CoordinateEvidence | None = None
 
     def __post_init__(self) -> None:
+        ev = self.coordinate_evidence
+        if ev is not None:
+            if self.coordinates not in ("unknown", ev.kind):
+                raise ValueError(f"coordinates={self.coordinates!r} but the evidence says "
+                                 f"{ev.kind} ({ev.where})")
+            object.__setattr__(self, "coordinates", ev.kind)
         raw = np.asarray(self.vertices)
         if raw.dtype.kind not in "iuf":
             raise InputError(f"vertices must be numbers, got dtype {raw.dtype}", self.source)
@@ -147,11 +169,17 @@ class TriMesh:
     def with_vertices(self, vertices: np.ndarray) -> TriMesh:
         """Same connectivity, labels and declarations, new coordinates (the sliver control of
         the paper). The source raster goes unless the vertices are unchanged: its samples no
-        longer are the mesh's elevations (nor its axes the mesh's plan positions)."""
+        longer are the mesh's elevations (nor its axes the mesh's plan positions); so does
+        coordinate evidence read from the numbers (``basis="range"``), with the kind it
+        gave. Evidence about units stays: the new coordinates are on the same axes."""
         out = replace(self, vertices=vertices, extras=dict(self.extras))
-        if self.raster is not None and not np.array_equal(out.vertices, self.vertices,
-                                                          equal_nan=True):
+        ev = self.coordinate_evidence
+        if (self.raster is not None or (ev is not None and ev.basis == "range")) and \
+                not np.array_equal(out.vertices, self.vertices, equal_nan=True):
             object.__setattr__(out, "raster", None)
+            if ev is not None and ev.basis == "range":  # the kind came from the old numbers
+                object.__setattr__(out, "coordinate_evidence", None)
+                object.__setattr__(out, "coordinates", "unknown")
         return out
 
     def with_faces(self, faces: np.ndarray, face_labels: np.ndarray | None = None) -> TriMesh:

@@ -7,7 +7,7 @@ from urllib.parse import parse_qs, urlsplit
 import numpy as np
 
 from .errors import InputError
-from .mesh import SourceRaster, TriMesh
+from .mesh import CoordinateEvidence, SourceRaster, TriMesh
 from .triangulate import RULES, grid_tin
 
 SAMPLES = ("jacksboro", "topobathy")
@@ -63,5 +63,7 @@ def load_sample(spec: str = "sample:jacksboro") -> TriMesh:
         verts, faces = grid_tin(z, x, y, rule, stride)  # type: ignore[arg-type]
     except ValueError as exc:  # e.g. a stride larger than the raster
         raise InputError(str(exc), spec) from None
-    return TriMesh(verts, faces, source=spec, format="sample", coordinates="geographic",
+    evidence = CoordinateEvidence("geographic", f"built-in sample {name}: matplotlib's DEM "
+                                  "on longitude/latitude axes")
+    return TriMesh(verts, faces, source=spec, format="sample", coordinate_evidence=evidence,
                    raster=SourceRaster(z, x, y, stride, rule))

@@ -11,7 +11,8 @@ read it (F501/F502's raster ensemble when no sample was dropped, X603).
 ``.npz`` arrays: the elevation is ``z``, ``elevation``, ``topo``, ``dem``, ``band1`` or the
 only 2-D array; coordinates from 1-D ``x``/``y`` (or ``longitude``/``latitude``), else
 ``xmin``/``xmax``/``ymin``/``ymax`` scalars (matplotlib's sample DEMs), else cell indices;
-an optional ``nodata`` scalar marks gaps besides NaN.
+an optional ``nodata`` scalar marks gaps besides NaN. ``longitude``/``latitude`` (or
+``lon``/``lat``) axes are the file's evidence that x, y are degrees.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..mesh import SourceRaster, TriMesh
+from ..mesh import CoordinateEvidence, SourceRaster, TriMesh
 from ..triangulate import RULES, grid_tin
 from ._guard import require_regular
 from ._text import LineFile
@@ -35,7 +36,7 @@ def read_raster(path: Path, fmt: str, rule: str = "main", stride: int = 1) -> Tr
                          str(path))
     if stride < 1:
         raise InputError(f"stride must be >= 1, got {stride}", str(path))
-    z, x, y, crs = read_grid(path, fmt)
+    z, x, y, crs, evidence = read_grid(path, fmt)
     if min(z.shape[0], z.shape[1]) < 2 or (z.shape[0] - 1) // stride < 1 or (
             z.shape[1] - 1) // stride < 1:
         raise InputError(f"raster of shape {z.shape} has no cells at stride {stride}",
@@ -53,20 +54,22 @@ def read_raster(path: Path, fmt: str, rule: str = "main", stride: int = 1) -> Tr
     remap = np.full(len(v), -1, np.int64)
     remap[keep] = np.arange(len(keep))
     return TriMesh(v[keep], remap[f], keep, source=str(path), format=fmt, crs=crs,
-                   coordinates="unknown",  # a CRS, if any, or the coordinate guess
+                   coordinate_evidence=evidence,  # else a CRS, if any, or the guess
                    extras={"nodata_cells": nodata, "dropped_samples": int(len(v) - len(keep))},
                    raster=SourceRaster(z, x, y, stride, rule),
                    expected_topology=mask_topology(used.reshape(zs.shape)))
 
 
-def read_grid(path: Path, fmt: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
-    """``(z, x, y, crs)`` of a raster file: ``fmt`` is ``npz``, ``asc`` or ``geotiff``."""
+def read_grid(path: Path, fmt: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None,
+                                             CoordinateEvidence | None]:
+    """``(z, x, y, crs, coordinate evidence)`` of a raster file: ``fmt`` is ``npz``,
+    ``asc`` or ``geotiff``."""
     require_regular(path)
     if fmt == "npz":
         return _npz(path)
     if fmt == "asc":
-        return _asc(path)
-    return _geotiff(path)
+        return (*_asc(path), None)
+    return (*_geotiff(path), None)
 
 
 def mask_topology(valid: np.ndarray) -> dict:
@@ -145,7 +148,8 @@ def _scalar(arrays: dict[str, np.ndarray], key: str, sp: str) -> float:
     return v
 
 
-def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
+def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, None,
+                              CoordinateEvidence | None]:
     sp = str(path)
     arrays = npz_arrays(path)
     name = next((n for n in Z_NAMES if n in arrays and arrays[n].ndim == 2), None)
@@ -159,8 +163,13 @@ def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
     if "nodata" in arrays:
         z = np.where(z == _scalar(arrays, "nodata", sp), np.nan, z)
     nr, nc = z.shape
-    xs = next((arrays[k] for k in ("x", "longitude", "lon") if k in arrays), None)
-    ys = next((arrays[k] for k in ("y", "latitude", "lat") if k in arrays), None)
+    xk = next((k for k in ("x", "longitude", "lon") if k in arrays), None)
+    yk = next((k for k in ("y", "latitude", "lat") if k in arrays), None)
+    xs = None if xk is None else arrays[xk]
+    ys = None if yk is None else arrays[yk]
+    evidence = None
+    if xs is not None and ys is not None and xk != "x" and yk != "y":
+        evidence = CoordinateEvidence("geographic", f".npz axes {xk}, {yk}")
     if xs is not None and ys is not None:
         x, y = np.asarray(xs, np.float64).ravel(), np.asarray(ys, np.float64).ravel()
     elif all(k in arrays for k in ("xmin", "xmax", "ymin", "ymax")):
@@ -171,7 +180,7 @@ def _npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str | None]:
     if len(x) != nc or len(y) != nr:
         raise InputError(f"{name} has shape {z.shape} but x has {len(x)} and y {len(y)} "
                          "values", sp)
-    return z, x, y, None
+    return z, x, y, None, evidence
 
 
 ASC_KEYS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize",

@@ -5,6 +5,9 @@ its ``node_coordinates`` name the x/y variables and ``face_node_connectivity`` t
 table, whose ``start_index`` (0 or 1, default 0) and ``_FillValue`` (padding of rows with
 fewer nodes) are honoured. Elevation: a node variable with ``standard_name`` altitude (z up)
 or a sea-floor depth (z = -depth, also any ``positive = "down"`` variable), else z = 0.
+How x, y are read: the CF ``standard_name``/``units`` of the node coordinates, handed over
+as :class:`tinvalidate.mesh.CoordinateEvidence`, and the CRS of a CF grid mapping they or
+the mesh variable name (``grid_mapping``).
 
 netCDF-4 (HDF5) files need the optional extra ``netcdf`` (``pip install
 'tinvalidate[netcdf]'``, the netCDF4 package); classic netCDF-3 files are read without it
@@ -19,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..mesh import BoundaryLines, TriMesh
+from ..mesh import BoundaryLines, CoordinateEvidence, TriMesh
 from ._cells import split_quads
 
 UP_NAMES = ("altitude", "height", "surface_altitude", "bedrock_altitude")
@@ -67,19 +70,46 @@ _LON_UNITS = {"degrees_east", "degree_east", "degree_e", "degrees_e", "degreee",
 _LAT_UNITS = {"degrees_north", "degree_north", "degree_n", "degrees_n", "degreen", "degreesn"}
 
 
-def _declared_kind(xv, yv) -> str:
-    """What the CF attributes of the node coordinates declare: ``standard_name``
-    longitude/latitude or ``units`` degrees_east/north (CF conventions, section 4.1) is
-    geographic; ``projection_x/y_coordinate`` or a length unit is projected; else unknown
-    (left to the coordinate guess)."""
-    names = {(_attr(v, "standard_name", "") or "").lower() for v in (xv, yv)}
+def _declared_evidence(names: list[str], xv, yv) -> CoordinateEvidence | None:
+    """What the CF attributes of the node coordinates declare, and which ones did:
+    ``standard_name`` longitude/latitude or ``units`` degrees_east/north (CF conventions,
+    section 4.1) is geographic; ``projection_x/y_coordinate`` or a length unit is
+    projected; else None (left to the coordinate guess)."""
+    std = [(_attr(v, "standard_name", "") or "").lower() for v in (xv, yv)]
     units = [(_attr(v, "units", "") or "").lower().replace(" ", "") for v in (xv, yv)]
-    if names & {"longitude", "latitude"} or units[0] in _LON_UNITS or units[1] in _LAT_UNITS:
-        return "geographic"
-    if names & {"projection_x_coordinate", "projection_y_coordinate"} or units[0] in (
-            "m", "metre", "meter", "metres", "meters", "km"):
-        return "projected"
-    return "unknown"
+    which = f"UGRID node coordinates {names[0]}, {names[1]}"
+    if {"longitude", "latitude"} & set(std):
+        return CoordinateEvidence("geographic", f"{which}: standard_name {std[0] or '-'}, "
+                                  f"{std[1] or '-'}")
+    if units[0] in _LON_UNITS or units[1] in _LAT_UNITS:
+        return CoordinateEvidence("geographic", f"{which}: units {units[0] or '-'}, "
+                                  f"{units[1] or '-'}")
+    if {"projection_x_coordinate", "projection_y_coordinate"} & set(std):
+        return CoordinateEvidence("projected", f"{which}: standard_name {std[0] or '-'}, "
+                                  f"{std[1] or '-'}")
+    if units[0] in ("m", "metre", "meter", "metres", "meters", "km"):
+        return CoordinateEvidence("projected", f"{which}: units {units[0]}, {units[1] or '-'}")
+    return None
+
+
+def _grid_mapping_crs(variables, holders: list[Any], sp: str) -> str | None:
+    """The CRS of a CF grid mapping (CF conventions, section 5.6) named by the
+    ``grid_mapping`` attribute of the node coordinates or the mesh variable: its
+    ``crs_wkt`` (CF 1.7), GDAL's ``spatial_ref`` or an ``epsg_code``; None without one."""
+    try:
+        for var in holders:
+            name = _attr(var, "grid_mapping", None, sp)
+            if isinstance(name, str) and name in variables:
+                gm = variables[name]
+                for key in ("epsg_code", "crs_wkt", "spatial_ref"):
+                    value = _attr(gm, key, None, sp)
+                    if isinstance(value, str) and value.strip():
+                        return value.strip()
+    except InputError:  # an unreadable grid mapping leaves the CRS undeclared
+        return None
+    return None
+
+
 def _text_attr(var: Any, name: str, sp: str) -> str | None:
     """A text attribute (UGRID names variables and dimensions with these)."""
     v = _attr(var, name, None, sp)
@@ -121,7 +151,8 @@ def read_ugrid(path: Path, want_split: bool = False) -> TriMesh:
         for c in coords[:2]:
             if c not in variables:
                 raise InputError(f"mesh {meshes[0]}: node coordinate {c} not in the file", sp)
-        declared = _declared_kind(variables[coords[0]], variables[coords[1]])
+        evidence = _declared_evidence(coords, variables[coords[0]], variables[coords[1]])
+        crs = _grid_mapping_crs(variables, [variables[coords[0]], mesh], sp)
         x = np.asarray(variables[coords[0]][:], np.float64).ravel()
         y = np.asarray(variables[coords[1]][:], np.float64).ravel()
         conn_v = variables[conn_name]
@@ -188,9 +219,9 @@ def read_ugrid(path: Path, want_split: bool = False) -> TriMesh:
         faces = np.vstack([faces, split_quads(verts, c[quad, :4])])
         labels = np.concatenate([labels, np.repeat(np.flatnonzero(quad) + start, 2)])
     node_labels = np.arange(len(x), dtype=np.int64) + start if start else None
-    return TriMesh(verts, faces, node_labels, labels, source=sp, format="ugrid",
-                   coordinates=declared, extras={"ugrid_mesh": meshes[0], "start_index": start},
-                   boundary_lines=bnd)
+    return TriMesh(verts, faces, node_labels, labels, source=sp, format="ugrid", crs=crs,
+                   coordinate_evidence=evidence,
+                   extras={"ugrid_mesh": meshes[0], "start_index": start}, boundary_lines=bnd)
 
 
 def _boundary_edges(variables, mesh, n_nodes: int) -> BoundaryLines | None:
