@@ -467,9 +467,9 @@ class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
 
     Why it matters: a mesh that is right in double precision can be wrong once written or stored:
     nodes that merge give zero-length edges and zero-area elements the file never had (S102/G404
-    inside the model), and faces that flip are inverted elements (G405) that ADCIRC and SCHISM
-    compute with a negative area. ADCIRC's ``src/sizes.F`` warns about this at 7 significant digits
-    (NPREC).
+    inside the model), and faces that flip are inverted elements (G405: SCHISM aborts on their
+    negative area, ADCIRC reorders them and overlaps their neighbours). ADCIRC's ``src/sizes.F``
+    warns about this at 7 significant digits (NPREC).
 
     Two precisions are tried: ``decimals`` places (the precision a writer will use; null:
     the precision the file was written with, inferred as the fewest decimals that reproduce
