@@ -39,13 +39,13 @@ def _guard(ctx: MeshContext, max_faces: int, library: str, bytes_per_face: int) 
 class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
     """pymeshlab's ``get_topological_measures`` agrees with our own counts, key by key.
 
-    No invalid example: the check compares two counts of one quantity under one definition, so on
-    every input both are right and it passes unless pymeshlab or our model of it has a bug; no tiny
-    mesh fails it. Its tests make it fail by perturbing one side (``tests/test_crosscheck.py``).
+    No invalid example: pymeshlab and our model of it count the same keys under MeshLab's
+    definitions, so on a working install they agree on every mesh; only a bug on one side fails
+    it (``tests/test_crosscheck.py`` makes pymeshlab report one boundary edge too many).
 
-    Why it matters: two independent implementations count the same things; a disagreement means one
-    of them, ours or MeshLab's, is wrong on this mesh, and the structure and manifold counts the
-    report gives cannot be trusted until it is explained.
+    Why it matters: MeshLab is an independent count of the structure and manifold measures the
+    S, M and T layers rest on; if it disagrees, one of the two counts is wrong on this mesh and
+    the report's verdicts cannot be trusted until that is explained.
 
     The raw vertex and face arrays go to ``pymeshlab.Mesh`` (no merging, no cleaning) and
     every key is compared with our count under MeshLab's own definitions: unique edges,
@@ -108,13 +108,15 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
 class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
     """manifold3d's verdict on a closed, skirted proxy of the patch agrees with ours.
 
-    No invalid example: the check compares two counts of one quantity under one definition, so on
-    every input both are right and it passes unless manifold3d or our model of it has a bug; no tiny
-    mesh fails it. Its tests make it fail by perturbing one side (``tests/test_crosscheck.py``).
+    No invalid example: the expected status and genus are derived from our own counts with
+    manifold3d's known blind spots taken out, so on a working install the library confirms them
+    on every mesh; only a bug fails it (``tests/test_crosscheck.py`` makes manifold3d answer
+    NotManifold, or a wrong genus, on a square).
 
-    Why it matters: two independent implementations count the same things; a disagreement means one
-    of them, ours or manifold3d's, is wrong on this mesh, and the manifold verdict and genus the
-    report gives cannot be trusted until it is explained.
+    Why it matters: manifold3d judges the closed proxy with its own half-edge code; a verdict or
+    genus other than the one our M2xx counts imply means our manifold verdict (or manifold3d) is
+    wrong on this mesh, and a solid or boolean built from the patch would not be what the report
+    promises.
 
     manifold3d only accepts closed oriented solids, so the patch is closed first: a wall
     down from every boundary edge to a flat base below the lowest vertex and a fan cap on
@@ -209,14 +211,14 @@ def _edge_ids_in(ctx: MeshContext, pairs: np.ndarray) -> np.ndarray:
 class SkimageAgreement(Check["SkimageAgreement.Params"]):
     """scikit-image's ``euler_number`` agrees with our raster 4/8-neighbour Euler curves.
 
-    No invalid example: the check compares two counts of one quantity under one definition, so on
-    every input both are right and it passes unless scikit-image or our model of it has a bug; no
-    tiny mesh fails it. Its tests make it fail by perturbing one side
-    (``tests/test_crosscheck_skimage.py``).
+    No invalid example: scikit-image and our raster kernel compute the same 4- and 8-neighbour
+    Euler numbers of the same masks, so on a working install they agree on every raster; only a
+    bug fails it (``tests/test_crosscheck_skimage.py`` perturbs our kernel: off by one, or ``<``
+    for ``<=``).
 
-    Why it matters: two independent implementations count the same things; a disagreement means one
-    of them, ours or scikit-image's, is wrong on this mesh, and the raster Euler curves (and the
-    F50x raster ensemble built on them) the report gives cannot be trusted until it is explained.
+    Why it matters: the raster Euler curves are the ground truth the F50x raster ensemble and
+    ``tinvalidate ecc --raster-compare`` compare meshes with; an independent count that
+    disagrees means those comparisons measure a kernel bug, not the mesh.
 
     For a grid TIN that carries its source raster (``sample:``, ``.npz``, ``.asc``, GeoTIFF;
     ``TriMesh.raster``), the strided raster's sublevel mask ``z <= h`` (nodata, any
