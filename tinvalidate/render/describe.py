@@ -7,20 +7,17 @@ precision, so text, JUnit, GitHub and HTML say the same thing about the same fin
   renderers translate them here for the model formats, whose users say element and node
   (ADCIRC fort.14, SCHISM gr3, SMS 2dm). Surface formats (OFF, PLY, STL, gmsh, …) keep face
   and vertex. The JSON report keeps the generic words: it is the machine record.
-- **Numbers**: coordinates to 1e-6 degree (about 0.1 m) for lon/lat and 1e-3 of the file's
-  unit (a millimetre) for projected x, y; finding values by what they measure (``UNITS``:
-  angles to 0.01°, areas and lengths with their unit to 4 significant digits, counts as
-  integers, ratios to 0.01); any other number to 6 significant digits. Projected x, y are
-  taken as metres, ADCIRC's and SCHISM's convention for Cartesian grids (ICS = 1). The JSON
-  report keeps full precision.
+- **Numbers**: coordinates and finding values as :mod:`tinvalidate.units` writes them
+  (the one place that rounds a quantity and names its unit, which the checks' messages use
+  too); any other number to 6 significant digits. The JSON report keeps full precision.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from typing import Any
 
+from .. import units
 from ..escape import log_line
 from ..report import Finding, Report
 
@@ -29,19 +26,6 @@ _MODEL_WORDS = {"face": "element", "faces": "elements", "vertex": "node",
                 "vertices": "nodes", "Face": "Element", "Faces": "Elements",
                 "Vertex": "Node", "Vertices": "Nodes"}
 _WORD = re.compile(r"\b(" + "|".join(_MODEL_WORDS) + r")\b")
-
-# What a finding's ``value`` measures, by check code: (kind, unit).
-UNITS: dict[str, tuple[str, str]] = {
-    "G401": ("angle", "°"), "G403": ("angle", "°"),
-    "G402": ("fraction", ""), "G407": ("ratio", "×"),
-    "G404": ("area", "m²"), "G405": ("area", "m²"), "G406": ("count", ""),
-    "S101": ("count", ""), "S105": ("count", ""),
-    "M201": ("count", ""), "M202": ("count", ""), "M204": ("count", ""),
-    "T302": ("count", ""), "B704": ("count", ""), "B701": ("count", ""),
-    "R801": ("fraction", ""), "R802": ("length", "m"), "R803": ("slope", "m/m"),
-    "R804": ("ratio", ""), "R805": ("count", ""), "R806": ("count", ""),
-}
-
 
 def is_model_format(report: Report) -> bool:
     return (report.input.format or "") in MODEL_FORMATS
@@ -60,45 +44,21 @@ def kind_word(kind: str, report: Report | None) -> str:
 
 def number(x: Any) -> str:
     """A number for people: integers as integers, floats to 6 significant digits."""
-    if isinstance(x, bool) or not isinstance(x, (int, float)):
-        return str(x)
-    if isinstance(x, int) or (math.isfinite(x) and x == int(x) and abs(x) < 1e15):
-        return str(int(x))
-    return f"{x:.6g}"
+    return units.number(x)
 
 
-def _fixed(x: float, digits: int) -> str:
-    s = f"{x:.{digits}f}"
-    s = s.rstrip("0").rstrip(".") if "." in s else s
-    return "0" if s in ("-0", "") else s
+def is_geographic(report: Report | None) -> bool:
+    return report is not None and report.input.coordinates == "geographic"
 
 
 def coordinate(x: float | None, report: Report | None) -> str:
     """One coordinate: 1e-6 for lon/lat, 1e-3 for projected x, y."""
-    if x is None or not math.isfinite(x):
-        return str(x)
-    geo = report is not None and report.input.coordinates == "geographic"
-    return _fixed(x, 6 if geo else 3)
+    return units.coordinate(x, is_geographic(report))
 
 
-def value(code: str | None, v: Any) -> str:
-    """A finding's value rounded to what it measures, with its unit."""
-    if isinstance(v, str) or v is None or isinstance(v, bool):
-        return str(v)
-    kind, unit = UNITS.get(code or "", ("", ""))
-    if not math.isfinite(v):
-        return str(v)
-    if kind == "angle":
-        return f"{v:.2f}{unit}"
-    if kind == "count":
-        return number(round(v))
-    if kind == "ratio":
-        return f"{v:.2f}{unit}"
-    if kind == "fraction":
-        return f"{v:.3f}"
-    if kind in ("area", "length", "slope"):
-        return f"{v:.4g} {unit}"
-    return number(v)
+def value(code: str | None, v: Any, report: Report | None = None) -> str:
+    """A finding's value rounded to what it measures, with its unit (``units.VALUES``)."""
+    return units.value(code, v, is_geographic(report))
 
 
 def label(f: Finding, report: Report | None = None) -> str:
@@ -127,7 +87,7 @@ def where(f: Finding, report: Report | None = None, mesh: Any = None,
                f"{coordinate(f.location[1], report)})")
     at = line_of(f, mesh)
     ln = f" (line {at[1]})" if at else ""
-    val = f" value {value(code or f.code, f.value)}" if f.value is not None else ""
+    val = f" value {value(code or f.code, f.value, report)}" if f.value is not None else ""
     note = f" {words(f.note, report)}" if f.note else ""
     return log_line(f"{kind_word(f.kind, report)} {label(f, report)}{ln}{loc}{val}{note}")
 

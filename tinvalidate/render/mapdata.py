@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import units
 from ..report import CheckResult, Finding, Report
 
 MAX_INTERIOR_SEGMENTS = 300_000  # sampled interior edges drawn for a big mesh
@@ -207,20 +208,25 @@ def unit_of(c: CheckResult) -> str:
     return ""
 
 
-def fmt_value(v: Any, unit: str) -> str:
+def fmt_value(v: Any, unit: str, code: str | None = None, geographic: bool = False) -> str:
+    """A finding's value as every renderer writes it (``units.value``); a check the table
+    does not know (a plugin) by the unit its data names."""
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return str(v)
+    if code in units.VALUES:
+        return units.value(code, v, geographic)
     if isinstance(v, int):
         return f"{v}{' ' + unit if unit else ''}"
-    text = f"{v:.2f}" if unit in ("deg", "°") else f"{v:.4g}"
-    return text + ("°" if unit in ("deg", "°") else f" {unit}" if unit else "")
+    if unit in ("deg", "°"):
+        return units.angle(v)
+    return units.sig(v) + (f" {unit}" if unit else "")
 
 
 def _coord_text(p: list[float | None], geographic: bool) -> str:
     if None in p:
         return ""
-    x, y = float(p[0]), float(p[1])  # type: ignore[arg-type]
-    return f"lon {x:.6f}°, lat {y:.6f}°" if geographic else f"x {x:.10g}, y {y:.10g}"
+    x, y = (units.coordinate(float(c), geographic) for c in p[:2])  # type: ignore[arg-type]
+    return f"lon {x}°, lat {y}°" if geographic else f"x {x}, y {y}"
 
 
 def popup_html(c: CheckResult, fd: Finding, w: dict[str, str], unit: str,
@@ -236,7 +242,7 @@ def popup_html(c: CheckResult, fd: Finding, w: dict[str, str], unit: str,
         rows.append(f"{e(w['vertices'])} {e(', '.join(map(str, fd.vertices[:12])))}"
                     + (" …" if len(fd.vertices) > 12 else ""))
     if fd.value is not None:
-        rows.append(f"value {e(fmt_value(fd.value, unit))}")
+        rows.append(f"value {e(fmt_value(fd.value, unit, c.code, geographic))}")
     if at is not None:
         rows.append("at " + e(_coord_text(at, geographic)))
     if fd.kind in ("face", "edge") and fd.coordinates:
