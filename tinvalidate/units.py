@@ -13,12 +13,13 @@ so the same number reads the same in a message, a finding line and a popup.
 - **coordinates** to 1e-6 degree (about 0.1 m) for lon/lat, 1e-3 of the unit for x, y.
 
 Only human text is rounded: the JSON report keeps every value at full precision. This
-module imports nothing but ``math``, so checks can use it without slowing start-up.
+module imports nothing but ``math`` and ``re``, so checks can use it without slowing start-up.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 DEG = "°"
@@ -112,6 +113,20 @@ def count(n: int, one: str, many: str | None = None) -> str:
 def noun(n: int, one: str, many: str | None = None) -> str:
     """The singular for 1, else the plural (``one + 's'`` unless given)."""
     return one if n == 1 else (many if many is not None else one + "s")
+
+
+# Plural nouns of the checks' messages and their singulars.
+_SINGULAR = {"faces": "face", "vertices": "vertex", "edges": "edge", "nodes": "node",
+             "loops": "loop", "boundaries": "boundary", "elements": "element",
+             "pairs": "pair", "lines": "line", "holes": "hole", "components": "component",
+             "segments": "segment", "measures": "measure", "thresholds": "threshold"}
+_PLURAL_WORD = re.compile(r"\b(" + "|".join(_SINGULAR) + r")\b")
+
+
+def singular(phrase: str) -> str:
+    """A plural noun phrase in the singular: its first plural noun made singular
+    (``"edges with more than two faces" -> "edge with more than two faces"``)."""
+    return _PLURAL_WORD.sub(lambda m: _SINGULAR[m.group(1)], phrase, count=1)
 
 
 def plan_unit(geographic: bool) -> str:

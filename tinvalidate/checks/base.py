@@ -10,6 +10,7 @@ from typing import Any, ClassVar, Generic, Literal, TypeVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from .. import units
 from ..context import MeshContext
 
 
@@ -158,10 +159,13 @@ class Check(Generic[P]):
         return cls.doc().split("\n\n")[0].replace("\n", " ")
 
     @staticmethod
-    def count_outcome(findings: FindingSet, what: str, ok_msg: str | None = None,
-                      **measured: Any) -> Outcome:
-        """The common case: pass iff there are no findings."""
+    def count_outcome(findings: FindingSet, what: str | tuple[str, str],
+                      ok_msg: str | None = None, **measured: Any) -> Outcome:
+        """The common case: pass iff there are no findings. ``what`` names the findings in
+        the plural (``"orphan vertices"``); one finding is named in the singular
+        (:func:`tinvalidate.units.singular`), or as ``(singular, plural)`` gives it."""
         n = len(findings)
-        msg = ok_msg or f"no {what}" if n == 0 else f"{n} {what}"
+        one, many = (units.singular(what), what) if isinstance(what, str) else what
+        msg = ok_msg or f"no {many}" if n == 0 else units.count(n, one, many)
         return Outcome(n == 0, msg, {"count": n, **measured}, {"max_count": 0},
                        [findings] if n else [])

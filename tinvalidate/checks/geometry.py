@@ -13,6 +13,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
+from .. import units
 from ..context import MeshContext
 from ..coordinates import Coordinates, coordinates_of
 from ..geometry.embedding import (
@@ -190,11 +191,14 @@ class _ShapeCheck(Check[P]):
                                 stats.get("p99" if self.largest_is_worse else "p1"))}
         word = "above" if self.largest_is_worse else "below"
         extreme = stats.get("max" if self.largest_is_worse else "min")
-        ext = f"{extreme:.6g}{self.unit}" if extreme is not None else "n/a"
-        msg = (f"{len(bad)} faces {word} {limit:g}{self.unit} "
+        angle = self.unit.strip() == "deg"
+        ext = "n/a" if extreme is None else units.angle(extreme) if angle else units.ratio(
+            extreme)
+        lim = units.limit(limit, units.DEG if angle else "")
+        msg = (f"{units.count(len(bad), 'face')} {word} {lim} "
                f"({'max' if self.largest_is_worse else 'min'} {ext})" if len(bad) else
                f"{'max' if self.largest_is_worse else 'min'} {self.label} {ext}, "
-               f"none {word} {limit:g}{self.unit}")
+               f"none {word} {lim}")
         fs = FindingSet("face", bad, values[bad])
         return Outcome(len(bad) == 0, msg, measured, {name: limit}, [fs] if len(bad) else [],
                        data)
@@ -401,9 +405,9 @@ class InvertedFace(Check["InvertedFace.Params"]):
                     "zero": int(len(g.orient) - ccw - cw), "dominant": dominant,
                     "expected": want, "antimeridian_unwrapped_faces": g.wrapped_faces,
                     **setup(ctx).measured()}
-        msg = (f"all {ccw + cw} oriented faces {want} (dominant: {dominant})" if not len(bad)
-               else f"{len(bad)} faces not {want} (dominant: {dominant}; "
-               f"{ccw} counterclockwise, {cw} clockwise)")
+        msg = (f"all {units.count(ccw + cw, 'oriented face')} {want} (dominant: {dominant})"
+               if not len(bad) else f"{units.count(len(bad), 'face')} not {want} (dominant: "
+               f"{dominant}; {ccw} counterclockwise, {cw} clockwise)")
         return Outcome(len(bad) == 0, msg, measured, {"max_count": 0},
                        [fs] if len(bad) else [])
 
@@ -586,7 +590,8 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
                         extra={"overlaps_face": mesh.face_label(partner[first])})
         measured.update({"pairwise_search": "done", "overlapping_pairs": len(pa)})
         n = len(bad)
-        msg = (f"{n} faces overlap another in plan view ({len(pa)} pairs)" if n else
+        msg = (f"{units.count(n, 'face overlaps', 'faces overlap')} another in plan view "
+               f"({units.count(len(pa), 'pair')})" if n else
                f"no two faces overlap in plan view (pairwise search; not certified by the "
                f"boundary: {cert.reason})")
         return Outcome(n == 0, msg, {"count": n, **measured}, {"max_count": 0},
@@ -626,9 +631,10 @@ class AreaRatio(Check["AreaRatio.Params"]):
                     "infinite_ratio_faces": int(np.count_nonzero(np.isinf(ratio))),
                     **setup(ctx).measured()}
         fs = FindingSet("face", bad, ratio[bad])
-        msg = (f"{len(bad)} faces differ from a neighbour by more than x{p.max_ratio:g} in "
-               f"area (max x{stats.get('max', 1.0):.6g})" if len(bad) else
-               f"neighbour area ratio at most x{stats.get('max', 1.0):.6g}")
+        top = units.times(stats.get("max", 1.0))
+        msg = (f"{units.count(len(bad), 'face differs', 'faces differ')} from a neighbour by "
+               f"more than {units.limit(p.max_ratio, '×')} in area (max {top})" if len(bad)
+               else f"neighbour area ratio at most {top}")
         return Outcome(len(bad) == 0, msg, measured, {"max_ratio": p.max_ratio},
                        [fs] if len(bad) else [],
                        {"histogram": {**hist, "measure": "neighbour_area_ratio", "unit": ""},

@@ -6,7 +6,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .. import _fast
+from .. import _fast, units
 from ..context import MeshContext
 from ..topology import twin_pairs
 from .base import Check, CheckParams, FindingSet, Layer, Outcome
@@ -186,8 +186,9 @@ class BoundaryLoop(Check):
             findings.append(FindingSet("loop", open_loops,
                                        note=["boundary loop does not close"] * len(open_loops)))
         n = len(pinched) + len(open_loops)
-        msg = (f"{b.n_loops} boundary loops, all closed and simple" if n == 0 else
-               f"{len(pinched)} pinched boundary vertices, {len(open_loops)} open loops")
+        pin = units.count(len(pinched), "pinched boundary vertex", "pinched boundary vertices")
+        msg = (f"{units.count(b.n_loops, 'boundary loop')}, all closed and simple" if n == 0
+               else f"{pin}, {units.count(len(open_loops), 'open loop')}")
         return Outcome(n == 0, msg, {"loops": b.n_loops, "pinched_vertices": len(pinched),
                                      "open_loops": len(open_loops)}, {"max_count": 0},
                        findings)

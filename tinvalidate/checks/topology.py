@@ -6,6 +6,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from .. import units
 from ..context import MeshContext
 from ..expected import ResolvedExpectation
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
@@ -21,6 +22,13 @@ def _source(exp: ResolvedExpectation) -> str:
         return ("the default disk: nothing declares this mesh's topology; declare it with "
                 "--expect-holes N / --expect-components N or expected: in a rule file")
     return exp.source + (f": {exp.detail}" if exp.detail else "")
+
+
+def _geographic(ctx: MeshContext) -> bool:
+    """Whether x, y are lon/lat (as the geometry layer decides: rules, CRS, file, guess)."""
+    from ..coordinates import coordinates_of
+
+    return coordinates_of(ctx).system == "geographic"
 
 
 def _frac(x: Fraction) -> str:
@@ -90,9 +98,10 @@ def _component_findings(ctx: MeshContext) -> list[FindingSet]:
     t = component_table(ctx)
     order = np.argsort(t["count"], kind="stable")
     labels = ctx.mesh.face_label(t["first"][order])
-    notes = [f"component of {int(t['count'][c])} elements, bbox ({t['lo'][c][0]:.6g}, "
-             f"{t['lo'][c][1]:.6g})-({t['hi'][c][0]:.6g}, {t['hi'][c][1]:.6g}), "
-             f"element {lab}" for c, lab in zip(order.tolist(), labels.tolist(), strict=True)]
+    geo = _geographic(ctx)
+    notes = [f"component of {units.count(int(t['count'][c]), 'face')}, bbox "
+             f"{units.point(*t['lo'][c], geo)}-{units.point(*t['hi'][c], geo)}, face {lab}"
+             for c, lab in zip(order.tolist(), labels.tolist(), strict=True)]
     outer = t["outer"][order]
     has = outer >= 0
     sets = []
@@ -117,8 +126,10 @@ def _hole_findings(ctx: MeshContext) -> list[FindingSet]:
     hole[outer[outer >= 0]] = False
     idx = np.flatnonzero(hole)
     idx = idx[np.argsort(loops["area"][idx], kind="stable")]
-    notes = [f"hole: {int(loops['nodes'][i])} boundary nodes, perimeter "
-             f"{loops['perimeter'][i]:.6g}, area {loops['area'][i]:.6g}" for i in idx]
+    unit = units.plan_unit(_geographic(ctx))  # the loops are measured in raw x, y
+    notes = [f"hole: {units.count(int(loops['nodes'][i]), 'boundary vertex', 'boundary vertices')}"
+             f", perimeter {units.length(loops['perimeter'][i], unit)}, area "
+             f"{units.area(loops['area'][i], unit + '²')}" for i in idx]
     return [FindingSet("loop", idx, loops["area"][idx], notes)] if len(idx) else []
 
 
@@ -179,10 +190,10 @@ class ComponentCount(Check):
         exp = _expected(ctx)
         n = ctx.n_components
         if exp.components is None:
-            return Outcome(True, f"{n} components (no expected count declared)",
+            return Outcome(True, f"{units.count(n, 'component')} (no expected count declared)",
                            {"components": n})
         ok = n == exp.components
-        msg = f"{n} components" + ("" if ok else f", expected {exp.components} "
+        msg = units.count(n, "component") + ("" if ok else f", expected {exp.components} "
                                    f"({_source(exp)})")
         return Outcome(ok, msg, {"components": n}, {"components_expected": exp.components},
                        [] if ok else _component_findings(ctx))
@@ -213,9 +224,10 @@ class HoleCount(Check):
         h, loops = ctx.n_holes, ctx.boundary.n_loops
         measured = {"holes": h, "boundary_loops": loops}
         if exp.holes is None:
-            return Outcome(True, f"{h} holes (no expected count declared)", measured)
+            return Outcome(True, f"{units.count(h, 'hole')} (no expected count declared)",
+                           measured)
         ok = h == exp.holes
-        return Outcome(ok, f"{h} holes" + ("" if ok else f", expected {exp.holes} "
+        return Outcome(ok, units.count(h, "hole") + ("" if ok else f", expected {exp.holes} "
                                            f"({_source(exp)})"),
                        measured, {"holes_expected": exp.holes},
                        [] if ok else _hole_findings(ctx))
@@ -267,8 +279,9 @@ class ReferenceCurvatureDelta(Check):
         if ref is None:
             raise SkipCheck("no reference mesh given (--reference)")
         if ref.n_vertices != ctx.n_vertices:
-            return Outcome(False, f"reference has {ref.n_vertices} vertices, the mesh "
-                           f"{ctx.n_vertices}: delta k needs the same vertices",
+            has = units.count(ref.n_vertices, "vertex", "vertices")
+            return Outcome(False, f"reference has {has}, the mesh {ctx.n_vertices}: delta k "
+                           "needs the same vertices",
                            {"reference_vertices": ref.n_vertices})
         rctx = MeshContext(ref)
         if not rctx.index_valid:
@@ -281,7 +294,8 @@ class ReferenceCurvatureDelta(Check):
                         note=notes + [""] * (len(changed) - len(notes)))
         measured = {"changed_vertices": len(changed), "sum_delta_k": _frac(total),
                     "chi_difference": ctx.chi - rctx.chi}
-        msg = (f"{len(changed)} vertices changed k; the changes sum to {_frac(total)}"
+        msg = (f"{units.count(len(changed), 'vertex', 'vertices')} changed k; the changes sum to "
+               f"{_frac(total)}"
                if len(changed) else "no vertex changed k against the reference")
         return Outcome(len(changed) == 0, msg, measured, {"max_changed": 0},
                        [fs] if len(changed) else [])
