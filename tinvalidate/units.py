@@ -95,6 +95,17 @@ def ratio(x: float) -> str:
     return sig(x)
 
 
+def seconds(x: float, rounding: str = "nearest") -> str:
+    """A duration to 4 significant digits (``12.35 s``); ``rounding="down"``/``"up"`` rounds
+    towards the safe side of a bound (the largest stable time step is never written above
+    itself, the smallest accurate one never below)."""
+    if not math.isfinite(x) or x == 0 or rounding == "nearest":
+        return f"{sig(x)} s"
+    q = 10.0 ** (math.floor(math.log10(abs(x))) - 3)
+    r = (math.floor if rounding == "down" else math.ceil)(x / q) * q  # errs on the safe side
+    return f"{sig(r)} s"
+
+
 def times(x: float) -> str:
     """A ratio written as a factor (``×19.02``)."""
     return f"×{sig(x)}"

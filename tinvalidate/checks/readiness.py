@@ -18,6 +18,7 @@ import numpy as np
 from pydantic import Field
 
 from .. import readiness as rd
+from .. import units
 from .._fast import use_fast
 from ..context import MeshContext
 from ..geometry.summary import summarize, worst_first
@@ -81,8 +82,22 @@ def _hist(values: np.ndarray, measure: str, unit: str,
     return stats, {**hist, "measure": measure, "unit": unit}
 
 
-def _fmt(x: float) -> str:
-    return f"{x:.6g}" if np.isfinite(x) else "n/a" if np.isnan(x) else str(x)
+def _fmt(x: float, fmt: Any = units.ratio) -> str:
+    """``x`` as ``fmt`` writes it (a ratio by default); "n/a" for no value."""
+    return fmt(x) if np.isfinite(x) else "n/a" if np.isnan(x) else str(x)
+
+
+def _dt(key: str, v: float) -> str:
+    """A dt bound rounded towards its safe side (a largest stable dt is never rounded up)."""
+    return units.seconds(v, "down" if key.startswith("largest") else "up")
+
+
+def _coincide(n: int) -> str:
+    return units.count(n, "node coincides", "nodes coincide")
+
+
+def _turn(n: int) -> str:
+    return units.count(n, "face changes orientation", "faces change orientation")
 
 
 class Courant(Check["Courant.Params"]):
@@ -147,7 +162,8 @@ class Courant(Check["Courant.Params"]):
                     **bounds, **frame}
         thresholds = {k: v for k, v in (("c_max", p.c_max), ("c_min", p.c_min)) if v is not None}
         if dt is None:
-            hint = ", ".join(f"{k} = {_fmt(v)} s" for k, v in bounds.items())
+            hint = ", ".join(f"{k} = {_fmt(v, lambda x, k=k: _dt(k, x))}"
+                             for k, v in bounds.items())
             raise SkipCheck("no time step given (--dt SECONDS or readiness: {dt: ...})"
                             + (f"; {hint}" if hint else ""))
         c = rd.courant(dt, r)
@@ -167,20 +183,20 @@ class Courant(Check["Courant.Params"]):
                         **grid.value_map(cells, c)}}
         h = np.maximum(-np.asarray(ctx.mesh.vertices[bad, 2], np.float64), p.min_depth_m)
         fs = FindingSet("vertex", bad, c[bad],
-                        note=[f"C = {ci:.6g} (dt {dt:g} s, dx {d:.6g} {unit}, "
-                              f"h {hh:.6g} m)" for ci, d, hh in zip(
+                        note=[f"C = {_fmt(ci)} (dt {dt:g} s, dx {_fmt(d, units.length)}, "
+                              f"h {_fmt(hh, units.elevation)})" for ci, d, hh in zip(
                                   c[bad][:1000].tolist(), dx[bad][:1000].tolist(),
                                   h[:1000].tolist(), strict=True)],
                         extra={"courant": c[bad], f"dx_{unit.replace(' ', '_')}": dx[bad],
                                "depth_used_m": h})
         parts = []
         if len(too_high):
-            parts.append(f"{len(too_high)} nodes above C = {p.c_max:g}")
+            parts.append(f"{units.count(len(too_high), 'node')} above C = {p.c_max:g}")
         if len(too_low):
-            parts.append(f"{len(too_low)} nodes below C = {p.c_min:g}")
+            parts.append(f"{units.count(len(too_low), 'node')} below C = {p.c_min:g}")
         span = (f"C {_fmt(stats.get('min', math.nan))}..{_fmt(stats.get('max', math.nan))} "
                 f"at dt = {dt:g} s")
-        ranges = "; ".join(f"{k[:-2].replace('_', ' ')} = {_fmt(v)} s"
+        ranges = "; ".join(f"{k[:-2].replace('_', ' ')} = {_fmt(v, lambda x, k=k: _dt(k, x))}"
                            for k, v in bounds.items())
         msg = (f"{', '.join(parts)} ({span}; {ranges})" if parts else f"{span}; {ranges}")
         return Outcome(not parts, msg, measured, thresholds, [fs] if len(bad) else [], data)
@@ -234,15 +250,16 @@ class Depth(Check["Depth.Params"]):
                     "depth": "h = -z, positive down (fort.14/gr3 depth as written)"}
         problems = []
         if n_dry and not p.wetting_drying:
-            problems.append(f"{n_dry} dry nodes (depth <= {p.dry_depth_m:g} m) but wetting/"
-                            "drying is off")
+            problems.append(f"{units.count(n_dry, 'dry node')} (depth <= {p.dry_depth_m:g} m) "
+                            "but wetting/drying is off")
         elif frac > p.max_dry_fraction:
-            problems.append(f"dry fraction {frac:.4g} above {p.max_dry_fraction:g}")
+            problems.append(f"dry fraction {units.percent(frac)} above "
+                            f"{units.percent(p.max_dry_fraction)}")
         if shallow.any():
-            problems.append(f"{int(shallow.sum())} wet nodes shallower than "
+            problems.append(f"{units.count(int(shallow.sum()), 'wet node')} shallower than "
                             f"{p.min_depth_m:g} m")
-        head = (f"min depth {_fmt(stats.get('min', math.nan))} m, {n_dry} of {n_used} nodes "
-                f"dry ({100 * frac:.3g}%)")
+        head = (f"min depth {_fmt(stats.get('min', math.nan), units.elevation)}, {n_dry} of "
+                f"{units.count(n_used, 'node')} dry ({units.percent(frac)})")
         msg = f"{'; '.join(problems)} ({head})" if problems else head
         fs = FindingSet("vertex", bad, h[bad], extra={"depth_m": h[bad]})
         thresholds = {"dry_depth_m": p.dry_depth_m, "max_dry_fraction": p.max_dry_fraction}
@@ -288,11 +305,13 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
                     "limit": limit, "formula": "|grad h| * longest edge / mean depth",
                     **frame}
         fs = _face_findings(ff, bad, ratio, unit, "gradient", ff.gradient[bad])
-        msg = (f"{len(bad)} faces with |grad h| dx / h above 2*pi/{p.slope_nodes:g} = "
-               f"{limit:.4g} (max {_fmt(stats.get('max', math.nan))}; faces deeper than "
-               f"{p.min_depth_m:g} m)" if len(bad) else
+        msg = (f"{units.count(len(bad), 'face')} with |grad h| dx / h above "
+               f"2*pi/{p.slope_nodes:g} = {units.ratio(limit)} (max "
+               f"{_fmt(stats.get('max', math.nan))}; faces deeper than {p.min_depth_m:g} m)"
+               if len(bad) else
                f"max |grad h| dx / h {_fmt(stats.get('max', math.nan))}, none above "
-               f"{limit:.4g} ({measured_faces} faces deeper than {p.min_depth_m:g} m)")
+               f"{units.ratio(limit)} ({units.count(measured_faces, 'face')} deeper than "
+               f"{p.min_depth_m:g} m)")
         data = {"histogram": hist,
                 "map": {"measure": "|grad h| dx / h", "unit": "", "of": "faces (max per cell)",
                         **_map_grid(ctx).value_map(ff.cell, ratio)}}
@@ -333,7 +352,8 @@ class WaveResolution(Check["WaveResolution.Params"]):
                     "formula": "T*sqrt(g*mean depth)/longest edge", **frame}
         fs = _face_findings(ff, bad, ratio, unit, "wavelength_m",
                             ratio[bad] * ff.longest[bad])
-        msg = (f"{len(bad)} faces resolve the {p.period_s:g} s wave with fewer than "
+        msg = (f"{units.count(len(bad), 'face resolves', 'faces resolve')} the "
+               f"{p.period_s:g} s wave with fewer than "
                f"{p.min_ratio:g} elements per wavelength (min "
                f"{_fmt(stats.get('min', math.nan))})" if len(bad) else
                f"min wavelength/dx {_fmt(stats.get('min', math.nan))}, none below "
@@ -388,10 +408,11 @@ class NodeValence(Check["NodeValence.Params"]):
                         note=["boundary" if b else "interior" for b in boundary[bad][:1000]])
         parts = []
         if len(high):
-            parts.append(f"{len(high)} nodes with more than {p.max_elements} elements")
+            parts.append(f"{units.count(len(high), 'node')} with more than "
+                         f"{units.count(p.max_elements, 'element')}")
         if len(low):
-            parts.append(f"{len(low)} interior nodes with fewer than "
-                         f"{p.min_interior_elements} elements")
+            parts.append(f"{units.count(len(low), 'interior node')} with fewer than "
+                         f"{units.count(p.min_interior_elements, 'element')}")
         msg = ("; ".join(parts) + f" (elements per node {measured['min']}..{top})" if parts
                else f"elements per node {measured['min']}..{top}, within "
                f"{p.min_interior_elements}..{p.max_elements}")
@@ -474,14 +495,13 @@ class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
                                        extra={"orientation_before": before[fb],
                                               "orientation_after": after[fb]}))
         measured.update({"coincident_nodes": len(vb), "faces_changed": len(fb)})
-        tried = ", ".join(f"{k}: {d['coincident_nodes']} nodes coincide, "
-                          f"{d['faces_changed']} faces change orientation"
-                          for k, d in per.items())
-        wrote = f"file written with {written} decimals" if written is not None else \
-            "file written at full double precision"
+        tried = ", ".join(f"{k}: {_coincide(d['coincident_nodes'])}, "
+                          f"{_turn(d['faces_changed'])}" for k, d in per.items())
+        wrote = f"file written with {units.count(written, 'decimal')}" if written is not None \
+            else "file written at full double precision"
         ok = not len(vb) and not len(fb)
         msg = f"{wrote}; {tried}" if ok else \
-            f"{len(vb)} nodes coincide, {len(fb)} faces change orientation when rounded " \
+            f"{_coincide(len(vb))}, {_turn(len(fb))} when rounded " \
             f"({tried}; {wrote})"
         return Outcome(ok, msg, measured, {"max_count": 0}, findings)
 
