@@ -17,6 +17,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
+from .. import units
 from ..boundaries import (
     ADCIRC_LAND_TYPES,
     ISLAND_TYPES,
@@ -32,6 +33,7 @@ from ..boundaries import (
     vew_slit_tips,
 )
 from ..context import MeshContext
+from ..coordinates import coordinates_of
 from .base import Check, CheckParams, FindingSet, Layer, Outcome, Severity, SkipCheck
 
 
@@ -190,11 +192,12 @@ class BoundaryCoverage(Check):
                 "interior_pairs": "declared pairs on interior edges",
                 "non_adjacent_pairs": "declared pairs that share no edge",
                 "off_boundary_nodes": "declared nodes off the mesh boundary"}
-        parts = [f"{measured[k]} {w}" for k, w in what.items() if measured[k]]
+        parts = [units.count(measured[k], units.singular(w), w) for k, w in what.items()
+                 if measured[k]]
         covered = int(np.count_nonzero(cv.cover))
-        msg = (f"the {len(decl.segments)} declared segments run along {covered} of the "
-               f"{len(b.edges)} boundary edges, each declared once" if n == 0
-               else "; ".join(parts))
+        segs = units.count(len(decl.segments), "declared segment runs", "declared segments run")
+        msg = (f"the {segs} along {covered} of the {units.count(len(b.edges), 'boundary edge')}"
+               ", each declared once" if n == 0 else "; ".join(parts))
         return Outcome(n == 0, msg, measured, {"max_count": 0}, sets,
                        consequence=_coverage_consequence(measured))
 
@@ -259,8 +262,9 @@ class BoundaryCounts(Check):
         single = sum(len(s.nodes) for s in d.land)
         nvel = d.counted_nvel() if params.nvel_count == "adcirc" else single
         if neta != d.neta:
-            notes.append(f"NETA declares {d.neta} open boundary nodes, the {len(d.open)} "
-                         f"open segments list {neta}")
+            notes.append(f"NETA declares {units.count(d.neta, 'open boundary node')}, the "
+                         f"{units.count(len(d.open), 'open segment lists', 'open segments list')}"
+                         f" {neta}")
             lines.append(d.neta_line)
         if nvel != d.nvel:
             if params.nvel_count == "schism":
@@ -268,16 +272,19 @@ class BoundaryCounts(Check):
                         "one node per node line)" if d.counted_nvel() == d.nvel else "")
             else:
                 hint = " (barrier pairs counted once)" if single == d.nvel else ""
-            notes.append(f"NVEL declares {d.nvel} land boundary nodes, the {len(d.land)} "
-                         f"land segments list {nvel}{hint}")
+            notes.append(f"NVEL declares {units.count(d.nvel, 'land boundary node')}, the "
+                         f"{units.count(len(d.land), 'land segment lists', 'land segments list')}"
+                         f" {nvel}{hint}")
             lines.append(d.nvel_line)
         if d.trailing_line is not None:
             first = d.trailing_text
             hint = (f" (NBOU = {len(d.land)} too small?)" if d.last_section ==
                     "land boundaries" else "")
-            notes.append(f"{d.trailing_lines} lines from line {d.trailing_line} after the "
-                         f"{d.last_section} are ignored (ADCIRC and SCHISM stop reading "
-                         f"there); the first reads {first!r}{hint}")
+            ignored = units.count(d.trailing_lines, "line", "lines")
+            verb = "is" if d.trailing_lines == 1 else "are"
+            notes.append(f"{ignored} from line {d.trailing_line} after the {d.last_section} "
+                         f"{verb} ignored (ADCIRC and SCHISM stop reading there); the first "
+                         f"reads {first!r}{hint}")
             lines.append(d.trailing_line)
         measured = {"NETA": d.neta, "open_nodes": neta, "NVEL": d.nvel, "land_nodes": nvel,
                     "ignored_lines": d.trailing_lines}
@@ -454,9 +461,11 @@ class DeclaredIslands(Check):
                     "mesh_loops": b.n_loops, "mesh_components": ctx.n_components}
         n = sum(len(s) for s in sets)
         ok = n == 0 and dh == ctx.n_holes
-        msg = (f"{dh} declared islands/holes and {dc} outer boundaries match the mesh's "
-               f"{b.n_loops} boundary loops" if ok else
-               f"declared {dh} holes, the mesh has {ctx.n_holes}; {n} loops/groups mismatched")
+        msg = (f"{units.count(dh, 'declared island/hole', 'declared islands/holes')} and "
+               f"{units.count(dc, 'outer boundary', 'outer boundaries')} match the mesh's "
+               f"{units.count(b.n_loops, 'boundary loop')}" if ok else
+               f"declared {units.count(dh, 'hole')}, the mesh has {ctx.n_holes}; "
+               f"{units.count(n, 'loop/group', 'loops/groups')} mismatched")
         return Outcome(ok, msg, measured, {"max_count": 0}, sets)
 
 
@@ -523,7 +532,8 @@ class HangingNode(Check["HangingNode.Params"]):
             "conform there)"] * len(bad))
         n_walls = int(walls.sum())
         ok = ("no zero-area boundary loops (hanging nodes)" + (
-            f" other than {n_walls} vertical element wall slits (IBTYPE 64, by design)"
+            f" other than {units.count(n_walls, 'vertical element wall slit')} (IBTYPE 64, by "
+            "design)"
             if n_walls else ""))
         return self.count_outcome(fs, "zero-area boundary loops (hanging nodes)", ok,
                                   boundary_loops=b.n_loops, vew_slits=n_walls)
@@ -579,17 +589,19 @@ class BoundaryType(Check):
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         d = _decl(ctx)
         if d.dialect == "schism":
-            return Outcome(True, f"SCHISM reads only the node count of the {len(d.land)} "
-                           "land headers: no type to reject", {"rejected": 0})
+            return Outcome(True, "SCHISM reads only the node count of the "
+                           f"{units.count(len(d.land), 'land header')}: no type to reject",
+                           {"rejected": 0})
         bad = [s for s in d.land if s.ibtype not in ADCIRC_LAND_TYPES and len(s.nodes)]
         fs = FindingSet("vertex", np.array([int(s.nodes[0]) for s in bad], np.int64), note=[
             f"{s.name}: IBTYPE {s.ibtype} is not allowed (ADCIRC stops reading the mesh)"
             for s in bad], extra={"line": np.array([s.line for s in bad], np.int64)})
         if not bad:
-            return Outcome(True, f"all {len(d.land)} land boundary types are ones ADCIRC "
-                           "reads", {"rejected": 0})
+            return Outcome(True, f"all {units.count(len(d.land), 'land boundary type')} "
+                           "are ones ADCIRC reads", {"rejected": 0})
         types = sorted({int(s.ibtype) for s in bad if s.ibtype is not None})
-        return Outcome(False, f"{len(bad)} land boundaries have an IBTYPE ADCIRC rejects "
+        have = units.count(len(bad), "land boundary has", "land boundaries have")
+        return Outcome(False, f"{have} an IBTYPE ADCIRC rejects "
                        f"({', '.join(map(str, types))}): ADCIRC stops reading the mesh",
                        {"rejected": len(bad)}, {"max_count": 0}, [fs])
 
@@ -650,24 +662,28 @@ class BarrierPairs(Check["BarrierPairs.Params"]):
         far = barrier & ~same & (dist > params.max_span * np.maximum(spacing, tol))
         notes: list[str] = []
         idx: list[np.ndarray] = []
+        unit = units.plan_unit(coordinates_of(ctx).system == "geographic")  # raw x, y
         for mask, why in ((same, "pairs node {a} with itself"),
-                          (apart, "vertical element wall pair {a}-{b} is {d:.6g} apart, "
+                          (apart, "vertical element wall pair {a}-{b} is {d} apart, "
                                   "not coincident"),
-                          (far, "pair {a}-{b} spans {d:.6g}, more than max_span times the "
+                          (far, "pair {a}-{b} spans {d}, more than max_span times the "
                                 "boundary spacing there")):
             k = np.flatnonzero(mask)
             idx.append(k)
             la = ctx.mesh.vertex_label(links[k, 0]).tolist()
             lb = ctx.mesh.vertex_label(links[k, 1]).tolist()
             notes += [f"{segs[int(owner[i])].name} (IBTYPE {types[i]}): " + why.format(
-                a=a, b=b, d=float(dist[i])) for i, a, b in zip(k, la, lb, strict=True)]
+                a=a, b=b, d=units.length(float(dist[i]), unit))
+                for i, a, b in zip(k, la, lb, strict=True)]
         k = np.concatenate(idx)
         measured = {"pairs": len(links), "self_pairs": int(same.sum()),
                     "vew_pairs_apart": int(apart.sum()), "too_far": int(far.sum()),
                     "max_distance": float(dist.max())}
         fs = FindingSet("vertex", links[k, 0], dist[k], note=notes)
-        msg = (f"{len(links)} pairs join distinct nodes at the distance their type requires"
-               if not len(k) else f"{len(k)} of {len(links)} barrier/periodic pairs are wrong")
+        msg = (f"{units.count(len(links), 'pair joins', 'pairs join')} distinct nodes at the "
+               "distance their type requires" if not len(k) else
+               f"{len(k)} of {units.count(len(links), 'barrier/periodic pair')} "
+               f"{'is' if len(k) == 1 else 'are'} wrong")
         return Outcome(len(k) == 0, msg, measured, {"max_count": 0,
                                                     "max_span": params.max_span},
                        [fs] if len(k) else [])
@@ -747,10 +763,11 @@ class UndeclaredBoundaryEdge(Check):
                 "it as an interior node and aborts (Incomplete ball)"] * len(walk)))
         measured = {"count": len(unc), "boundary_edges": len(b.edges),
                     "schism_incomplete_balls": len(walk)}
-        msg = (f"{len(unc)} boundary edges no segment declares" if len(unc) else
+        msg = (f"{units.count(len(unc), 'boundary edge')} no segment declares" if len(unc) else
                "no boundary edges no segment declares")
         if len(walk):
-            msg += f"; {len(walk)} of their nodes are in no segment, SCHISM's ball walk fails"
+            msg += (f"; {len(walk)} of their nodes {'is' if len(walk) == 1 else 'are'} in no "
+                    "segment, SCHISM's ball walk fails")
         return Outcome(len(unc) == 0, msg, measured, {"max_count": 0}, sets,
                        consequence=dict(self.consequence) if len(walk) else {})
 
@@ -848,11 +865,14 @@ class BoundaryLines(Check):
                     "non_adjacent_lines": len(apart), "undeclared_boundary_edges": len(unc),
                     "boundary_edges": len(b.edges)}
         if not sets:
-            return Outcome(True, f"the {len(e)} {what} run along all {len(b.edges)} "
-                           "boundary edges", measured, {"max_count": 0})
-        parts = [f"{len(interior)} lines on interior edges" if len(interior) else "",
-                 f"{len(apart)} lines between nodes that share no edge" if len(apart) else "",
-                 f"{len(unc)} boundary edges no line declares" if len(unc) else ""]
+            return Outcome(True, f"the {len(e)} {what} run along all "
+                           f"{units.count(len(b.edges), 'boundary edge')}", measured,
+                           {"max_count": 0})
+        parts = [f"{units.count(len(interior), 'line')} on interior edges" if len(interior)
+                 else "",
+                 f"{units.count(len(apart), 'line')} between nodes that share no edge"
+                 if len(apart) else "",
+                 f"{units.count(len(unc), 'boundary edge')} no line declares" if len(unc) else ""]
         return Outcome(False, f"{what}: " + "; ".join(p for p in parts if p), measured,
                        {"max_count": 0}, sets)
 
