@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
+from .. import units
 from ..context import MeshContext
 from ..crosscheck import manifold, meshlab, raster
 from ..crosscheck.proxy import skirted_proxy
@@ -82,7 +83,7 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
                    "pymeshlab_child_cpu_seconds": float(getattr(pending, "child_cpu_seconds",
                                                                 0.0))}
         if not mism:
-            msg = f"pymeshlab agrees on all {len(compared)} compared measures"
+            msg = f"pymeshlab agrees on all {units.count(len(compared), 'compared measure')}"
             if skipped:
                 msg += f" ({len(skipped)} not compared: faces repeat a vertex)"
             return Outcome(True, msg, measured, {"max_mismatches": 0}, data=data,
@@ -93,7 +94,8 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
                                "ours": np.array([m.ours for m in mism], object),
                                "pymeshlab": np.array([m.theirs for m in mism], object)})
         keys = ", ".join(m.key for m in mism)
-        return Outcome(False, f"pymeshlab disagrees on {len(mism)} measures: {keys}", measured,
+        return Outcome(False, f"pymeshlab disagrees on {units.count(len(mism), 'measure')}: "
+                       f"{keys}", measured,
                        {"max_mismatches": 0}, [fs], data, timings=timings)
 
 
@@ -137,13 +139,15 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         seen = ours if model.reduced is ctx else manifold.our_manifold_verdict(model.reduced)
         blind = []
         if seen["nonmanifold_vertices"]:
-            blind.append(f"{seen['nonmanifold_vertices']} non-manifold vertices (it splits "
-                         "pinched vertices)")
+            nv = units.count(seen["nonmanifold_vertices"], "non-manifold vertex",
+                             "non-manifold vertices")
+            blind.append(f"{nv} (it splits pinched vertices)")
         if model.degenerate_faces:
-            blind.append(f"{model.degenerate_faces} faces that repeat a vertex (it drops them)")
+            nf = units.count(model.degenerate_faces, "face that repeats", "faces that repeat")
+            blind.append(f"{nf} a vertex (it drops them)")
         if model.status == "NoError" and model.nonmanifold_edges:
-            blind.append(f"{model.nonmanifold_edges} non-manifold edges whose faces alternate "
-                         "in orientation (it pairs them)")
+            ne = units.count(model.nonmanifold_edges, "non-manifold edge")
+            blind.append(f"{ne} whose faces alternate in orientation (it pairs them)")
         data = {"manifold3d": said.as_dict(), "expected": {"status": model.status,
                                                             "genus": model.genus},
                 "ours": ours, "blind_to": blind,
@@ -245,8 +249,8 @@ class SkimageAgreement(Check["SkimageAgreement.Params"]):
         measured = {"mismatches": len(mism), "thresholds": len(th), "compared": n_cmp}
         timings = {"scikit-image": theirs.seconds}
         if not mism:
-            return Outcome(True, f"scikit-image agrees at all {len(th)} thresholds, 4- and "
-                           "8-neighbour", measured, {"max_mismatches": 0}, data=data,
+            return Outcome(True, f"scikit-image agrees at all {units.count(len(th), 'threshold')}"
+                           ", 4- and 8-neighbour", measured, {"max_mismatches": 0}, data=data,
                            timings=timings)
         fs = FindingSet("mesh", np.arange(len(mism)),
                         note=[f"{raster.CONNECTIVITY_NAMES[m.connectivity]} chi at z <= "
@@ -256,9 +260,9 @@ class SkimageAgreement(Check["SkimageAgreement.Params"]):
                                "threshold": np.array([m.threshold for m in mism]),
                                "ours": np.array([m.ours for m in mism]),
                                "scikit_image": np.array([m.theirs for m in mism])})
-        return Outcome(False, f"scikit-image disagrees at {len(mism)} of {n_cmp} "
-                       "(threshold, connectivity) pairs", measured, {"max_mismatches": 0},
-                       [fs], data, timings=timings)
+        return Outcome(False, f"scikit-image disagrees at {len(mism)} of "
+                       f"{units.count(n_cmp, '(threshold, connectivity) pair')}", measured,
+                       {"max_mismatches": 0}, [fs], data, timings=timings)
 
 
 CHECKS = [PymeshlabAgreement, Manifold3dAgreement, SkimageAgreement]

@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import Field
 
 from .. import filtration as fl
+from .. import units
 from ..context import MeshContext
 from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
@@ -24,6 +25,11 @@ from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, Ski
 # (a triangulation of the points has one vertex per place; the points ensemble refuses it).
 _REQ = ("S101", "S102", "S106", "S105")
 Ensemble = Literal["auto", "raster", "points"]
+
+
+def _h(z: float | None) -> str:
+    """A threshold elevation as messages write it (to a millimetre)."""
+    return "n/a" if z is None else units.elevation(z)
 
 
 def _limit(min_units: float, per_10k: float, n_vertices: int) -> float:
@@ -140,11 +146,12 @@ class EccEnvelope(Check["EccEnvelope.Params"]):
             "max_width_per_10k": round(env.max / max(ctx.n_vertices, 1) * 1e4, 6),
             "pairwise_mad": {k: round(v, 6) for k, v in env.pairwise_mad().items()},
             "beta1_refused": cur.beta1_refused}
-        msg = (f"envelope width max {env.max} at h={env.argmax:.6g} "
-               f"(mean {env.mean:.2f}, {kind} ensemble)" + ("" if ok else
-                                                             f" exceeds the limit {limit:g}"))
+        msg = (f"envelope width max {env.max} at h = {_h(env.argmax)} "
+               f"(mean {units.fixed(env.mean, 2)}, {kind} ensemble)"
+               + ("" if ok else f" exceeds the limit {limit:g}"))
         findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([env.max]),
-                                             note=[f"U(h) = {env.max} at h = {env.argmax}"])]
+                                             note=[f"U(h) = {env.max} at h = "
+                                                   f"{_h(env.argmax)}"])]
         return Outcome(ok, msg, measured, {"max_width": limit}, findings,
                        data={"curves": cur.as_dict(), "envelope": env.as_dict()})
 
@@ -197,11 +204,11 @@ class EccOutsideEnvelope(Check["EccOutsideEnvelope.Params"]):
                     "argmax": at, "thresholds_outside": n_out,
                     "mean_outside": round(float(out.mean()) if len(out) else 0.0, 6)}
         msg = (f"ECC outside the {kind} envelope by at most {worst} "
-               f"({n_out} of {len(out)} thresholds outside)"
-               + ("" if ok else f" at h={at:.6g}, over the limit {limit:g}"))
+               f"({n_out} of {units.count(len(out), 'threshold')} outside)"
+               + ("" if ok else f" at h = {_h(at)}, over the limit {limit:g}"))
         findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([worst]),
                                              note=[f"chi leaves the envelope by {worst} at "
-                                                   f"h = {at}"])]
+                                                   f"h = {_h(at)}"])]
         return Outcome(ok, msg, measured, {"max_outside": limit}, findings,
                        data={"thresholds": cur.thresholds.tolist(), "chi": cur.chi.tolist(),
                              "lower": env.lower.tolist(), "upper": env.upper.tolist(),
@@ -245,10 +252,11 @@ class EccReference(Check["EccReference.Params"]):
                     "mean_abs_difference": round(float(d.mean()) if len(d) else 0.0, 6),
                     "reference_vertices": ref.n_vertices}
         msg = (f"ECC differs from the reference by at most {worst}"
-               + (f" (at h={at:.6g})" if worst else "") + ("" if ok else
+               + (f" (at h = {_h(at)})" if worst else "") + ("" if ok else
                                                           f", over the limit {p.max_abs:g}"))
         findings = [] if ok else [FindingSet("mesh", np.array([0]), np.array([worst]),
-                                             note=[f"|chi - chi_ref| = {worst} at h = {at}"])]
+                                             note=[f"|chi - chi_ref| = {worst} at h = "
+                                                   f"{_h(at)}"])]
         return Outcome(ok, msg, measured, {"max_abs": p.max_abs}, findings,
                        data={"thresholds": th.tolist(), "chi": a.tolist(),
                              "chi_reference": b.tolist()})
