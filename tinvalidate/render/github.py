@@ -18,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from .. import units
 from ..escape import log_line
 from ..report import Report
 from .describe import line_of, summary_line, where, words
@@ -73,7 +74,7 @@ def _lines(report: Report, mesh: Any = None) -> list[str]:
             msg = words(c.message, report)
             shown = c.findings[:MAX_LISTED]
             if c.finding_count:
-                msg += f" ({c.finding_count} findings)"
+                msg += f" ({units.count(c.finding_count, 'finding')})"
                 msg += "\n" + "\n".join(f"- {where(f, report, mesh, c.code)}" for f in shown)
                 if c.finding_count > len(shown):
                     msg += f"\n- … {c.finding_count - len(shown)} more"

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import units
 from ..escape import mathtext, xml_text
 from ..report import CheckResult, Report
 from .describe import summary_line, where, words
@@ -401,7 +402,8 @@ def _check_rows(report: Report, mesh: Any = None) -> str:
             n = min(MAX_LISTED, len(c.findings))
             items = "".join(f"<li><code>{_e(where(f, report, mesh, c.code))}</code></li>"
                             for f in c.findings[:n])
-            extra.append(f"<details><summary>first {n} of {c.finding_count} findings"
+            extra.append(f"<details><summary>first {n} of "
+                         f"{units.count(c.finding_count, 'finding')}"
                          f"</summary><ul>{items}</ul></details>")
         info = {k: v for k, v in (("thresholds", c.thresholds), ("measured", c.measured),
                                   ("params", c.params)) if v}

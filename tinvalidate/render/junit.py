@@ -19,6 +19,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from typing import Any
 
+from .. import units
 from ..escape import xml_text
 from ..report import CheckResult, Report
 from .describe import number, where, words
@@ -41,7 +42,7 @@ def details(c: CheckResult, max_listed: int = MAX_LISTED, report: Report | None 
                                               for k, v in c.measured.items()))
     if c.findings:
         n = min(max_listed, len(c.findings))
-        lines.append(f"first {n} of {c.finding_count} findings:")
+        lines.append(f"first {n} of {units.count(c.finding_count, 'finding')}:")
         lines.extend(f"  - {where(f, report, mesh, c.code)}" for f in c.findings[:n])
     return "\n".join(lines)
 
@@ -82,7 +83,7 @@ def _suites(report: Report, root: ET.Element, mesh: Any = None) -> None:
             elif c.failed_error:
                 msg = words(c.message, report)
                 e = ET.SubElement(case, "failure", {
-                    "message": _clean(f"{msg} ({c.finding_count} findings)"
+                    "message": _clean(f"{msg} ({units.count(c.finding_count, 'finding')})"
                                       if c.finding_count else msg),
                     "type": c.severity.value})
                 e.text = _clean(details(c, report=report, mesh=mesh))
