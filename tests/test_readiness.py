@@ -53,7 +53,11 @@ def test_courant_uniform_basin_closed_form():
     assert c.measured["max"] == pytest.approx(expected, rel=1e-15)
     assert c.measured["largest_stable_dt_s"] == pytest.approx(0.5 * L / math.sqrt(G * H),
                                                               rel=1e-15)
-    assert "largest stable dt = 3.56961 s" in c.message
+    # 0.5 * 100 / sqrt(9.81 * 20) = 3.569607...: written to 4 digits, rounded down (a dt
+    # written above the largest stable one would fail)
+    assert "largest stable dt = 3.569 s" in c.message
+    assert c.message == ("30 nodes above C = 0.5 (C 1.401..1.401 at dt = 10 s; largest "
+                         "stable dt = 3.569 s)")
 
 
 def test_courant_largest_dt_is_where_it_just_passes():
@@ -99,7 +103,7 @@ def test_courant_skipped_without_dt_with_the_bound_in_the_reason():
     c = rep.check("R801")
     assert c.status == "skipped"
     assert c.reason.startswith("no time step given")
-    assert "largest_stable_dt_s = 3.56961 s" in c.reason
+    assert "largest_stable_dt_s = 3.569 s" in c.reason
 
 
 def test_courant_geographic_uses_great_circle_on_adcirc_sphere():

@@ -50,10 +50,10 @@ def test_same_finding_same_words_in_text_junit_and_github(tmp_path: Path):
     gh = render("github", report, mesh=mesh)
     assert f"%0A- {want_min}" in gh and f"%0A- {want_max}" in gh
     # the message column speaks of elements too; the JSON keeps the check's own words
-    assert "elements below 10 deg" in text
+    assert "1 element below 10° (min 1.15°)" in text
     doc = json.loads(report.to_json())
     g401 = doc["layers"][0]["checks"][0]
-    assert "faces below 10 deg" in g401["message"]
+    assert g401["message"] == "1 face below 10° (min 1.15°)"
     # ... and full precision: the float32 angle, not the rounded one
     v = g401["findings"][0]["value"]
     assert v != round(v, 2) and abs(v - ANGLE) < 1e-4
@@ -64,7 +64,7 @@ def test_surface_formats_keep_face_and_vertex(tmp_path: Path):
     report = validate(mesh, select=["G401"])
     text = render("text", report, mesh=mesh)
     assert _listed(text) == [f"face 0 (line 7) at (0.5, 0.003) value {ANGLE:.2f}°"]
-    assert "faces below 10 deg" in text
+    assert "1 face below 10° (min 1.15°)" in text
 
 
 def test_no_float_noise_in_human_renderers():
@@ -78,9 +78,10 @@ def test_no_float_noise_in_human_renderers():
 
 @pytest.mark.parametrize(("code", "v", "want"), [
     ("G401", 8.619195938110352, "8.62°"), ("G403", 177.1414031982422, "177.14°"),
-    ("G405", -16635.2265625, "-1.664e+04 m²"), ("G407", 99.9651107788086, "99.97×"),
-    ("M201", 3, "3"), ("T302", 504.0, "504"), ("R802", 0.123456, "0.1235 m"),
-    ("R801", 0.50213, "0.502"), ("X999", 0.1234567891, "0.123457"), ("G401", "inf", "inf"),
+    ("G405", -16635.2265625, "-16640 m²"), ("G407", 99.9651107788086, "×99.97"),
+    ("M201", 3, "3"), ("T302", 504.0, "504"), ("R802", 0.123456, "0.123 m"),
+    ("R801", 0.50213, "0.5021"), ("X999", 0.1234567891, "0.123457"), ("G401", "inf", "inf"),
+    ("B708", 0.000123456, "0.0001235 m"), ("T303", 1234567.0, "1235000 m²"),
 ])
 def test_values_round_to_what_they_mean(code, v, want):
     assert value(code, v) == want

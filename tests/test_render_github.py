@@ -41,7 +41,7 @@ def test_failing_file_annotations(tmp_path):
     assert [m.group(1) for m in parsed] == ["error"] * 4
     assert all(file_prop in m.group(2) for m in parsed)
     # a fort.14 says node, and without the mesh no line is known
-    assert parsed[0].group(3) == "1 orphan nodes (1 findings)%0A- node 17 at (5, 5)"
+    assert parsed[0].group(3) == "1 orphan node (1 finding)%0A- node 17 at (5, 5)"
     assert "FAIL — 3 errors, 0 warnings (default)" in parsed[-1].group(3)
     assert all("line=" not in m.group(2) for m in parsed)
 
@@ -112,7 +112,7 @@ def test_step_summary_written_when_github_sets_it(tmp_path, monkeypatch, capsys)
     md = summary.read_text().splitlines()
     assert md[0] == "earlier step"  # appended, not overwritten
     assert f"| {p} | FAIL | 1 | 0 | default |" in md
-    assert f"| {p} | S104 orphan-vertex | error | 1 | 1 orphan nodes |" in md
+    assert f"| {p} | S104 orphan-vertex | error | 1 | 1 orphan node |" in md
     monkeypatch.delenv("GITHUB_STEP_SUMMARY")
     summary.write_text("")
     assert main(["run", str(p), "--select", "S", "--format", "github"]) == 1

@@ -54,7 +54,7 @@ def test_failing_report_is_schema_valid_with_exact_outcomes(schema):
     assert fails == ["S104", "T301", "T304"]
     f = by["S104"].find("failure")
     assert f.get("type") == "error"
-    assert "1 orphan" in f.get("message") and "(1 findings)" in f.get("message")
+    assert f.get("message") == "1 orphan vertex (1 finding)"
     assert "vertex 17 at (5, 5)" in f.text  # no format given: the generic words
     # T305 needs --reference: skipped with the reason
     sk = by["T305"].find("skipped")
@@ -136,3 +136,63 @@ def test_jenkins_schema_is_strict_where_our_output_had_to_change():
                 ok.replace('classname="c"', 'classname="c" file="x.14"'),
                 ok.replace("<testsuites>", '<testsuites skipped="0">')):
         assert not jenkins.is_valid(bad), bad
+
+
+def gitlab_cases(xml: str) -> list[dict]:
+    """The test cases GitLab's parser makes of a JUnit document, as
+    gitlab-org/gitlab lib/gitlab/ci/parsers/test/junit.rb does: every ``testcase`` under
+    ``testsuites``/``testsuite`` (nested suites too), read as one hash of its attributes and
+    child elements (``classname``, ``name``, ``file``, ``time``; the outcome's text, with
+    ``system-out``), status from the child element present; a second case with the same
+    classname and name is dropped (docs/ci/testing/unit_test_reports.md)."""
+    out, seen = [], set()
+
+    def walk(node: ET.Element) -> None:
+        for child in node:
+            if child.tag == "testsuite":
+                for tc in child.findall("testcase"):
+                    data = dict(tc.attrib)
+                    kids = {k.tag.replace("-", "_"): (k.text or "") for k in tc}
+                    status = next((s for s in ("failure", "error", "skipped") if s in kids),
+                                  "success")
+                    key = (data.get("classname"), data.get("name"))
+                    if key not in seen:
+                        seen.add(key)
+                        out.append({"classname": data.get("classname"), "name": data["name"],
+                                    "file": data.get("file", kids.get("file")),
+                                    "status": status,
+                                    "system_output": kids.get(status, "") + kids.get(
+                                        "system_out", "")})
+                walk(child)
+
+    walk(ET.fromstring(xml))  # the top-level testsuites
+    return out
+
+
+def test_gitlab_shows_each_check_under_its_mesh_file(schema, tmp_path):
+    """GitLab shows a testcase's classname as its suite and drops a repeated
+    (classname, name): the mesh path is in the classname (Jenkins' schema forbids ``file``
+    on a testcase), so two meshes give two sets of testcases, each under its file, and the
+    failing one's text names the element by its file line."""
+    from tinvalidate import read_mesh
+
+    good = tmp_path / "meshes" / "good.14"
+    bad = tmp_path / "meshes" / "inlet" / "fort.14"
+    for p in (good, bad):
+        p.parent.mkdir(parents=True, exist_ok=True)
+    good.write_text("good\n2 4\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n1 3 1 2 3\n2 3 1 3 4\n")
+    # node 5 is in no element: S104 fails on line 7
+    bad.write_text("bad\n2 5\n1 0 0 1\n2 1 0 1\n3 1 1 1\n4 0 1 1\n5 5 5 1\n"
+                   "1 3 1 2 3\n2 3 1 3 4\n")
+    items = [(validate(m, select=["S"]), m) for m in (read_mesh(good), read_mesh(bad))]
+    xml = render_many("junit", items)
+    schema.validate(xml)
+    cases = gitlab_cases(xml)
+    assert len(cases) == 12  # 6 structure checks per mesh, none dropped as a duplicate
+    assert {c["classname"] for c in cases} == {f"{good}.structure", f"{bad}.structure"}
+    failed = [c for c in cases if c["status"] == "failure"]
+    assert [(c["classname"], c["name"]) for c in failed] == [(f"{bad}.structure",
+                                                              "S104 orphan-vertex")]
+    assert "node 5 (line 7) at (5, 5)" in failed[0]["system_output"]
+    assert failed[0]["system_output"].startswith("S104 orphan-vertex [error]: 1 orphan node\n")
+    assert "first 1 of 1 finding:\n" in failed[0]["system_output"]

@@ -11,6 +11,15 @@ The document validates against the project's schema (tests/schemas/junit.xsd) an
 Jenkins xunit plugin's ``junit-10.xsd`` (tests/schemas/jenkins-junit-10.xsd), which CI
 reporters follow: times to the millisecond (its ``SUREFIRE_TIME``), ``file`` on the
 testsuite only and ``skipped`` counted per testsuite (neither is allowed elsewhere there).
+
+Where the mesh file goes: GitLab reads a testcase's ``file`` attribute, ``classname``
+(shown as the suite name), ``name``, ``time``, the outcome's text and ``system-out``, and
+not the testsuite's name or ``file`` (gitlab-org/gitlab ``lib/gitlab/ci/parsers/test/
+junit.rb``; docs/ci/testing/unit_test_reports.md). Jenkins' schema forbids ``file`` on a
+testcase, so the file goes where both accept it: ``classname`` is ``<mesh path>.<layer>``
+(Jenkins splits it at the last dot into package = the mesh path and class = the layer).
+GitLab then shows each check under its mesh, and the testcases of several meshes stay
+distinct (GitLab keeps only the first of two testcases with the same classname and name).
 """
 
 from __future__ import annotations
@@ -72,7 +81,7 @@ def _suites(report: Report, root: ET.Element, mesh: Any = None) -> None:
             ET.SubElement(props, "property", {"name": name, "value": _clean(value)})
         for c in layer.checks:
             case = ET.SubElement(suite, "testcase", {
-                "name": _clean(f"{c.code} {c.name}"), "classname": f"tinvalidate.{layer.layer}",
+                "name": _clean(f"{c.code} {c.name}"), "classname": f"{path}.{layer.layer}",
                 "time": f"{report.timings.get(c.code, 0.0):.3f}"})
             if c.status == "skipped":
                 ET.SubElement(case, "skipped", {"message": _clean(c.reason or c.message)})
