@@ -231,9 +231,10 @@ def test_defect_table(name):
     assert res["X602"].data["manifold3d"]["status"] == m3_status
     if "degenerate" in name:
         assert res["X601"].data["not_compared"] == list(MESHLAB_COLS[4:])
-        assert "1 faces that repeat a vertex" in res["X602"].message
+        assert "1 face that repeats a vertex" in res["X602"].message
     if m202:
-        assert f"{m202} non-manifold vertices" in res["X602"].message
+        assert (f"{m202} non-manifold vertices" if m202 > 1 else "1 non-manifold vertex") \
+            in res["X602"].message
 
 
 def test_isolated_pymeshlab_calls_stay_right():

@@ -377,7 +377,8 @@ def test_gmsh_boundary_lines_declare_the_holes(tmp_path: Path) -> None:
     m = read_mesh(msh(tmp_path / "outer.msh", {100: OUTER0}))
     r = checks(m, "default")
     assert r["T303"].status == "fail" and r["T303"].message.startswith(
-        "1 holes, expected 0 (boundary-lines: 12 gmsh line elements")
+        "1 hole, expected 0 (boundary-lines: 12 gmsh line elements (physical tags 100) close "
+        "into 1 ring)")
 
 
 def test_nothing_declared_is_the_default_disk_and_says_how_to_declare(tmp_path: Path) -> None:
@@ -444,12 +445,13 @@ def test_components_and_holes_are_listed_smallest_first(tmp_path: Path) -> None:
     t302 = r["T302"]
     assert t302.finding_count == 2
     assert [x.value for x in t302.findings] == [2.0, 16.0]
-    assert t302.findings[0].note == ("component of 2 elements, bbox (20, 0)-(21, 1), "
-                                     "element 16")
-    assert t302.findings[1].note == "component of 16 elements, bbox (0, 0)-(3, 3), element 0"
+    # the JSON keeps the generic words (face); renderers say element for model formats
+    assert t302.findings[0].note == "component of 2 faces, bbox (20, 0)-(21, 1), face 16"
+    assert t302.findings[1].note == "component of 16 faces, bbox (0, 0)-(3, 3), face 0"
     t303 = r["T303"]
     assert t303.finding_count == 1 and t303.findings[0].kind == "loop"
-    assert t303.findings[0].note == "hole: 4 boundary nodes, perimeter 4, area 1"
+    # projected (EPSG:32618) x, y in metres
+    assert t303.findings[0].note == "hole: 4 boundary vertices, perimeter 4 m, area 1 m²"
     assert sorted(t303.findings[0].vertices) == [5, 6, 9, 10]
     gj = json.loads(render("geojson", rep, mesh=m))
     kinds = {(ft["properties"]["code"], ft["geometry"]["type"]) for ft in gj["features"]}

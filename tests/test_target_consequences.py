@@ -165,10 +165,10 @@ def test_b701_says_per_finding_what_each_model_does(tmp_path: Path) -> None:
     got = {r: {c.code: c for layer in validate(twice, r).layers for c in layer.checks}["B701"]
            for r in TARGET_RULES}
     assert got["adcirc"].severity == "error" and got["adcirc"].message == (
-        B701_TWICE + "; 1 boundary edges covered more than once")
+        B701_TWICE + "; 1 boundary edge covered more than once")
     assert got["coastal"].severity == "error" and got["coastal"].message.startswith(B701_TWICE)
     assert got["schism"].status == "fail" and got["schism"].severity == "warning"
-    assert got["schism"].message == ("1 boundary edges covered more than once (SCHISM does not "
+    assert got["schism"].message == ("1 boundary edge covered more than once (SCHISM does not "
                                      "abort on this or compute it wrongly: a warning)")
     assert validate(twice, "schism").ok and not validate(twice, "adcirc").ok
     off = read_mesh(str(fort14(tmp_path / "off.14", **CONSTRUCTIONS["B701"])))
@@ -222,7 +222,7 @@ def test_vertical_element_wall_slit_is_no_hanging_node(tmp_path: Path) -> None:
     for rules in TARGET_RULES:
         r = {c.code: c for layer in validate(wall, rules).layers for c in layer.checks}
         assert r["B706"].status == "pass" and r["B706"].measured["vew_slits"] == 1, rules
-        assert r["B706"].message.endswith("other than 1 vertical element wall slits "
+        assert r["B706"].message.endswith("other than 1 vertical element wall slit "
                                           "(IBTYPE 64, by design)")
         assert r["S105"].status == "pass" and r["B708"].status == "pass"
     assert validate(wall, "adcirc").ok

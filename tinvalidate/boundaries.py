@@ -35,6 +35,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import units
 from .expected import ResolvedExpectation
 from .mesh import BoundaryLines, TriMesh
 
@@ -448,7 +449,7 @@ def expectation_from_lines(mesh: TriMesh, lines: BoundaryLines) -> ResolvedExpec
     return ResolvedExpectation(
         chi=comps - holes, components=comps, holes=holes, source="boundary-lines",
         detail=f"{len(lines.edges)} {lines.what}{tag_text} "
-               f"close into {len(rings)} rings")
+               f"close into {units.count(len(rings), 'ring')}")
 
 
 def expectation_from_boundaries(mesh: TriMesh) -> ResolvedExpectation:
