@@ -27,6 +27,7 @@ _MODEL_WORDS = {"face": "element", "faces": "elements", "vertex": "node",
                 "Vertex": "Node", "Vertices": "Nodes"}
 _WORD = re.compile(r"\b(" + "|".join(_MODEL_WORDS) + r")\b")
 
+
 def is_model_format(report: Report) -> bool:
     return (report.input.format or "") in MODEL_FORMATS
 
