@@ -197,3 +197,18 @@ def test_b708_one_wrong_pair_in_the_singular(tmp_path: Path):
     mesh = read_mesh(two_pieces(tmp_path / "self.14", weir=selfp))
     assert validate(mesh, "adcirc").check("B708").message == \
         f"{ADCIRC_SAYS}; 1 of 3 barrier/periodic pairs is wrong"
+
+
+def test_overlap_certificate_names_one_loop_in_the_singular():
+    square = TriMesh(np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float),
+                     [[0, 1, 2], [0, 2, 3]])
+    assert messages(validate(square, select=["G406"], geometry=PROJECTED))["G406"] == (
+        "plan view is an embedding: consistently oriented faces inside 1 simple boundary "
+        "loop: every plan point is covered at most once")
+    ring = placed(RING_V, RING_F, 100.0, (500000.0, 4100000.0))
+    assert messages(validate(ring, select=["G406"], geometry=PROJECTED))["G406"] == (
+        "plan view is an embedding: consistently oriented faces inside 2 simple, disjoint "
+        "boundary loops: every plan point is covered at most once")
+    assert messages(validate(square, select=["G406"], geometry=GEOGRAPHIC))["G406"] == (
+        "no two faces overlap: consistently oriented faces on the sphere, inside 1 simple "
+        "boundary loop: every point of the sphere is covered at most once")

@@ -37,6 +37,7 @@ from .geometry.embedding import (
     dominant_orientation,
     faces_near,
     overlapping_face_pairs,
+    simple_loops,
 )
 from .geometry.frames import EARTH_RADIUS_M
 from .geometry.measures import FaceGeometry
@@ -306,7 +307,7 @@ def sphere_certificate(p: np.ndarray, solid_angle_sum: float, orient: np.ndarray
         return EmbeddingCertificate(False, f"the faces cover the sphere {cover} times "
                                     "(solid angles plus the areas beyond the boundary loops)",
                                     n_rings)
-    where = (f"inside {n_rings} simple, disjoint boundary loops" if n_rings else
+    where = (f"inside {simple_loops(n_rings)}" if n_rings else
              "closed surface whose solid angles sum to 4 pi")
     return EmbeddingCertificate(True, f"consistently oriented faces on the sphere, {where}: "
                                 "every point of the sphere is covered at most once", n_rings)

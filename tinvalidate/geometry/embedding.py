@@ -147,11 +147,17 @@ def _certify_rings(xy: np.ndarray, sign: int, he_start: np.ndarray,
                                       minlength=n_rings).astype(np.int64)
     if not np.isin(winding, (0, 1)).all():
         bad = int(np.count_nonzero(~np.isin(winding, (0, 1))))
-        return EmbeddingCertificate(False, f"{bad} boundary loops enclose a region covered "
-                                    "more than once (or negatively)", n_rings, winding)
-    return EmbeddingCertificate(True, f"consistently oriented faces inside {n_rings} simple, "
-                                "disjoint boundary loops: every plan point is covered at "
+        enclose = "boundary loop encloses" if bad == 1 else "boundary loops enclose"
+        return EmbeddingCertificate(False, f"{bad} {enclose} a region covered more than once "
+                                    "(or negatively)", n_rings, winding)
+    return EmbeddingCertificate(True, f"consistently oriented faces inside "
+                                f"{simple_loops(n_rings)}: every plan point is covered at "
                                 "most once", n_rings, winding)
+
+
+def simple_loops(n: int) -> str:
+    """``1 simple boundary loop`` / ``3 simple, disjoint boundary loops`` (certificates)."""
+    return "1 simple boundary loop" if n == 1 else f"{n} simple, disjoint boundary loops"
 
 
 def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.ndarray:
