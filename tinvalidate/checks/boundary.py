@@ -635,8 +635,10 @@ class BoundaryType(Check):
             f"{s.name}: IBTYPE {s.ibtype} is not allowed (ADCIRC stops reading the mesh)"
             for s in bad], extra={"line": np.array([s.line for s in bad], np.int64)})
         if not bad:
-            return Outcome(True, f"all {units.count(len(d.land), 'land boundary type')} "
-                           "are ones ADCIRC reads", {"rejected": 0})
+            n = len(d.land)
+            said = ("the land boundary's type is one" if n == 1
+                    else f"all {n} land boundary types are ones")
+            return Outcome(True, f"{said} ADCIRC reads", {"rejected": 0})
         types = sorted({int(s.ibtype) for s in bad if s.ibtype is not None})
         have = units.count(len(bad), "land boundary has", "land boundaries have")
         return Outcome(False, f"{have} an IBTYPE ADCIRC rejects "
