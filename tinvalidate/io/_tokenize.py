@@ -1,8 +1,10 @@
 """Compiled tokenizer: the table readers' fast path at disk speed (``tinvalidate[fast]``).
 
-One numba pass over the mapped file's bytes splits each selected line into fields, checks
-the record layout (field counts, number syntax) and converts the numbers, with no copy of the
-text. Floats are converted exactly, so every value equals Python's ``float()`` of its token
+One numba kernel (``_tables``) passes over the mapped file's bytes, splits each selected
+line into fields, checks the record layout (field counts, number syntax) and converts the
+numbers, with no copy of the text; the fort.14 body is two such tables (nodes, elements)
+whose node numbering and corners numpy then checks in a few passes. The usual field, an
+unsigned integer, is read in the kernel's loop itself (a call per field costs 4x the parse). Floats are converted exactly, so every value equals Python's ``float()`` of its token
 bit for bit: Clinger's fast path (integer mantissa below 2**53 and a power of ten within 22)
 and otherwise the Eisel-Lemire algorithm (Lemire, "Number parsing at a gigabyte per second",
 Software: Practice and Experience 51(8), 2021; the reference implementation is fast_float's
@@ -22,8 +24,10 @@ compiled, so small meshes pay neither numba's import nor a JIT compile.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -134,30 +138,109 @@ def _defer(slow, n_slow, r, k, t0, p):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _at(buf, p, e):  # pragma: no cover - compiled
+    """``buf[p]``, or a blank at and beyond the line's end ``e`` (one load and no branch on
+    ``p == e`` in the callers' tests: the form numba compiles to the fastest code)."""
+    return buf[p] if p < e else np.uint8(32)
+
+
+@njit(cache=True, nogil=True)
 def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
     """Parse the field starting at ``buf[p]`` (not blank) up to ``e``: ``(end, code,
     value)`` with code 0 an integer literal whose value is exact (below 2**53), 1 a decimal
-    converted exactly, 2 a decimal left to Python's float, -1 not a plain decimal number."""
+    converted exactly, 2 a decimal left to Python's float, -1 not a plain decimal number.
+
+    The usual field (at most 19 digits) is read in one pass with no per-digit bookkeeping;
+    a longer one is read again by ``_long_number``, which keeps 19 significant digits."""
+    t0 = p
     c = buf[p]
-    if 48 <= c <= 57:  # the common unsigned integer field, without the general machinery
-        q = p
-        v = 0
-        while q < e and q - p < 15 and 48 <= buf[q] <= 57:
-            v = v * 10 + (buf[q] - 48)
-            q += 1
-        if q == e or buf[q] <= 32 or is_comment[buf[q]]:
-            return q, 0, np.float64(v)
+    neg = c == 45  # -
+    if neg or c == 43:  # +
+        p += 1
+    w = np.uint64(0)
+    i0 = p
+    c = _at(buf, p, e)
+    while np.uint8(c - 48) < 10:
+        w = w * np.uint64(10) + np.uint64(c - 48)
+        p += 1
+        c = _at(buf, p, e)
+    n_int = p - i0
+    if c <= 32 or is_comment[c]:  # an integer literal, the usual field
+        if n_int == 0:
+            return p, -1, 0.0
+        if n_int > 19:
+            return _long_number(buf, t0, e, pow5, pow10)
+        if w >= np.uint64(1) << np.uint64(53):
+            return p, 2, 0.0
+        v = np.float64(w)
+        return p, 0, -v if neg else v
+    n_frac = 0
+    if c == 46:  # .
+        p += 1
+        f0 = p
+        c = _at(buf, p, e)
+        while np.uint8(c - 48) < 10:
+            w = w * np.uint64(10) + np.uint64(c - 48)
+            p += 1
+            c = _at(buf, p, e)
+        n_frac = p - f0
+    if n_int + n_frac == 0:
+        return p, -1, 0.0
+    exp10 = 0
+    if c == 101 or c == 69 or c == 100 or c == 68:  # e E d D
+        p += 1
+        c = _at(buf, p, e)
+        eneg = c == 45
+        if eneg or c == 43:
+            p += 1
+            c = _at(buf, p, e)
+        e0 = p
+        while np.uint8(c - 48) < 10:
+            if exp10 < 100000:
+                exp10 = exp10 * 10 + (c - 48)
+            p += 1
+            c = _at(buf, p, e)
+        if p == e0:
+            return p, -1, 0.0
+        if eneg:
+            exp10 = -exp10
+    if c > 32 and not is_comment[c]:
+        return p, -1, 0.0  # a stray byte inside the field
+    if n_int + n_frac > 19:
+        return _long_number(buf, t0, e, pow5, pow10)
+    v = _decimal(w, exp10 - n_frac, neg, pow5, pow10)
+    return p, 2 if np.isnan(v) else 1, v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _decimal(w, q, neg, pow5, pow10):  # pragma: no cover - compiled
+    """``(-1)**neg * w * 10**q`` exactly, or NaN when it needs Python's float."""
+    if w == 0:
+        return -0.0 if neg else 0.0
+    if w < (np.uint64(1) << np.uint64(53)) and -22 <= q <= 22:  # Clinger: one exact operation
+        v = np.float64(w) * pow10[q] if q >= 0 else np.float64(w) / pow10[-q]
+        return -v if neg else v
+    if Q_MIN <= q <= Q_MAX:
+        v = _eisel_lemire(w, q, pow5)
+        if v >= 0:
+            return -v if neg else v
+    return np.nan
+
+
+@njit(cache=True, nogil=True)
+def _long_number(buf, p, e, pow5, pow10):  # pragma: no cover - compiled
+    """``_number`` for a field of more than 19 digits (leading zeros count): the first 19
+    significant digits are kept and the field goes to Python's float when any is dropped."""
     ten = np.uint64(10)
-    two53 = np.uint64(1) << np.uint64(53)
     neg = False
-    if c == 45 or c == 43:  # - +
-        neg = c == 45
+    if buf[p] == 45 or buf[p] == 43:
+        neg = buf[p] == 45
         p += 1
     w = np.uint64(0)
     nd = 0  # significant digits kept in w (at most 19: w stays below 2**64)
     drop = 0  # significant digits beyond those
-    ndig = 0
     exp10 = 0
+    is_int = True
     while p < e and 48 <= buf[p] <= 57:
         d = np.uint64(buf[p] - 48)
         if nd > 0 or d != 0:
@@ -166,10 +249,9 @@ def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
                 nd += 1
             else:
                 drop += 1
-        ndig += 1
+                exp10 += 1
         p += 1
-    is_int = True
-    if p < e and buf[p] == 46:  # .
+    if p < e and buf[p] == 46:
         is_int = False
         p += 1
         while p < e and 48 <= buf[p] <= 57:
@@ -183,10 +265,7 @@ def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
                     drop += 1
             else:
                 exp10 -= 1
-            ndig += 1
             p += 1
-    if ndig == 0:
-        return p, -1, 0.0
     if p < e and (buf[p] == 101 or buf[p] == 69 or buf[p] == 100 or buf[p] == 68):
         is_int = False
         p += 1
@@ -194,45 +273,33 @@ def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
         if p < e and (buf[p] == 45 or buf[p] == 43):
             eneg = buf[p] == 45
             p += 1
-        ed = 0
         ev = 0
         while p < e and 48 <= buf[p] <= 57:
             if ev < 100000:
                 ev = ev * 10 + (buf[p] - 48)
-            ed += 1
             p += 1
-        if ed == 0:
-            return p, -1, 0.0
         exp10 += -ev if eneg else ev
-    if p < e and buf[p] > 32 and not is_comment[buf[p]]:
-        return p, -1, 0.0  # a stray byte inside the field
     if drop > 0:
         return p, 2, 0.0
-    if w == 0:
-        return p, 0 if is_int else 1, -0.0 if neg else 0.0
-    if is_int and exp10 == 0:
-        if w >= two53:
+    if is_int:
+        if w >= np.uint64(1) << np.uint64(53):
             return p, 2, 0.0
         v = np.float64(w)
         return p, 0, -v if neg else v
-    if w < two53 and -22 <= exp10 <= 22:  # Clinger's fast path: one exact operation
-        v = np.float64(w) * pow10[exp10] if exp10 >= 0 else np.float64(w) / pow10[-exp10]
-        return p, 1, -v if neg else v
-    if Q_MIN <= exp10 <= Q_MAX:
-        v = _eisel_lemire(w, exp10, pow5)
-        if v >= 0:
-            return p, 1, -v if neg else v
-    return p, 2, 0.0
+    v = _decimal(w, exp10, neg, pow5, pow10)
+    return p, 2 if np.isnan(v) else 1, v
 
 
 @njit(cache=True, nogil=True)
 def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first,
-            integer, pow5, pow10, out, counts, slow):  # pragma: no cover - compiled
-    """Parse ``lines`` of ``buf`` into ``out`` (NaN-padded) and ``counts``.
+            integer, pow5, pow10, out, pad, counts, slow):  # pragma: no cover - compiled
+    """Parse ``lines`` of ``buf`` into ``out`` (padded with ``pad``) and ``counts``.
 
     Returns the number of fields left for Python (their row, column, start and end in
     ``slow``), or -1 when a line does not fit: too few fields, a field that is not a
     decimal number (an integer below 2**53 in ``integer`` tables), or too many slow fields.
+    ``out`` is float64, or int64 for ``integer`` tables whose values the caller wants as
+    integers (no field is then left for Python).
     """
     n_slow = 0
     for r in range(lines.shape[0]):
@@ -243,18 +310,28 @@ def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first
         first = skip_first
         while p < e:
             c = buf[p]
-            if is_comment[c]:
-                break
             if c <= 32:
                 p += 1
                 continue
+            if is_comment[c]:
+                break
             if first:  # a leading card (ND, E3T): any run of non-blank bytes
-                while p < e and buf[p] > 32 and not is_comment[buf[p]]:
+                c = _at(buf, p, e)
+                while c > 32 and not is_comment[c]:
                     p += 1
+                    c = _at(buf, p, e)
                 first = False
                 continue
             t0 = p
-            p, code, val = _number(buf, p, e, is_comment, pow5, pow10)
+            v = 0  # the usual field, an unsigned integer of at most 15 digits, read here
+            while p - t0 < 15 and np.uint8(c - 48) < 10:
+                v = v * 10 + (c - 48)
+                p += 1
+                c = _at(buf, p, e)
+            if p > t0 and (c <= 32 or is_comment[c]):
+                code, val = 0, np.float64(v)
+            else:
+                p, code, val = _number(buf, t0, e, is_comment, pow5, pow10)
             if code < 0 or (integer and code != 0):
                 return -1
             if k < max_cols:
@@ -269,78 +346,36 @@ def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first
             return -1
         counts[r] = k
         for j in range(k, max_cols):
-            out[r, j] = np.nan
-    return n_slow
-
-
-@njit(cache=True, nogil=True)
-def _fort14_body(buf, starts, ends, first, n_p, ne, is_comment, pow5, pow10, nodes,
-                 elabels, conn, slow):  # pragma: no cover - compiled
-    """The node and element tables of a fort.14 whose node numbers run ``k, k+1, ...`` and
-    whose elements are all triangles naming existing nodes: ``nodes`` as ``table`` gives
-    them, element labels and the 0-based node positions of their corners. Returns the number
-    of node fields left for Python (as in ``_tables``) or -1 when any line is otherwise."""
-    n_slow = 0
-    label0 = 0
-    for r in range(n_p + ne):
-        li = first + r
-        p = starts[li]
-        e = ends[li]
-        k = 0
-        is_node = r < n_p
-        while p < e:
-            c = buf[p]
-            if is_comment[c]:
-                break
-            if c <= 32:
-                p += 1
-                continue
-            t0 = p
-            p, code, val = _number(buf, p, e, is_comment, pow5, pow10)
-            if code < 0:
-                return -1
-            if is_node:
-                if k == 0:
-                    if code != 0:
-                        return -1
-                    if r == 0:
-                        label0 = np.int64(val)
-                    elif np.int64(val) != label0 + r:
-                        return -1
-                if k < 4:
-                    if code == 2:
-                        n_slow = _defer(slow, n_slow, r, k, t0, p)
-                        if n_slow < 0:
-                            return -1
-                        val = np.nan
-                    nodes[r, k] = val
-            else:
-                if code != 0:
-                    return -1
-                j = r - n_p
-                if k == 0:
-                    elabels[j] = np.int64(val)
-                elif k == 1:
-                    if val != 3.0:
-                        return -1
-                elif k < 5:
-                    pos = np.int64(val) - label0
-                    if pos < 0 or pos >= n_p:
-                        return -1
-                    conn[j, k - 2] = pos
-            k += 1
-        if k < (4 if is_node else 5):
-            return -1
+            out[r, j] = pad
     return n_slow
 
 
 _CACHED: dict[str, bool] = {}
 
 
+def _cache_index(kernel) -> str | None:
+    """Where numba's on-disk cache keeps ``kernel``'s index, found as numba's locators find
+    it (``NUMBA_CACHE_DIR``, else ``__pycache__`` beside this file) but without importing
+    numba; None when that is not where numba looks (no writable ``__pycache__``)."""
+    fn = kernel.py_func
+    src = os.path.abspath(fn.__code__.co_filename)
+    name = (f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__qualname__}-"
+            f"{fn.__code__.co_firstlineno}.py{sys.version_info[0]}{sys.version_info[1]}.nbi")
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:
+        folder = os.path.dirname(src)
+        sub = f"{os.path.basename(folder)}_{hashlib.sha1(folder.encode()).hexdigest()}"
+        return os.path.join(user, sub, name)
+    tree = os.path.join(os.path.dirname(src), "__pycache__")  # numba's choice when writable
+    return os.path.join(tree, name) if os.access(tree, os.W_OK) else None
+
+
 def ready(kernel, nbytes: int) -> bool:
     """Whether to run ``kernel`` on a file of ``nbytes``: numba is installed and the kernel
     is in numba's on-disk cache or the file is large enough to pay for compiling it
-    (``TINVALIDATE_NUMBA=1`` forces the kernels, ``0`` turns them off, as in ``_fast``)."""
+    (``TINVALIDATE_NUMBA=1`` forces the kernels, ``0`` turns them off, as in ``_fast``).
+    A kernel whose cache index file is absent is cold without asking numba (whose import
+    alone costs 0.2-0.4 s, more than pandas' path saves on a mid-size file)."""
     env = os.environ.get("TINVALIDATE_NUMBA")
     if not HAVE_NUMBA or env == "0":
         return False
@@ -348,6 +383,10 @@ def ready(kernel, nbytes: int) -> bool:
         return True
     name = kernel.__name__
     if name not in _CACHED:
+        index = _cache_index(kernel)
+        if index is not None and not os.path.exists(index):
+            _CACHED[name] = False
+            return False
         try:  # numba's cache index (private API, as _fast.kernels_cached); doubt = warm
             _CACHED[name] = bool(kernel.compile()._cache._cache_file._load_index())
         except Exception:  # pragma: no cover - another numba layout
@@ -355,22 +394,36 @@ def ready(kernel, nbytes: int) -> bool:
     return _CACHED[name]
 
 
+def _comment_table(comments: bytes) -> np.ndarray:
+    is_comment = np.zeros(256, np.bool_)
+    for c in comments:
+        is_comment[c] = True
+    return is_comment
+
+
 def table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray,
           min_cols: int, max_cols: int, comments: bytes, skip_first: bool,
           integer: bool) -> tuple[np.ndarray, np.ndarray] | None:
     """``(values, counts)`` as ``LineFile.table`` returns them, or None when the kernel
     does not accept every line (or numba is not ``ready``): the caller's path then runs."""
+    return _table(buf, starts, ends, lines, min_cols, max_cols, comments, skip_first, integer)
+
+
+def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray,
+           min_cols: int, max_cols: int, comments: bytes, skip_first: bool, integer: bool,
+           as_int: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+    """``table``; ``as_int`` (integer tables) gives the values as int64, padded with -1."""
     if len(buf) == 0 or not ready(_tables, len(buf)):
         return None
     n = len(lines)
-    is_comment = np.zeros(256, np.bool_)
-    for c in comments:
-        is_comment[c] = True
-    out = np.empty((n, max_cols))
+    out = np.empty((n, max_cols), np.int64 if as_int else np.float64)
+    pad = np.int64(-1) if as_int else np.nan
     counts = np.empty(n, np.int64)
-    slow = np.empty((int(n * max_cols * MAX_SLOW_FRACTION) + 16, 4), np.int64)
+    n_slow = 0 if as_int else int(n * max_cols * MAX_SLOW_FRACTION) + 16
+    slow = np.empty((n_slow, 4), np.int64)
     got = _tables(buf, starts, ends, np.ascontiguousarray(lines, np.int64), min_cols,
-                  max_cols, is_comment, skip_first, integer, _POW5, _POW10, out, counts, slow)
+                  max_cols, _comment_table(comments), skip_first, integer or as_int, _POW5,
+                  _POW10, out, pad, counts, slow)
     if got < 0 or not _python_floats(buf, slow[:got], out):
         return None
     return out, counts
@@ -381,19 +434,26 @@ def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: in
     """``(nodes, element labels, corner positions)`` of the usual fort.14 body (node numbers
     consecutive, triangles only, every corner defined; ``!`` and ``=`` start comments), or
     None for anything else, which the reader's general path then reads and reports."""
-    if len(buf) == 0 or not ready(_fort14_body, len(buf)):
+    got = _table(buf, starts, ends, np.arange(first, first + n_p), 4, 4, b"!=", False, False)
+    if got is None:
         return None
-    is_comment = np.zeros(256, np.bool_)
-    is_comment[[33, 61]] = True
-    nodes = np.empty((n_p, 4))
-    elabels = np.empty(ne, np.int64)
+    nodes = got[0]
+    label0 = nodes[0, 0]
+    if not (label0 == np.round(label0) and abs(label0) < 2**52) or not np.array_equal(
+            nodes[:, 0], label0 + np.arange(n_p)):
+        return None  # node numbers not k, k+1, ...: the general path sorts and checks them
+    got = _table(buf, starts, ends, np.arange(first + n_p, first + n_p + ne), 5, 5, b"!=",
+                 False, True, as_int=True)
+    if got is None:
+        return None
+    elems = got[0]
+    if not (elems[:, 1] == 3).all():
+        return None
     conn = np.empty((ne, 3), np.int64)
-    slow = np.empty((int(n_p * 4 * MAX_SLOW_FRACTION) + 16, 4), np.int64)
-    got = _fort14_body(buf, starts, ends, first, n_p, ne, is_comment, _POW5, _POW10, nodes,
-                       elabels, conn, slow)
-    if got < 0 or not _python_floats(buf, slow[:got], nodes):
+    np.subtract(elems[:, 2:5], int(label0), out=conn)
+    if ne and not (conn.min() >= 0 and conn.max() < n_p):
         return None
-    return nodes, elabels, conn
+    return nodes, np.ascontiguousarray(elems[:, 0]), conn
 
 
 def _python_floats(buf: np.ndarray, slow: np.ndarray, out: np.ndarray) -> bool:
@@ -417,16 +477,30 @@ def _count_lines(buf):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _line_bounds(buf, starts, ends):  # pragma: no cover - compiled
-    """Fill the start and end offset of every ``\\n``-terminated line of ``buf``."""
+def _line_bounds(words, buf, starts, ends):  # pragma: no cover - compiled
+    """Fill the start and end offset of every ``\\n``-terminated line of ``buf``; ``words``
+    is its head viewed as uint64, tested eight bytes at a time for a newline (the classic
+    has-zero-byte test on the word xor ``0x0A..0A``), so a line costs ~ its length / 8."""
+    ones = np.uint64(0x0101010101010101)
+    highs = np.uint64(0x8080808080808080)
+    newlines = np.uint64(0x0A0A0A0A0A0A0A0A)
     k = 0
     s = 0
-    for i in range(buf.shape[0]):
-        if buf[i] == 10:
+    for i in range(words.shape[0]):
+        x = words[i] ^ newlines
+        if (x - ones) & ~x & highs:
+            for j in range(8 * i, 8 * i + 8):
+                if buf[j] == 10:
+                    starts[k] = s
+                    ends[k] = j
+                    k += 1
+                    s = j + 1
+    for j in range(8 * words.shape[0], buf.shape[0]):
+        if buf[j] == 10:
             starts[k] = s
-            ends[k] = i
+            ends[k] = j
             k += 1
-            s = i + 1
+            s = j + 1
     if s < buf.shape[0]:
         starts[k] = s
         ends[k] = buf.shape[0]
@@ -440,5 +514,5 @@ def line_bounds(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     n = _count_lines(buf)
     starts = np.empty(n, np.int64)
     ends = np.empty(n, np.int64)
-    _line_bounds(buf, starts, ends)
+    _line_bounds(buf[:len(buf) // 8 * 8].view(np.uint64), buf, starts, ends)
     return starts, ends
