@@ -190,8 +190,6 @@ def test_quads_labels_out_of_order_and_extra_element_fields_fall_back(tmp_path, 
         assert _same(slow, fast), (name, slow[:2], fast[:2])
         if name == "element_field_6":
             assert calls == [True], name  # extra integer fields are read, as Fortran does
-        elif name == "real_label":  # node numbers are read as the coordinates are, checked
-            assert calls == [True], name  # whole and consecutive after the kernel
         else:
             assert calls[:1] == [False], (name, calls)
 
@@ -278,14 +276,16 @@ def test_cold_cache_keeps_mid_size_files_off_the_compiler(tmp_path):
     import subprocess
     import sys
 
-    code = ("from tinvalidate.io import _tokenize as T; import os; "
-            "print(T.ready(T._tables, 10**7), T.ready(T._tables, 2**30)); "
+    code = ("from tinvalidate.io import _tokenize as T; import os, sys; "
+            "print(T.ready(T._tables, 10**7), T.ready(T._line_bounds, 10**7), "
+            "'numba' in sys.modules, T.ready(T._tables, 2**30)); "
             "os.environ['TINVALIDATE_NUMBA'] = '1'; print(T.ready(T._tables, 10))")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "nc"))
     env.pop("TINVALIDATE_NUMBA", None)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
-    assert out == ["False", "True", "True"], out
+    # cold is decided from the missing cache index file, without importing numba (0.2-0.4 s)
+    assert out == ["False", "False", "False", "True", "True"], out
 
 
 def test_warm_fills_the_cache_so_mid_size_files_use_the_tokenizer(tmp_path):

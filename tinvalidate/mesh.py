@@ -97,8 +97,12 @@ class TriMesh:
         if v.ndim != 2 or v.shape[1] != 3:
             raise InputError(f"vertices must have shape (N, 2) or (N, 3), got {v.shape}",
                              self.source)
-        big = np.abs(v) > MAX_COORDINATE
-        if big.any() and (big := big & np.isfinite(v)).any():  # S106 reports inf and NaN
+        # two reductions (NaN ignored) instead of (N, 3) temporaries; the rare mesh beyond
+        # the bound (inf included, which S106 reports) is then looked at in full
+        flat = v.reshape(-1)
+        if len(flat) and (np.fmax.reduce(flat) > MAX_COORDINATE
+                          or np.fmin.reduce(flat) < -MAX_COORDINATE) and (
+                big := (np.abs(v) > MAX_COORDINATE) & np.isfinite(v)).any():
             i, k = (int(t) for t in np.argwhere(big)[0])
             lab = self.vertex_labels[i] if self.vertex_labels is not None and \
                 len(self.vertex_labels) == len(v) else i

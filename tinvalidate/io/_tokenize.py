@@ -1,12 +1,13 @@
 """Compiled tokenizer: the table readers' fast path at disk speed (``tinvalidate[fast]``).
 
 One numba kernel (``_tables``) passes over the mapped file's bytes, splits each selected
-line into fields, checks the record layout (field counts, number syntax) and converts the
-numbers, with no copy of the text; the fort.14 body is two such tables (nodes, elements)
-whose node numbering and corners numpy then checks in a few passes. The usual field, an
-unsigned integer, is read in the kernel's loop itself (a call per field costs 4x the parse). Floats are converted exactly, so every value equals Python's ``float()`` of its token
-bit for bit: Clinger's fast path (integer mantissa below 2**53 and a power of ten within 22)
-and otherwise the Eisel-Lemire algorithm (Lemire, "Number parsing at a gigabyte per second",
+line into fields, checks the record layout (field counts, number syntax, fort.14 node
+numbers) and converts the numbers, with no copy of the text; the fort.14 body is two such
+tables (nodes, elements) whose corners numpy then checks. The usual field, an unsigned
+integer, is read in the kernel's loop itself (a call per field cost 4x the parse). Floats
+are converted exactly, so every value equals Python's ``float()`` of its token bit for bit:
+Clinger's fast path (integer mantissa below 2**53 and a power of ten within 22) and
+otherwise the Eisel-Lemire algorithm (Lemire, "Number parsing at a gigabyte per second",
 Software: Practice and Experience 51(8), 2021; the reference implementation is fast_float's
 ``compute_float``) with a 128-bit table of powers of five built here with Python's exact
 integers. The rare token neither handles (more than 19 significant digits, a power of ten
@@ -292,21 +293,24 @@ def _long_number(buf, p, e, pow5, pow10):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first,
-            integer, pow5, pow10, out, pad, counts, slow):  # pragma: no cover - compiled
+            integer, numbered, pow5, pow10, out, pad, counts, slow,
+            base):  # pragma: no cover - compiled
     """Parse ``lines`` of ``buf`` into ``out`` (padded with ``pad``) and ``counts``.
 
     Returns the number of fields left for Python (their row, column, start and end in
     ``slow``), or -1 when a line does not fit: too few fields, a field that is not a
     decimal number (an integer below 2**53 in ``integer`` tables), or too many slow fields.
     ``out`` is float64, or int64 for ``integer`` tables whose values the caller wants as
-    integers (no field is then left for Python).
+    integers (no field is then left for Python). In a ``numbered`` table each line's first
+    field is an integer literal, ``base[0]`` (the first line's) plus the row, and is not
+    stored: the fields after it fill ``out`` and ``counts`` (fort.14 node numbers).
     """
     n_slow = 0
     for r in range(lines.shape[0]):
         li = lines[r]
         p = starts[li]
         e = ends[li]
-        k = 0
+        k = -1 if numbered else 0
         first = skip_first
         while p < e:
             c = buf[p]
@@ -334,7 +338,14 @@ def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first
                 p, code, val = _number(buf, t0, e, is_comment, pow5, pow10)
             if code < 0 or (integer and code != 0):
                 return -1
-            if k < max_cols:
+            if k < 0:  # the line's number
+                if code != 0:
+                    return -1
+                if r == 0:
+                    base[0] = np.int64(val)
+                elif np.int64(val) != base[0] + r:
+                    return -1
+            elif k < max_cols:
                 if code == 2:
                     n_slow = _defer(slow, n_slow, r, k, t0, p)
                     if n_slow < 0:
@@ -406,13 +417,16 @@ def table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarr
           integer: bool) -> tuple[np.ndarray, np.ndarray] | None:
     """``(values, counts)`` as ``LineFile.table`` returns them, or None when the kernel
     does not accept every line (or numba is not ``ready``): the caller's path then runs."""
-    return _table(buf, starts, ends, lines, min_cols, max_cols, comments, skip_first, integer)
+    got = _table(buf, starts, ends, lines, min_cols, max_cols, comments, skip_first, integer)
+    return None if got is None else got[:2]
 
 
 def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray,
            min_cols: int, max_cols: int, comments: bytes, skip_first: bool, integer: bool,
-           as_int: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
-    """``table``; ``as_int`` (integer tables) gives the values as int64, padded with -1."""
+           as_int: bool = False, numbered: bool = False) -> tuple[np.ndarray, np.ndarray,
+                                                                   int] | None:
+    """``table`` and the first line's number (0 unless ``numbered``, see ``_tables``);
+    ``as_int`` (integer tables) gives the values as int64, padded with -1."""
     if len(buf) == 0 or not ready(_tables, len(buf)):
         return None
     n = len(lines)
@@ -421,27 +435,27 @@ def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndar
     counts = np.empty(n, np.int64)
     n_slow = 0 if as_int else int(n * max_cols * MAX_SLOW_FRACTION) + 16
     slow = np.empty((n_slow, 4), np.int64)
+    base = np.zeros(1, np.int64)
     got = _tables(buf, starts, ends, np.ascontiguousarray(lines, np.int64), min_cols,
-                  max_cols, _comment_table(comments), skip_first, integer or as_int, _POW5,
-                  _POW10, out, pad, counts, slow)
+                  max_cols, _comment_table(comments), skip_first, integer or as_int,
+                  numbered, _POW5, _POW10, out, pad, counts, slow, base)
     if got < 0 or not _python_floats(buf, slow[:got], out):
         return None
-    return out, counts
+    return out, counts, int(base[0])
 
 
 def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: int, n_p: int,
-                ne: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """``(nodes, element labels, corner positions)`` of the usual fort.14 body (node numbers
-    consecutive, triangles only, every corner defined; ``!`` and ``=`` start comments), or
-    None for anything else, which the reader's general path then reads and reports."""
-    got = _table(buf, starts, ends, np.arange(first, first + n_p), 4, 4, b"!=", False, False)
+                ne: int) -> tuple[np.ndarray, int, np.ndarray, np.ndarray] | None:
+    """``(vertices, first node number, element labels, corner positions)`` of the usual
+    fort.14 body (node numbers consecutive, triangles only, every corner defined; ``!`` and
+    ``=`` start comments), or None for anything else, which the reader's general path then
+    reads and reports. ``vertices`` is ``(x, y, -depth)``, written in place (no copy)."""
+    got = _table(buf, starts, ends, np.arange(first, first + n_p), 3, 3, b"!=", False, False,
+                 numbered=True)
     if got is None:
         return None
-    nodes = got[0]
-    label0 = nodes[0, 0]
-    if not (label0 == np.round(label0) and abs(label0) < 2**52) or not np.array_equal(
-            nodes[:, 0], label0 + np.arange(n_p)):
-        return None  # node numbers not k, k+1, ...: the general path sorts and checks them
+    verts, _, label0 = got
+    np.negative(verts[:, 2], out=verts[:, 2])  # z = -depth, exact
     got = _table(buf, starts, ends, np.arange(first + n_p, first + n_p + ne), 5, 5, b"!=",
                  False, True, as_int=True)
     if got is None:
@@ -450,10 +464,10 @@ def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: in
     if not (elems[:, 1] == 3).all():
         return None
     conn = np.empty((ne, 3), np.int64)
-    np.subtract(elems[:, 2:5], int(label0), out=conn)
+    np.subtract(elems[:, 2:5], label0, out=conn)
     if ne and not (conn.min() >= 0 and conn.max() < n_p):
         return None
-    return nodes, np.ascontiguousarray(elems[:, 0]), conn
+    return verts, label0, np.ascontiguousarray(elems[:, 0]), conn
 
 
 def _python_floats(buf: np.ndarray, slow: np.ndarray, out: np.ndarray) -> bool:

@@ -61,10 +61,8 @@ def _read(lf: LineFile, want_split: bool, fmt: str) -> TriMesh:
                          f"only {avail} lines follow the header: truncated file or wrong "
                          "counts", sp, 2)
     body = _compiled_body(lf, n_p, ne) or _body(lf, n_p, ne, want_split)
-    nodes, labels, sl, order, elabels, pos, quad = body
+    verts, labels, sl, order, elabels, pos, quad = body
     e0 = 2 + n_p
-    z = -nodes[:, 3]
-    verts = np.column_stack([nodes[:, 1], nodes[:, 2], z])
     if quad.any():
         tri = pos[~quad, :3]
         qs = split_quads(verts, pos[quad])
@@ -94,14 +92,15 @@ def _compiled_body(lf: LineFile, n_p: int, ne: int) -> tuple | None:
     got = fort14_body(lf.buf, lf.starts, lf.ends, 2, n_p, ne)
     if got is None:
         return None
-    nodes, elabels, pos = got
-    labels = nodes[:, 0].astype(np.int64)  # consecutive: sorted already, positions in order
-    return nodes, labels, labels, np.arange(n_p), elabels, pos, np.zeros(ne, bool)
+    verts, label0, elabels, pos = got
+    labels = np.arange(label0, label0 + n_p, dtype=np.int64)  # sorted, positions in order
+    return verts, labels, labels, np.arange(n_p), elabels, pos, np.zeros(ne, bool)
 
 
 def _body(lf: LineFile, n_p: int, ne: int, want_split: bool) -> tuple:
-    """Nodes, labels, sorted labels and their order, element labels, corner positions and
-    the quad mask, read by the general table path (every defect an InputError)."""
+    """Vertices (x, y, -depth), labels, sorted labels and their order, element labels,
+    corner positions and the quad mask, read by the general table path (every defect an
+    InputError)."""
     sp = lf.path
     nodes, _ = lf.table(2, n_p, 4, 4, "node")
     bad = first_bad_row(~_integral(nodes[:, 0]))
@@ -168,7 +167,10 @@ def _body(lf: LineFile, n_p: int, ne: int, want_split: bool) -> tuple:
         raise InputError(f"element {int(elems[bad, 0])} refers to node {missing}, which is "
                          "not defined", sp, e0 + bad + 1)
     elabels = elems[:, 0].astype(np.int64)
-    return nodes, labels, sl, order, elabels, pos, quad
+    verts = np.empty((n_p, 3))
+    verts[:, :2] = nodes[:, 1:3]
+    np.negative(nodes[:, 3], out=verts[:, 2])
+    return verts, labels, sl, order, elabels, pos, quad
 
 
 def _section_head(lf: LineFile, i: int, count: str, total: str,
