@@ -28,11 +28,18 @@ def label_index(labels: np.ndarray, path: str, line_of_row: np.ndarray,
 
 def lookup(labels_sorted: np.ndarray, order: np.ndarray, refs: np.ndarray) -> tuple[
         np.ndarray, np.ndarray]:
-    """Positions of node labels ``refs`` and a mask of the ones that exist."""
+    """Positions of node labels ``refs`` and a mask of the ones that exist (``labels_sorted``
+    unique, as ``label_index`` gives them). Costs O(len(refs)) on consecutive labels and
+    never O(labels) for a few refs (a boundary segment of a 5M-node mesh)."""
     if len(labels_sorted) == 0:
         return np.zeros(refs.shape, np.int64), np.zeros(refs.shape, bool)
     lo, span = int(labels_sorted[0]), int(labels_sorted[-1]) - int(labels_sorted[0]) + 1
-    if span <= 4 * len(labels_sorted) + 1024:  # dense labels: one gather, no binary search
+    if span == len(labels_sorted):  # unique and consecutive: label lo + i is sl[i]
+        r = refs - lo
+        found = (r >= 0) & (r < span)
+        return np.where(found, order[np.where(found, r, 0)], 0), found
+    if span <= 4 * len(labels_sorted) + 1024 and 8 * refs.size >= span:
+        # dense labels and refs enough to pay for the table: one gather, no binary search
         table = np.full(span, -1, np.int64)
         table[labels_sorted - lo] = order
         r = refs - lo

@@ -302,8 +302,9 @@ def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first
     decimal number (an integer below 2**53 in ``integer`` tables), or too many slow fields.
     ``out`` is float64, or int64 for ``integer`` tables whose values the caller wants as
     integers (no field is then left for Python). In a ``numbered`` table each line's first
-    field is an integer literal, ``base[0]`` (the first line's) plus the row, and is not
-    stored: the fields after it fill ``out`` and ``counts`` (fort.14 node numbers).
+    field is an integer literal, ``base[0]`` plus the row, and is not stored: the fields
+    after it fill ``out`` and ``counts`` (fort.14 node numbers); ``base[1] == 0`` says the
+    first line sets ``base[0]``.
     """
     n_slow = 0
     for r in range(lines.shape[0]):
@@ -341,8 +342,9 @@ def _tables(buf, starts, ends, lines, min_cols, max_cols, is_comment, skip_first
             if k < 0:  # the line's number
                 if code != 0:
                     return -1
-                if r == 0:
-                    base[0] = np.int64(val)
+                if base[1] == 0:
+                    base[0] = np.int64(val) - r
+                    base[1] = 1
                 elif np.int64(val) != base[0] + r:
                     return -1
             elif k < max_cols:
@@ -423,25 +425,35 @@ def table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarr
 
 def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndarray,
            min_cols: int, max_cols: int, comments: bytes, skip_first: bool, integer: bool,
-           as_int: bool = False, numbered: bool = False) -> tuple[np.ndarray, np.ndarray,
-                                                                   int] | None:
-    """``table`` and the first line's number (0 unless ``numbered``, see ``_tables``);
-    ``as_int`` (integer tables) gives the values as int64, padded with -1."""
+           as_int: bool = False, numbered: int | None = None, out: np.ndarray | None = None,
+           counts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """``table`` and the first line's number (``numbered``: None when the lines carry no
+    number, else the first line's if known, or -1 for the kernel to take it; see
+    ``_tables``); ``as_int`` (integer tables) gives the values as int64, padded with -1.
+    ``out`` and ``counts`` may be given (a reused buffer: memory touched again at once
+    costs a tenth of fresh pages on these machines)."""
     if len(buf) == 0 or not ready(_tables, len(buf)):
         return None
     n = len(lines)
-    out = np.empty((n, max_cols), np.int64 if as_int else np.float64)
+    if out is None:
+        out = np.empty((n, max_cols), np.int64 if as_int else np.float64)
+    if counts is None:
+        counts = np.empty(n, np.int64)
     pad = np.int64(-1) if as_int else np.nan
-    counts = np.empty(n, np.int64)
     n_slow = 0 if as_int else int(n * max_cols * MAX_SLOW_FRACTION) + 16
     slow = np.empty((n_slow, 4), np.int64)
-    base = np.zeros(1, np.int64)
+    base = np.array([-1 if numbered is None else numbered, numbered not in (None, -1)],
+                    np.int64)
     got = _tables(buf, starts, ends, np.ascontiguousarray(lines, np.int64), min_cols,
                   max_cols, _comment_table(comments), skip_first, integer or as_int,
-                  numbered, _POW5, _POW10, out, pad, counts, slow, base)
+                  numbered is not None, _POW5, _POW10, out, pad, counts, slow, base)
     if got < 0 or not _python_floats(buf, slow[:got], out):
         return None
     return out, counts, int(base[0])
+
+
+# fort.14 body tables are read in blocks of this many lines into reused buffers
+BODY_CHUNK = 1 << 20
 
 
 def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: int, n_p: int,
@@ -449,25 +461,43 @@ def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: in
     """``(vertices, first node number, element labels, corner positions)`` of the usual
     fort.14 body (node numbers consecutive, triangles only, every corner defined; ``!`` and
     ``=`` start comments), or None for anything else, which the reader's general path then
-    reads and reports. ``vertices`` is ``(x, y, -depth)``, written in place (no copy)."""
-    got = _table(buf, starts, ends, np.arange(first, first + n_p), 3, 3, b"!=", False, False,
-                 numbered=True)
-    if got is None:
+    reads and reports. ``vertices`` is ``(x, y, -depth)`` and the corners are written in
+    place, block by block: no table of all fields, no copy."""
+    if len(buf) == 0 or not ready(_tables, len(buf)):
         return None
-    verts, _, label0 = got
+    verts = np.empty((n_p, 3))
+    counts = np.empty(min(n_p, BODY_CHUNK), np.int64)
+    label0 = -1
+    for c0 in range(0, n_p, BODY_CHUNK):
+        c1 = min(c0 + BODY_CHUNK, n_p)
+        got = _table(buf, starts, ends, np.arange(first + c0, first + c1), 3, 3, b"!=",
+                     False, False, numbered=-1 if c0 == 0 else label0 + c0,
+                     out=verts[c0:c1], counts=counts[:c1 - c0])
+        if got is None:
+            return None
+        if c0 == 0:
+            label0 = got[2]
     np.negative(verts[:, 2], out=verts[:, 2])  # z = -depth, exact
-    got = _table(buf, starts, ends, np.arange(first + n_p, first + n_p + ne), 5, 5, b"!=",
-                 False, True, as_int=True)
-    if got is None:
-        return None
-    elems = got[0]
-    if not (elems[:, 1] == 3).all():
-        return None
+    elabels = np.empty(ne, np.int64)
     conn = np.empty((ne, 3), np.int64)
-    np.subtract(elems[:, 2:5], label0, out=conn)
-    if ne and not (conn.min() >= 0 and conn.max() < n_p):
-        return None
-    return verts, label0, np.ascontiguousarray(elems[:, 0]), conn
+    block = np.empty((min(ne, BODY_CHUNK), 5), np.int64)
+    counts = np.empty(len(block), np.int64)
+    e0 = first + n_p
+    for c0 in range(0, ne, BODY_CHUNK):
+        c1 = min(c0 + BODY_CHUNK, ne)
+        got = _table(buf, starts, ends, np.arange(e0 + c0, e0 + c1), 5, 5, b"!=", False, True,
+                     as_int=True, out=block[:c1 - c0], counts=counts[:c1 - c0])
+        if got is None:
+            return None
+        el = got[0]
+        if not (el[:, 1] == 3).all():
+            return None
+        elabels[c0:c1] = el[:, 0]
+        part = conn[c0:c1]
+        np.subtract(el[:, 2:5], label0, out=part)
+        if not (part.min() >= 0 and part.max() < n_p):
+            return None
+    return verts, label0, elabels, conn
 
 
 def _python_floats(buf: np.ndarray, slow: np.ndarray, out: np.ndarray) -> bool:
