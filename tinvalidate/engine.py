@@ -199,6 +199,8 @@ class Engine:
         timings = dict(timings or {})
         builder = _FindingBuilder(ctx)
         enabled = set(self.rules.enabled_checks())
+        if hasattr(ctx, "cached"):  # checks that overlap work with a later one see the plan
+            ctx.cached("engine.plan", lambda: (frozenset(enabled), self.rules.params_for))
         for code, cls in self.checks.items():
             if code not in enabled:
                 continue

@@ -66,6 +66,7 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
         # pymeshlab works in a child process while we count (meshlab.pymeshlab_measures)
         pending = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         ours = meshlab.meshlab_model(ctx)
+        _overlap_manifold3d(ctx)  # X602's library call, on the other core meanwhile
         theirs = pending.result()
         seconds = pending.seconds or 0.0
         mism = meshlab.compare_measures(ours, theirs)
@@ -129,8 +130,7 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         ours = manifold.our_manifold_verdict(ctx)
         model = manifold.manifold3d_model(ctx)
-        proxy = skirted_proxy(ctx)
-        said = manifold.manifold3d_verdict(proxy)
+        said, proxy = _manifold3d_said(ctx)
         status_ok = said.status == model.status
         genus_ok = (model.genus is None or said.status != "NoError"
                     or said.genus == model.genus)
@@ -147,10 +147,7 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         data = {"manifold3d": said.as_dict(), "expected": {"status": model.status,
                                                             "genus": model.genus},
                 "ours": ours, "blind_to": blind,
-                "proxy": {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
-                          "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
-                          "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
-                          "ends_paired_by_vertex": proxy.unresolved_ends}}
+                "proxy": proxy}
         measured = {"status": said.status, "expected_status": model.status,
                     "genus": said.genus, "expected_genus": model.genus,
                     "our_verdict": "manifold" if ours["manifold"] else "not manifold"}
@@ -178,6 +175,39 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
             findings.append(FindingSet("mesh", np.zeros(1, np.int64), note=[msg]))
         return Outcome(False, msg + tail, measured, findings=findings, data=data,
                        timings=timings)
+
+
+def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:
+    """manifold3d's verdict on the skirted proxy and the proxy's sizes, computed once per
+    run (the proxy's arrays are not kept)."""
+    def compute() -> tuple[manifold.Manifold3dVerdict, dict]:
+        proxy = skirted_proxy(ctx)
+        said = manifold.manifold3d_verdict(proxy)
+        return said, {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
+                      "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
+                      "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
+                      "ends_paired_by_vertex": proxy.unresolved_ends}
+    return ctx.cached("crosscheck.manifold3d_said", compute)
+
+
+def _overlap_manifold3d(ctx: MeshContext) -> None:
+    """Ask manifold3d now, while X601's pymeshlab child works on the other core, when X602 is
+    in this run and will get as far as asking (under its size guard, manifold3d installed,
+    S106's coordinates finite): X602 then reads the verdict (a strict run's two library
+    calls overlap instead of adding up). What either check says is unchanged."""
+    plan = ctx.cached("engine.plan", lambda: None)
+    if plan is None or "X602" not in plan[0]:
+        return
+    from importlib.util import find_spec
+
+    if ctx.n_faces > plan[1]("X602").max_faces or find_spec("manifold3d") is None:
+        return
+    if ctx.n_vertices == 0 or not np.isfinite(ctx.mesh.vertices).all():
+        return
+    try:
+        _manifold3d_said(ctx)
+    except Exception:  # X602 asks again and reports it as its own error
+        return
 
 
 def _edge_ids_in(ctx: MeshContext, pairs: np.ndarray) -> np.ndarray:
