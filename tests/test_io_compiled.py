@@ -276,14 +276,16 @@ def test_cold_cache_keeps_mid_size_files_off_the_compiler(tmp_path):
     import subprocess
     import sys
 
-    code = ("from tinvalidate.io import _tokenize as T; import os; "
-            "print(T.ready(T._fort14_body, 10**7), T.ready(T._fort14_body, 2**30)); "
-            "os.environ['TINVALIDATE_NUMBA'] = '1'; print(T.ready(T._fort14_body, 10))")
+    code = ("from tinvalidate.io import _tokenize as T; import os, sys; "
+            "print(T.ready(T._tables, 10**7), T.ready(T._line_bounds, 10**7), "
+            "'numba' in sys.modules, T.ready(T._tables, 2**30)); "
+            "os.environ['TINVALIDATE_NUMBA'] = '1'; print(T.ready(T._tables, 10))")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "nc"))
     env.pop("TINVALIDATE_NUMBA", None)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
-    assert out == ["False", "True", "True"], out
+    # cold is decided from the missing cache index file, without importing numba (0.2-0.4 s)
+    assert out == ["False", "False", "False", "True", "True"], out
 
 
 def test_warm_fills_the_cache_so_mid_size_files_use_the_tokenizer(tmp_path):
@@ -298,7 +300,7 @@ def test_warm_fills_the_cache_so_mid_size_files_use_the_tokenizer(tmp_path):
     subprocess.run([sys.executable, "-m", "tinvalidate.warm", "io"], env=env, check=True,
                    capture_output=True)
     code = ("from tinvalidate.io import _tokenize as T; "
-            "print(T.ready(T._fort14_body, 10**7), T.ready(T._tables, 10**7), "
+            "print(T.ready(T._tables, 10**7), T.ready(T._tables, 10**7), "
             "T.ready(T._line_bounds, 10**7))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
