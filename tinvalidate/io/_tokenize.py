@@ -145,6 +145,17 @@ def _at(buf, p, e):  # pragma: no cover - compiled
     return buf[p] if p < e else np.uint8(32)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _digits(buf, p, e, w):  # pragma: no cover - compiled
+    """Read the decimal digits from ``buf[p]`` into ``w``: ``(end, byte after, w)``."""
+    c = _at(buf, p, e)
+    while np.uint8(c - 48) < 10:
+        w = w * np.uint64(10) + np.uint64(c - 48)
+        p += 1
+        c = _at(buf, p, e)
+    return p, c, w
+
+
 @njit(cache=True, nogil=True)
 def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
     """Parse the field starting at ``buf[p]`` (not blank) up to ``e``: ``(end, code,
@@ -158,13 +169,8 @@ def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
     neg = c == 45  # -
     if neg or c == 43:  # +
         p += 1
-    w = np.uint64(0)
     i0 = p
-    c = _at(buf, p, e)
-    while np.uint8(c - 48) < 10:
-        w = w * np.uint64(10) + np.uint64(c - 48)
-        p += 1
-        c = _at(buf, p, e)
+    p, c, w = _digits(buf, p, e, np.uint64(0))
     n_int = p - i0
     if c <= 32 or is_comment[c]:  # an integer literal, the usual field
         if n_int == 0:
@@ -179,11 +185,7 @@ def _number(buf, p, e, is_comment, pow5, pow10):  # pragma: no cover - compiled
     if c == 46:  # .
         p += 1
         f0 = p
-        c = _at(buf, p, e)
-        while np.uint8(c - 48) < 10:
-            w = w * np.uint64(10) + np.uint64(c - 48)
-            p += 1
-            c = _at(buf, p, e)
+        p, c, w = _digits(buf, p, e, w)
         n_frac = p - f0
     if n_int + n_frac == 0:
         return p, -1, 0.0
