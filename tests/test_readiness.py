@@ -408,16 +408,19 @@ def test_precision_kernels_match_brute_force_on_random_triangles():
         xy = rng.uniform(0, 1, (n, 2)) * rng.choice([1, 1e-3, 1e5]) + rng.choice([0, 5e5])
         xy[rng.integers(0, n, 8)] = xy[rng.integers(0, n, 8)] + rng.normal(0, 1e-9, (8, 2))
         f = rng.integers(0, n, (120, 3))
-        rounded = [np.round(xy, int(rng.integers(0, 8))), xy.astype(np.float32).astype(float)]
-        changes = rd.orientation_changes(xy, f, False, rounded)
+        roundings = [rd.Rounding(int(rng.integers(0, 8))), rd.Rounding()]
+        rounded = [np.round(xy, roundings[0].decimals), xy.astype(np.float32).astype(float)]
+        changes = rd.orientation_changes(xy, f, False, roundings)
         for r, (idx, before, after) in zip(rounded, changes, strict=True):
             want = {k: (_orient(xy[a], xy[b], xy[c]), _orient(r[a], r[b], r[c]))
                     for k, (a, b, c) in enumerate(f)}
             want = {k: ba for k, ba in want.items() if ba[0] != ba[1]}
             got = {int(k): (int(b), int(a)) for k, b, a in zip(idx, before, after, strict=True)}
             assert got == want
-        for r in rounded:
+        for rnd, r in zip(roundings, rounded, strict=True):
             g = rd.coincident_groups(r)
+            for fast in (False, True):  # rounding on the fly gives the same groups
+                assert np.array_equal(rd.coincident_groups(xy, rnd, fast=fast), g)
             for i in range(n):
                 same = [j for j in range(n) if j != i and tuple(r[j]) == tuple(r[i])]
                 assert (g[i] >= 0) == bool(same)
@@ -485,13 +488,37 @@ def test_readiness_numba_and_numpy_kernels_agree_exactly(geographic):
         px, py = v[:, 0] + rng.normal(0, 1, len(v)), v[:, 1]  # some outside: clipped
         assert np.array_equal(grid.cells(px, py, fast=True), grid.cells(px, py))
         xy = np.ascontiguousarray(v[:, :2])
-        rounded = [np.round(xy, int(rng.integers(0, 4))), xy.astype(np.float32).astype(float)]
+        roundings = [rd.Rounding(int(rng.integers(0, 4))), rd.Rounding()]
+        rounded = [r.apply(xy) for r in roundings]
+        assert np.array_equal(rounded[0], np.round(xy, roundings[0].decimals))
+        assert np.array_equal(rounded[1], xy.astype(np.float32).astype(float))
         ca = rd._candidates_numpy(xy[:, 0], xy[:, 1], f, geographic,
                                   [np.maximum(abs(r[:, 0] - xy[:, 0]), abs(r[:, 1] - xy[:, 1]))
                                    for r in rounded])
         assert sum(len(c) for c in ca) > 0
-        slow = rd.orientation_changes(xy, f, geographic, rounded, fast=False)
-        quick = rd.orientation_changes(xy, f, geographic, rounded, fast=True)
+        slow = rd.orientation_changes(xy, f, geographic, roundings, fast=False)
+        quick = rd.orientation_changes(v, f, geographic, roundings, fast=True)
         for (i1, b1, a1), (i2, b2, a2) in zip(slow, quick, strict=True):
             assert np.array_equal(i1, i2) and np.array_equal(b1, b2) and np.array_equal(a1, a2)
         assert sum(len(c[0]) for c in slow) > 0
+        # the one face pass: the same field, shortest edges and float32 candidates
+        a = rd.face_field(v, f, geographic, grid, fast=False)
+        for fast in (False, True):
+            fp = rd.face_pass(v, f, edges, geographic, grid, fast=fast)
+            for name in ("depth", "gradient", "longest", "cell"):
+                assert np.array_equal(getattr(fp.field, name), getattr(a, name),
+                                      equal_nan=True), name
+            assert np.array_equal(fp.node_dx, rd.node_dx(v, edges, geographic, fast=False))
+            if not geographic:
+                assert np.array_equal(fp.float32_candidates, ca[1])
+                given = rd.orientation_changes(v, f, geographic, roundings, fast=fast,
+                                               candidates=[None, fp.float32_candidates])
+                for (i1, b1, a1), (i2, b2, a2) in zip(slow, given, strict=True):
+                    assert np.array_equal(i1, i2) and np.array_equal(a1, a2)
+                    assert np.array_equal(b1, b2)
+        for d in range(5):  # the file precision, with and without the early-exit loop
+            w = np.round(xy, d)
+            w[3, 1] = np.nan
+            assert rd.written_decimals(w, fast=True) == rd.written_decimals(w, fast=False)
+            assert rd.written_decimals(np.column_stack([w, v[:, 2]]), fast=True,
+                                       columns=2) == rd.written_decimals(w, fast=False) <= d

@@ -300,6 +300,225 @@ def _face_field_kernel(x, y, h, faces, gx0, gy0, fx_scale, fy_scale, bins, depth
         longest[j] = math.sqrt(lm)
 
 
+@dataclass
+class FacePass:
+    """What one pass over the faces gives the R8xx layer: R803/R804's face field, R801's
+    shortest edge at each node, and R806's single-precision candidates (faces whose
+    orientation float32 storage could flip, sorted; None when not computed here)."""
+
+    field: FaceField
+    node_dx: np.ndarray
+    float32_candidates: np.ndarray | None
+
+
+def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
+              geographic: bool, grid: MapGrid | None = None, fast: bool | None = None
+              ) -> FacePass:
+    """``face_field``, ``node_dx`` and (projected meshes) the float32 candidates of
+    ``orientation_changes`` in one pass over the faces, so the corners are gathered once.
+
+    The shortest edge at a node is the minimum over its faces' sides (every edge is a side;
+    ``sqrt`` is monotone and correctly rounded, so the minimum of the squared lengths gives
+    the same value); lon/lat meshes keep the per-edge haversine of ``node_dx`` (``edges``)."""
+    m = len(faces)
+    grid = grid or MapGrid.of(vertices)
+    if fast is None:
+        fast = use_fast(m)
+    if geographic or not m:
+        dx = node_dx(vertices, edges if edges is not None else np.zeros((0, 2), np.int64),
+                     geographic, fast)
+        return FacePass(face_field(vertices, faces, geographic, grid, fast=fast), dx, None)
+    out = FaceField(*(np.empty(m) for _ in range(3)), np.empty(m, np.int16))
+    dx = np.full(len(vertices), np.inf)
+    if fast:
+        cand = np.empty(m, np.bool_)
+        _face_pass_kernel(frozen(vertices, np.float64), frozen(faces, index_dtype(len(vertices))),
+                          float(grid.x0), float(grid.y0), float(grid.bins / grid.sx),
+                          float(grid.bins / grid.sy), grid.bins, _CCW_ERRBOUND_A, _EPS4,
+                          out.depth, out.gradient, out.longest, out.cell, dx, cand)
+        np.sqrt(dx, out=dx)
+        return FacePass(out, dx, np.flatnonzero(cand))
+    v = np.asarray(vertices, np.float64)
+    found = []
+    for s in range(0, m, BLOCK):
+        f = faces[s:s + BLOCK]
+        c0, c1, c2 = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]  # whole rows: one gather a corner
+        _field_block(c0, c1, c2, grid, out, slice(s, s + len(f)))
+        _side_minima(dx, f, c0, c1, c2)
+        found.append(s + np.flatnonzero(_float32_block(c0, c1, c2)))
+    np.sqrt(dx, out=dx)
+    return FacePass(out, dx, np.concatenate(found))
+
+
+_EPS4 = 4.0 * float(np.finfo(np.float64).eps)
+
+
+def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
+                 out: FaceField, sl: slice) -> None:
+    """``face_field``'s projected arithmetic on one block of corner rows (x, y, z)."""
+    x0, y0 = c0[:, 0], c0[:, 1]
+    ux, wx = c1[:, 0] - x0, c2[:, 0] - x0
+    uy, wy = c1[:, 1] - y0, c2[:, 1] - y0
+    cx = (ux + wx) / 3.0
+    cx += x0
+    cy = (uy + wy) / 3.0
+    cy += y0
+    out.cell[sl] = grid.cells(cx, cy)
+    h0 = -c0[:, 2]
+    du, dw = -c1[:, 2] - h0, -c2[:, 2] - h0
+    np.add(h0, (du + dw) / 3.0, out=out.depth[sl])
+    det = ux * wy
+    det -= uy * wx
+    gx = du * wy
+    gx -= dw * uy
+    gy = dw * ux
+    gy -= du * wx
+    gx *= gx
+    gy *= gy
+    gx += gy
+    np.sqrt(gx, out=gx)
+    np.abs(det, out=det)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(gx, det, out=out.gradient[sl])
+    out.gradient[sl][det == 0] = np.nan
+    lu = ux * ux
+    lu += uy * uy
+    lw = wx * wx
+    lw += wy * wy
+    wx -= ux
+    wy -= uy
+    wx *= wx
+    wy *= wy
+    wx += wy
+    np.maximum(lu, lw, out=lu)
+    np.maximum(lu, wx, out=lu)
+    np.sqrt(lu, out=out.longest[sl])
+
+
+def _side_minima(dx2: np.ndarray, f: np.ndarray, c0: np.ndarray, c1: np.ndarray,
+                 c2: np.ndarray) -> None:
+    """Lower each corner's entry of ``dx2`` to the squared length of its face's two sides
+    there (NaN propagates, as in ``min_incident_length``)."""
+    sq = []
+    for a, b in ((c0, c1), (c0, c2), (c1, c2)):
+        d = b[:, 0] - a[:, 0]
+        e = b[:, 1] - a[:, 1]
+        d *= d
+        e *= e
+        d += e
+        sq.append(d)
+    np.minimum.at(dx2, f[:, 0], np.minimum(sq[0], sq[1]))
+    np.minimum.at(dx2, f[:, 1], np.minimum(sq[0], sq[2]))
+    np.minimum.at(dx2, f[:, 2], np.minimum(sq[1], sq[2]))
+
+
+def _float32_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray) -> np.ndarray:
+    """``_candidates_numpy``'s test for the float32 trial, on one block of corner rows."""
+    e = None
+    for c in (c0, c1, c2):
+        xy = c[:, :2]
+        d = xy.astype(np.float32).astype(np.float64)
+        d -= xy
+        np.abs(d, out=d)
+        ec = np.maximum(d[:, 0], d[:, 1])
+        e = ec if e is None else np.maximum(e, ec, out=e)
+    x0, y0 = c0[:, 0], c0[:, 1]
+    ux, uy, wx, wy = c1[:, 0] - x0, c1[:, 1] - y0, c2[:, 0] - x0, c2[:, 1] - y0
+    return _slack_test(ux, uy, wx, wy, e)
+
+
+def _slack_test(ux: np.ndarray, uy: np.ndarray, wx: np.ndarray, wy: np.ndarray,
+                e: np.ndarray) -> np.ndarray:
+    """Faces whose orient2d determinant is within the rounding slack of errors ``e``
+    (``ux`` … ``wy`` are used as scratch space)."""
+    dl, dr = ux * wy, uy * wx
+    det = np.abs(dl - dr)
+    mag = np.abs(dl)
+    mag += np.abs(dr)
+    np.abs(ux, out=ux)
+    np.abs(uy, out=uy)
+    np.abs(wx, out=wx)
+    np.abs(wy, out=wy)
+    span = ux + uy
+    span += wx
+    span += wy
+    slack = e * (2.0 * span + 8.0 * e)
+    slack += _CCW_ERRBOUND_A * mag
+    slack += _EPS4 * (mag + slack)
+    return det <= slack
+
+
+@njit(cache=True, nogil=True)
+def _lower(dx2, i, s):  # pragma: no cover - compiled
+    if s < dx2[i] or s != s:  # np.minimum propagates NaN
+        dx2[i] = s
+
+
+@njit(cache=True, nogil=True)
+def _f32_error(x, y):  # pragma: no cover - compiled
+    ex = abs(np.float64(np.float32(x)) - x)
+    ey = abs(np.float64(np.float32(y)) - y)
+    if ex != ex or ey != ey:
+        return np.nan
+    return ex if ex >= ey else ey
+
+
+@njit(cache=True, nogil=True)
+def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, depth,
+                      gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
+    top = bins - 1
+    for j in range(faces.shape[0]):
+        i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
+        x0, y0, h0 = v[i0, 0], v[i0, 1], -v[i0, 2]
+        x1, y1, h1 = v[i1, 0], v[i1, 1], -v[i1, 2]
+        x2, y2, h2 = v[i2, 0], v[i2, 1], -v[i2, 2]
+        ux, wx = x1 - x0, x2 - x0
+        uy, wy = y1 - y0, y2 - y0
+        fx = (((ux + wx) / 3.0 + x0) - gx0) * fx_scale
+        fy = (((uy + wy) / 3.0 + y0) - gy0) * fy_scale
+        fx = min(max(fx, 0.0), top)  # np.clip; NaN cannot occur for finite coordinates
+        fy = min(max(fy, 0.0), top)
+        cell[j] = np.int16(fy) * bins + np.int16(fx)
+        du, dw = h1 - h0, h2 - h0
+        depth[j] = h0 + (du + dw) / 3.0
+        dl, dr = ux * wy, uy * wx
+        det = abs(dl - dr)
+        gx = du * wy - dw * uy
+        gy = dw * ux - du * wx
+        g = math.sqrt(gx * gx + gy * gy)
+        gradient[j] = np.nan if det == 0 else g / det
+        lu = ux * ux + uy * uy
+        lw = wx * wx + wy * wy
+        vx, vy = wx - ux, wy - uy
+        lv = vx * vx + vy * vy
+        lm = lu if lu >= lw else lw
+        if lu != lu or lw != lw:
+            lm = np.nan
+        if lv > lm or lv != lv:  # np.maximum: NaN wins
+            lm = lv
+        longest[j] = math.sqrt(lm)
+        ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
+        l12 = ax * ax + ay * ay
+        _lower(dx2, i0, lu)
+        _lower(dx2, i0, lw)
+        _lower(dx2, i1, lu)
+        _lower(dx2, i1, l12)
+        _lower(dx2, i2, lw)
+        _lower(dx2, i2, l12)
+        e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
+        e = e0 if e0 >= e1 else e1
+        if e0 != e0 or e1 != e1:
+            e = np.nan
+        if e2 > e or e2 != e2:
+            e = e2
+        mag = abs(dl) + abs(dr)
+        span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
+        slack = e * (2.0 * span + 8.0 * e)
+        slack += errbound * mag
+        slack += eps4 * (mag + slack)
+        cand[j] = det <= slack
+
+
 def slope_ratio(ff: FaceField, min_depth: float, fast: bool | None = None
                 ) -> tuple[np.ndarray, int]:
     """(``|grad h| * longest / depth`` where ``depth > min_depth`` and the gradient is
@@ -364,10 +583,24 @@ def _wave_kernel(longest, depth, gravity, period, min_depth, out):  # pragma: no
     return n
 
 
-def written_decimals(values: np.ndarray, max_decimals: int = 15) -> int | None:
+def written_decimals(values: np.ndarray, max_decimals: int = 15,
+                     fast: bool | None = None, columns: int | None = None) -> int | None:
     """The fewest decimal places that reproduce every value exactly as read (the precision
-    the file was written with), or None when none up to ``max_decimals`` does."""
+    the file was written with), or None when none up to ``max_decimals`` does.
+    ``columns``: only the first ones of a 2-D ``values``."""
     v = np.asarray(values, dtype=np.float64)
+    if fast if fast is not None else use_fast(v.size // 2):
+        a = frozen(v.reshape(len(v), -1) if v.ndim else v.reshape(1, 1), np.float64)
+        k = a.shape[1] if columns is None else columns
+        if not _any_finite(a, k):
+            return None
+        for d in range(max_decimals + 1):  # a wrong d fails within the first few values
+            if _reproduces(a, k, float(10 ** d)):
+                return d
+        return None
+    if columns is not None:
+        v = v[:, :columns]
+    v = v.reshape(-1)
     if v.size and not np.isfinite(float(v.min()) + float(v.max())):  # no copy when finite
         v = v[np.isfinite(v)]
     if not len(v):
@@ -379,6 +612,50 @@ def written_decimals(values: np.ndarray, max_decimals: int = 15) -> int | None:
             return d
         d += 1
     return None
+
+
+@njit(cache=True, nogil=True)
+def _any_finite(a, k):  # pragma: no cover - compiled
+    for i in range(a.shape[0]):
+        for c in range(k):
+            if math.isfinite(a[i, c]):
+                return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _reproduces(a, k, f):  # pragma: no cover - compiled; np.round(x, d) is rint(x * f) / f
+    for i in range(a.shape[0]):
+        for c in range(k):
+            x = a[i, c]
+            if math.isfinite(x) and np.rint(x * f) / f != x:
+                return False
+    return True
+
+
+@dataclass(frozen=True)
+class Rounding:
+    """A stored precision R806 tries: ``decimals`` places, or IEEE single (``None``)."""
+
+    decimals: int | None = None
+
+    def apply(self, a: np.ndarray) -> np.ndarray:
+        """``a`` as stored at this precision (float64)."""
+        if self.decimals is None:
+            return np.asarray(a, np.float64).astype(np.float32).astype(np.float64)
+        return np.round(np.asarray(a, np.float64), self.decimals)
+
+    @property
+    def code(self) -> float:
+        """The kernels' form: the scale ``10**decimals``, or -1 for float32."""
+        return -1.0 if self.decimals is None else float(10 ** self.decimals)
+
+
+@njit(cache=True, nogil=True)
+def _rounded(x, code):  # pragma: no cover - compiled; Rounding.apply of one value
+    if code < 0:
+        return np.float64(np.float32(x))
+    return np.rint(x * code) / code
 
 
 def _unwrapped(x: np.ndarray, faces: np.ndarray, geographic: bool
@@ -407,9 +684,10 @@ def _orient_float_then_exact(x0, y0, x1, y1, x2, y2) -> np.ndarray:
 
 
 def orientation_changes(xy: np.ndarray, faces: np.ndarray, geographic: bool,
-                        rounded: list[np.ndarray], fast: bool | None = None
+                        roundings: list[Rounding], fast: bool | None = None,
+                        candidates: list[np.ndarray | None] | None = None
                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """For each rounded copy of ``xy``: (faces whose exact plan-view orientation sign
+    """For each rounding of ``xy``: (faces whose exact plan-view orientation sign
     changes, sign before, sign after), signs +1 ccw, -1 cw, 0 collinear.
 
     Only faces that rounding could flip are decided: with every coordinate moved by at most
@@ -417,32 +695,40 @@ def orientation_changes(xy: np.ndarray, faces: np.ndarray, geographic: bool,
     ``2 e (|ux| + |uy| + |wx| + |wy|) + 8 e^2``, so a face whose floating-point determinant
     exceeds that plus the filter's own error bound keeps its sign; the candidates are decided
     before and after rounding by Shewchuk's filter and exact rational arithmetic.
-    Longitudes are unwrapped per face for geographic meshes."""
-    x, y = xy[:, 0], xy[:, 1]
-    err = np.empty((len(rounded), len(xy)))  # each node's largest rounding error
-    for k, r in enumerate(rounded):
-        d = r - xy
-        np.abs(d, out=d)
-        np.maximum(d[:, 0], d[:, 1], out=err[k])
-    errs = list(err)
+    Longitudes are unwrapped per face for geographic meshes. ``candidates``: a
+    trial's candidate faces when already found (``face_pass``), else None."""
+    cands = list(candidates) if candidates is not None else [None] * len(roundings)
+    todo = [k for k, c in enumerate(cands) if c is None]
     if fast is None:
         fast = use_fast(len(faces))
-    if fast and len(faces) and errs:
-        mask = np.zeros((len(errs), len(faces)), np.bool_)
+    if todo and fast and len(faces):
+        mask = np.zeros((len(todo), len(faces)), np.bool_)
         _candidates_kernel(frozen(xy, np.float64), frozen(faces, index_dtype(len(xy))),
-                           frozen(err, np.float64), geographic, _CCW_ERRBOUND_A,
-                           4.0 * float(np.finfo(np.float64).eps), mask)
-        cands = [np.flatnonzero(row) for row in mask]
-    else:
-        cands = _candidates_numpy(x, y, faces, geographic, errs)
+                           np.array([roundings[k].code for k in todo]), geographic,
+                           _CCW_ERRBOUND_A, _EPS4, mask)
+        found = [np.flatnonzero(row) for row in mask]
+    elif todo:
+        plan = xy[:, :2]
+        errs = []
+        for k in todo:
+            d = roundings[k].apply(plan)
+            d -= plan
+            np.abs(d, out=d)
+            errs.append(np.maximum(d[:, 0], d[:, 1]))
+        found = _candidates_numpy(xy[:, 0], xy[:, 1], faces, geographic, errs)
+    for k, c in zip(todo, found if todo else [], strict=True):
+        cands[k] = c
     out = []
-    for r, cand in zip(rounded, cands, strict=True):
+    for rnd, cand in zip(roundings, cands, strict=True):
         parts = []
         for s in range(0, len(cand), BLOCK):
             c = cand[s:s + BLOCK]
-            fc = faces[c]
-            before = _orient_float_then_exact(*_corners(x, y, fc, geographic))
-            after = _orient_float_then_exact(*_corners(r[:, 0], r[:, 1], fc, geographic))
+            sub = xy[faces[c].reshape(-1), :2]  # the candidates' corners, rounded below
+            local = np.arange(len(sub)).reshape(-1, 3)
+            r = rnd.apply(sub)
+            before = _orient_float_then_exact(*_corners(sub[:, 0], sub[:, 1], local,
+                                                        geographic))
+            after = _orient_float_then_exact(*_corners(r[:, 0], r[:, 1], local, geographic))
             diff = before != after
             if diff.any():
                 parts.append((c[diff], before[diff], after[diff]))
@@ -489,7 +775,17 @@ def _candidates_numpy(x: np.ndarray, y: np.ndarray, faces: np.ndarray, geographi
 
 
 @njit(cache=True, nogil=True)
-def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
+def _corner_error(xy, i, code):  # pragma: no cover - compiled
+    x, y = xy[i, 0], xy[i, 1]
+    ex = abs(_rounded(x, code) - x)
+    ey = abs(_rounded(y, code) - y)
+    if ex != ex or ey != ey:  # np.maximum propagates NaN
+        return np.nan
+    return ex if ex >= ey else ey
+
+
+@njit(cache=True, nogil=True)
+def _candidates_kernel(xy, faces, codes, geographic, errbound, eps4,
                        mask):  # pragma: no cover - compiled; compared with numpy
     for j in range(faces.shape[0]):
         i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
@@ -503,8 +799,10 @@ def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
         det = abs(dl - dr)
         mag = abs(dl) + abs(dr)
         span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
-        for k in range(errs.shape[0]):
-            e0, e1, e2 = errs[k, i0], errs[k, i1], errs[k, i2]
+        for k in range(codes.shape[0]):
+            e0 = _corner_error(xy, i0, codes[k])
+            e1 = _corner_error(xy, i1, codes[k])
+            e2 = _corner_error(xy, i2, codes[k])
             e = e0 if e0 >= e1 else e1
             if e0 != e0 or e1 != e1:
                 e = np.nan
@@ -516,7 +814,8 @@ def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
             mask[k, j] = det <= slack
 
 
-def coincident_groups(xy: np.ndarray) -> np.ndarray:
+def coincident_groups(xy: np.ndarray, rounding: Rounding | None = None,
+                      fast: bool | None = None) -> np.ndarray:
     """Group id per node (ids shared only by nodes at exactly the same x, y; -1 for a node
     alone at its position). One sort of a 64-bit hash of the two coordinates' bits finds the
     few hash values that repeat; only the nodes holding them are compared exactly (so hash
@@ -526,18 +825,13 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     if n < 2:
         return gid
     key = np.empty(n, np.uint64)
-    mul = np.uint64(0x9E3779B97F4A7C15)
-    mul2 = np.uint64(0xBF58476D1CE4E5B9)
-    for s in range(0, n, BLOCK):
-        bx = xy[s:s + BLOCK, 0] + 0.0  # -0.0 and 0.0 are one position
-        by = xy[s:s + BLOCK, 1] + 0.0
-        with np.errstate(over="ignore"):  # mix both words (a grid's raw bits collide)
-            k = bx.view(np.uint64) * mul
-            k ^= k >> np.uint64(31)
-            k += by.view(np.uint64)
-            k *= mul2
-            k ^= k >> np.uint64(29)
-        key[s:s + BLOCK] = k
+    if fast if fast is not None else use_fast(n):
+        _position_keys(frozen(xy, np.float64), 0.0 if rounding is None else rounding.code,
+                       key)
+    else:
+        for s in range(0, n, BLOCK):
+            b = xy[s:s + BLOCK, :2] if rounding is None else rounding.apply(xy[s:s + BLOCK, :2])
+            key[s:s + BLOCK] = _mix(b[:, 0] + 0.0, b[:, 1] + 0.0)  # -0.0 and 0.0: one place
     srt = np.sort(key)
     dup = srt[1:][srt[1:] == srt[:-1]]
     del srt
@@ -546,7 +840,8 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     dup = np.unique(dup)
     pos = np.minimum(np.searchsorted(dup, key), len(dup) - 1)
     idx = np.flatnonzero(dup[pos] == key)
-    x, y = xy[idx, 0] + 0.0, xy[idx, 1] + 0.0
+    p = xy[idx, :2] if rounding is None else rounding.apply(xy[idx, :2])
+    x, y = p[:, 0] + 0.0, p[:, 1] + 0.0
     sub = np.lexsort((y, x))
     xs, ys = x[sub], y[sub]
     start = np.ones(len(idx), bool)
@@ -555,6 +850,40 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     keep = np.bincount(g)[g] >= 2
     gid[idx[sub][keep]] = g[keep]
     return gid
+
+
+_MUL = np.uint64(0x9E3779B97F4A7C15)
+_MUL2 = np.uint64(0xBF58476D1CE4E5B9)
+
+
+def _mix(bx: np.ndarray, by: np.ndarray) -> np.ndarray:
+    """A 64-bit hash of both coordinates' bits (a grid's raw bits collide)."""
+    with np.errstate(over="ignore"):
+        k = bx.view(np.uint64) * _MUL
+        k ^= k >> np.uint64(31)
+        k += by.view(np.uint64)
+        k *= _MUL2
+        k ^= k >> np.uint64(29)
+    return k
+
+
+@njit(cache=True, nogil=True)
+def _position_keys(xy, code, out):  # pragma: no cover - compiled; the same hash as _mix
+    buf = np.empty(2, np.float64)
+    bits = buf.view(np.uint64)
+    s31, s29 = np.uint64(31), np.uint64(29)
+    for i in range(xy.shape[0]):
+        x, y = xy[i, 0], xy[i, 1]
+        if code != 0.0:
+            x, y = _rounded(x, code), _rounded(y, code)
+        buf[0] = x + 0.0
+        buf[1] = y + 0.0
+        k = bits[0] * _MUL
+        k ^= k >> s31
+        k += bits[1]
+        k *= _MUL2
+        k ^= k >> s29
+        out[i] = k
 
 
 @dataclass(frozen=True)

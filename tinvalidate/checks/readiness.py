@@ -46,12 +46,18 @@ def _frame(ctx: MeshContext) -> tuple[bool, str, dict]:
                               "down (fort.14/gr3 depth as written)"}
 
 
+def _pass(ctx: MeshContext) -> rd.FacePass:
+    """The one pass over the faces that R801, R803, R804 and R806 share (cached)."""
+    def compute() -> rd.FacePass:
+        geographic, _, _ = _frame(ctx)
+        return rd.face_pass(ctx.mesh.vertices, ctx.faces, ctx.edges if geographic else None,
+                            geographic, _map_grid(ctx))
+    return ctx.cached("readiness.pass", compute)
+
+
 def _node_dx(ctx: MeshContext) -> np.ndarray:
     """Shortest edge at each node (cached; shared by R801)."""
-    def compute() -> np.ndarray:
-        geographic, _, _ = _frame(ctx)
-        return rd.node_dx(ctx.mesh.vertices, ctx.edges, geographic)
-    return ctx.cached("readiness.node_dx", compute)
+    return _pass(ctx).node_dx
 
 
 def _map_grid(ctx: MeshContext) -> rd.MapGrid:
@@ -60,10 +66,7 @@ def _map_grid(ctx: MeshContext) -> rd.MapGrid:
 
 
 def _faces(ctx: MeshContext) -> rd.FaceField:
-    def compute() -> rd.FaceField:
-        geographic, _, _ = _frame(ctx)
-        return rd.face_field(ctx.mesh.vertices, ctx.faces, geographic, _map_grid(ctx))
-    return ctx.cached("readiness.faces", compute)
+    return _pass(ctx).field
 
 
 def _face_findings(ff: rd.FaceField, bad: np.ndarray, values: np.ndarray, unit: str,
@@ -429,31 +432,33 @@ class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         geographic, _, frame = _frame(ctx)
-        v = ctx.mesh.vertices
-        xy = np.ascontiguousarray(v[:, :2])
-        written = rd.written_decimals(xy.reshape(-1))
-        trials: list[tuple[str, np.ndarray]] = []
+        xy = ctx.mesh.vertices  # x, y in its first two columns
+        written = rd.written_decimals(xy, columns=2)
+        trials: list[tuple[str, rd.Rounding]] = []
         if p.decimals is not None:
-            trials.append((f"{p.decimals} decimals", np.round(xy, p.decimals)))
+            trials.append((f"{p.decimals} decimals", rd.Rounding(p.decimals)))
         if p.float32:
-            trials.append(("float32", xy.astype(np.float32).astype(np.float64)))
+            trials.append(("float32", rd.Rounding()))
         measured: dict[str, Any] = {"file_decimals": written, **frame}
         if not trials:
             raise SkipCheck("nothing to try: decimals is null and float32 is false")
-        changes = rd.orientation_changes(xy, ctx.faces, geographic, [r for _, r in trials])
+        known = _pass(ctx).float32_candidates if ctx.computed("readiness.pass") else None
+        changes = rd.orientation_changes(xy, ctx.faces, geographic, [r for _, r in trials],
+                                         candidates=[known if r.decimals is None else None
+                                                     for _, r in trials])
         vert_bad = np.zeros(len(xy), bool)
         before = np.full(len(ctx.faces), 2, np.int8)
         after = np.full(len(ctx.faces), 2, np.int8)
         per: dict[str, dict] = {}
         for (label, r), (idx, o_before, o_after) in zip(trials, changes, strict=True):
-            grp = rd.coincident_groups(r)
+            grp = rd.coincident_groups(xy, r)
             sel = np.flatnonzero(grp >= 0)
             newly = np.zeros(len(xy), bool)
             if len(sel):
                 # a rounded position is new when it gathers more than one input position
                 # (nodes already at one point in the input are S105's)
-                rows = np.unique(np.column_stack([grp[sel].astype(np.float64), xy[sel]]),
-                                 axis=0)
+                rows = np.unique(np.column_stack([grp[sel].astype(np.float64),
+                                                  xy[sel, :2]]), axis=0)
                 distinct = np.bincount(rows[:, 0].astype(np.int64),
                                        minlength=int(grp.max()) + 1)
                 newly[sel] = distinct[grp[sel]] > 1
