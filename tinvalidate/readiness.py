@@ -455,6 +455,13 @@ def _lower(dx2, i, s):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _min2(a, b):  # pragma: no cover - compiled; np.minimum (NaN propagates)
+    if a != a or b != b:
+        return np.nan
+    return a if a <= b else b
+
+
+@njit(cache=True, nogil=True)
 def _f32_error(x, y):  # pragma: no cover - compiled
     ex = abs(np.float64(np.float32(x)) - x)
     ey = abs(np.float64(np.float32(y)) - y)
@@ -466,57 +473,69 @@ def _f32_error(x, y):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, depth,
                       gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
+    # three phases per block of faces: gather the corner rows (a short loop, so the CPU
+    # keeps many cache misses in flight on a mesh in random order), compute, scatter
     top = bins - 1
-    for j in range(faces.shape[0]):
-        i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
-        x0, y0, h0 = v[i0, 0], v[i0, 1], -v[i0, 2]
-        x1, y1, h1 = v[i1, 0], v[i1, 1], -v[i1, 2]
-        x2, y2, h2 = v[i2, 0], v[i2, 1], -v[i2, 2]
-        ux, wx = x1 - x0, x2 - x0
-        uy, wy = y1 - y0, y2 - y0
-        fx = (((ux + wx) / 3.0 + x0) - gx0) * fx_scale
-        fy = (((uy + wy) / 3.0 + y0) - gy0) * fy_scale
-        fx = min(max(fx, 0.0), top)  # np.clip; NaN cannot occur for finite coordinates
-        fy = min(max(fy, 0.0), top)
-        cell[j] = np.int16(fy) * bins + np.int16(fx)
-        du, dw = h1 - h0, h2 - h0
-        depth[j] = h0 + (du + dw) / 3.0
-        dl, dr = ux * wy, uy * wx
-        det = abs(dl - dr)
-        gx = du * wy - dw * uy
-        gy = dw * ux - du * wx
-        g = math.sqrt(gx * gx + gy * gy)
-        gradient[j] = np.nan if det == 0 else g / det
-        lu = ux * ux + uy * uy
-        lw = wx * wx + wy * wy
-        vx, vy = wx - ux, wy - uy
-        lv = vx * vx + vy * vy
-        lm = lu if lu >= lw else lw
-        if lu != lu or lw != lw:
-            lm = np.nan
-        if lv > lm or lv != lv:  # np.maximum: NaN wins
-            lm = lv
-        longest[j] = math.sqrt(lm)
-        ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
-        l12 = ax * ax + ay * ay
-        _lower(dx2, i0, lu)
-        _lower(dx2, i0, lw)
-        _lower(dx2, i1, lu)
-        _lower(dx2, i1, l12)
-        _lower(dx2, i2, lw)
-        _lower(dx2, i2, l12)
-        e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
-        e = e0 if e0 >= e1 else e1
-        if e0 != e0 or e1 != e1:
-            e = np.nan
-        if e2 > e or e2 != e2:
-            e = e2
-        mag = abs(dl) + abs(dr)
-        span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
-        slack = e * (2.0 * span + 8.0 * e)
-        slack += errbound * mag
-        slack += eps4 * (mag + slack)
-        cand[j] = det <= slack
+    nb = 1024
+    c = np.empty((nb, 3, 3))
+    sq = np.empty((nb, 3))
+    m = faces.shape[0]
+    for start in range(0, m, nb):
+        n = min(nb, m - start)
+        for t in range(n):
+            for k in range(3):
+                i = faces[start + t, k]
+                c[t, k, 0] = v[i, 0]
+                c[t, k, 1] = v[i, 1]
+                c[t, k, 2] = v[i, 2]
+        for t in range(n):
+            j = start + t
+            x0, y0, h0 = c[t, 0, 0], c[t, 0, 1], -c[t, 0, 2]
+            x1, y1, h1 = c[t, 1, 0], c[t, 1, 1], -c[t, 1, 2]
+            x2, y2, h2 = c[t, 2, 0], c[t, 2, 1], -c[t, 2, 2]
+            ux, wx = x1 - x0, x2 - x0
+            uy, wy = y1 - y0, y2 - y0
+            fx = (((ux + wx) / 3.0 + x0) - gx0) * fx_scale
+            fy = (((uy + wy) / 3.0 + y0) - gy0) * fy_scale
+            fx = min(max(fx, 0.0), top)  # np.clip; NaN cannot occur for finite coordinates
+            fy = min(max(fy, 0.0), top)
+            cell[j] = np.int16(fy) * bins + np.int16(fx)
+            du, dw = h1 - h0, h2 - h0
+            depth[j] = h0 + (du + dw) / 3.0
+            dl, dr = ux * wy, uy * wx
+            det = abs(dl - dr)
+            gx = du * wy - dw * uy
+            gy = dw * ux - du * wx
+            g = math.sqrt(gx * gx + gy * gy)
+            gradient[j] = np.nan if det == 0 else g / det
+            lu = ux * ux + uy * uy
+            lw = wx * wx + wy * wy
+            vx, vy = wx - ux, wy - uy
+            lv = vx * vx + vy * vy
+            lm = lu if lu >= lw else lw
+            if lu != lu or lw != lw:
+                lm = np.nan
+            if lv > lm or lv != lv:  # np.maximum: NaN wins
+                lm = lv
+            longest[j] = math.sqrt(lm)
+            ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
+            sq[t, 0], sq[t, 1], sq[t, 2] = lu, lw, ax * ax + ay * ay
+            e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
+            e = e0 if e0 >= e1 else e1
+            if e0 != e0 or e1 != e1:
+                e = np.nan
+            if e2 > e or e2 != e2:
+                e = e2
+            mag = abs(dl) + abs(dr)
+            span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
+            slack = e * (2.0 * span + 8.0 * e)
+            slack += errbound * mag
+            slack += eps4 * (mag + slack)
+            cand[j] = det <= slack
+        for t in range(n):  # sides 01, 02, 12: corner 0 has 01 and 02, and so on
+            _lower(dx2, faces[start + t, 0], _min2(sq[t, 0], sq[t, 1]))
+            _lower(dx2, faces[start + t, 1], _min2(sq[t, 0], sq[t, 2]))
+            _lower(dx2, faces[start + t, 2], _min2(sq[t, 1], sq[t, 2]))
 
 
 def slope_ratio(ff: FaceField, min_depth: float, fast: bool | None = None
