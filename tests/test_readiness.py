@@ -522,3 +522,20 @@ def test_readiness_numba_and_numpy_kernels_agree_exactly(geographic):
             assert rd.written_decimals(w, fast=True) == rd.written_decimals(w, fast=False)
             assert rd.written_decimals(np.column_stack([w, v[:, 2]]), fast=True,
                                        columns=2) == rd.written_decimals(w, fast=False) <= d
+
+
+def test_float32_error_bound_covers_every_rounding_error():
+    """The bound that lets the face pass skip the exact float32 test is never below a
+    node's actual float32 rounding error (brute force over scales, subnormals included)."""
+    from tinvalidate import readiness as rd
+
+    rng = np.random.default_rng(3)
+    for scale in (0.0, 1e-44, 1e-30, 1e-3, 1.0, 179.9, 5e5, 1e7, 3e38):
+        v = rng.uniform(-1, 1, (500, 3)) * scale
+        bound = rd.float32_error_bound(v)
+        err = np.abs(v[:, :2].astype(np.float32).astype(np.float64) - v[:, :2]).max()
+        assert err <= bound < max(4 * err, 2.0 ** -148), scale
+    v[0, 1] = np.nan
+    assert rd.float32_error_bound(v) == np.inf
+    v[0, 1] = 3.5e38  # beyond float32: no bound
+    assert rd.float32_error_bound(v) == np.inf

@@ -330,11 +330,12 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
         return FacePass(face_field(vertices, faces, geographic, grid, fast=fast), dx, None)
     out = FaceField(*(np.empty(m) for _ in range(3)), np.empty(m, np.int16))
     dx = np.full(len(vertices), np.inf)
+    emax = float32_error_bound(vertices)
     if fast:
         cand = np.empty(m, np.bool_)
         _face_pass_kernel(frozen(vertices, np.float64), frozen(faces, index_dtype(len(vertices))),
                           float(grid.x0), float(grid.y0), float(grid.bins / grid.sx),
-                          float(grid.bins / grid.sy), grid.bins, _CCW_ERRBOUND_A, _EPS4,
+                          float(grid.bins / grid.sy), grid.bins, _CCW_ERRBOUND_A, _EPS4, emax,
                           out.depth, out.gradient, out.longest, out.cell, dx, cand)
         np.sqrt(dx, out=dx)
         return FacePass(out, dx, np.flatnonzero(cand))
@@ -343,9 +344,7 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
     for s in range(0, m, BLOCK):
         f = faces[s:s + BLOCK]
         c0, c1, c2 = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]  # whole rows: one gather a corner
-        _field_block(c0, c1, c2, grid, out, slice(s, s + len(f)))
-        _side_minima(dx, f, c0, c1, c2)
-        found.append(s + np.flatnonzero(_float32_block(c0, c1, c2)))
+        found.append(s + _pass_block(c0, c1, c2, f, grid, emax, out, slice(s, s + len(f)), dx))
     np.sqrt(dx, out=dx)
     return FacePass(out, dx, np.concatenate(found))
 
@@ -353,9 +352,27 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
 _EPS4 = 4.0 * float(np.finfo(np.float64).eps)
 
 
-def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
-                 out: FaceField, sl: slice) -> None:
-    """``face_field``'s projected arithmetic on one block of corner rows (x, y, z)."""
+def float32_error_bound(vertices: np.ndarray) -> float:
+    """An upper bound of every node's float32 rounding error in x and y (half a float32
+    step at the largest magnitude; inf when that is not finite, so nothing is ruled out)."""
+    if not len(vertices):
+        return 0.0
+    bx, by = float(np.abs(vertices[:, 0]).max()), float(np.abs(vertices[:, 1]).max())
+    top = float(np.finfo(np.float32).max)
+    if not (bx < top and by < top):  # NaN too
+        return math.inf
+    # |x| < 2**k rounds to within 2**(k - 25); float32's subnormal steps are 2**-149
+    big = max(bx, by)
+    return max(math.ldexp(1.0, math.frexp(big)[1] - 25), math.ldexp(1.0, -150)) if big else 0.0
+
+
+def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
+                grid: MapGrid, emax: float, out: FaceField, sl: slice,
+                dx2: np.ndarray) -> np.ndarray:
+    """``face_pass`` on one block of corner rows (x, y, z): ``face_field``'s projected
+    arithmetic, the squared sides lowered into ``dx2``; returns the block's float32
+    candidates (``_candidates_numpy``'s test, run only where the error bound ``emax``
+    leaves a doubt: the slack grows with the error, also in floating point)."""
     x0, y0 = c0[:, 0], c0[:, 1]
     ux, wx = c1[:, 0] - x0, c2[:, 0] - x0
     uy, wy = c1[:, 1] - y0, c2[:, 1] - y0
@@ -367,8 +384,10 @@ def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
     h0 = -c0[:, 2]
     du, dw = -c1[:, 2] - h0, -c2[:, 2] - h0
     np.add(h0, (du + dw) / 3.0, out=out.depth[sl])
-    det = ux * wy
-    det -= uy * wx
+    dl = ux * wy
+    dr = uy * wx
+    det = dl - dr
+    np.abs(det, out=det)
     gx = du * wy
     gx -= dw * uy
     gy = dw * ux
@@ -377,7 +396,6 @@ def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
     gy *= gy
     gx += gy
     np.sqrt(gx, out=gx)
-    np.abs(det, out=det)
     with np.errstate(divide="ignore", invalid="ignore"):
         np.divide(gx, det, out=out.gradient[sl])
     out.gradient[sl][det == 0] = np.nan
@@ -385,6 +403,32 @@ def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
     lu += uy * uy
     lw = wx * wx
     lw += wy * wy
+    np.subtract(c2[:, 0], c1[:, 0], out=cx)  # the third side itself
+    np.subtract(c2[:, 1], c1[:, 1], out=cy)
+    cx *= cx
+    cy *= cy
+    cx += cy
+    np.minimum.at(dx2, f[:, 0], np.minimum(lu, lw))
+    np.minimum.at(dx2, f[:, 1], np.minimum(lu, cx))
+    np.minimum.at(dx2, f[:, 2], np.minimum(lw, cx))
+    np.abs(dl, out=dl)
+    dl += np.abs(dr, out=dr)  # mag
+    span = np.abs(ux)
+    span += np.abs(uy)
+    span += np.abs(wx)
+    span += np.abs(wy)
+    slack = _slack(emax, span, dl)
+    doubt = np.flatnonzero(det <= slack)
+    if len(doubt):
+        e = None
+        for c in (c0, c1, c2):
+            xy = c[doubt, :2]
+            d = xy.astype(np.float32).astype(np.float64)
+            d -= xy
+            np.abs(d, out=d)
+            ec = np.maximum(d[:, 0], d[:, 1])
+            e = ec if e is None else np.maximum(e, ec, out=e)
+        doubt = doubt[det[doubt] <= _slack(e, span[doubt], dl[doubt])]
     wx -= ux
     wy -= uy
     wx *= wx
@@ -393,59 +437,16 @@ def _field_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, grid: MapGrid,
     np.maximum(lu, lw, out=lu)
     np.maximum(lu, wx, out=lu)
     np.sqrt(lu, out=out.longest[sl])
+    return doubt
 
 
-def _side_minima(dx2: np.ndarray, f: np.ndarray, c0: np.ndarray, c1: np.ndarray,
-                 c2: np.ndarray) -> None:
-    """Lower each corner's entry of ``dx2`` to the squared length of its face's two sides
-    there (NaN propagates, as in ``min_incident_length``)."""
-    sq = []
-    for a, b in ((c0, c1), (c0, c2), (c1, c2)):
-        d = b[:, 0] - a[:, 0]
-        e = b[:, 1] - a[:, 1]
-        d *= d
-        e *= e
-        d += e
-        sq.append(d)
-    np.minimum.at(dx2, f[:, 0], np.minimum(sq[0], sq[1]))
-    np.minimum.at(dx2, f[:, 1], np.minimum(sq[0], sq[2]))
-    np.minimum.at(dx2, f[:, 2], np.minimum(sq[1], sq[2]))
-
-
-def _float32_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray) -> np.ndarray:
-    """``_candidates_numpy``'s test for the float32 trial, on one block of corner rows."""
-    e = None
-    for c in (c0, c1, c2):
-        xy = c[:, :2]
-        d = xy.astype(np.float32).astype(np.float64)
-        d -= xy
-        np.abs(d, out=d)
-        ec = np.maximum(d[:, 0], d[:, 1])
-        e = ec if e is None else np.maximum(e, ec, out=e)
-    x0, y0 = c0[:, 0], c0[:, 1]
-    ux, uy, wx, wy = c1[:, 0] - x0, c1[:, 1] - y0, c2[:, 0] - x0, c2[:, 1] - y0
-    return _slack_test(ux, uy, wx, wy, e)
-
-
-def _slack_test(ux: np.ndarray, uy: np.ndarray, wx: np.ndarray, wy: np.ndarray,
-                e: np.ndarray) -> np.ndarray:
-    """Faces whose orient2d determinant is within the rounding slack of errors ``e``
-    (``ux`` … ``wy`` are used as scratch space)."""
-    dl, dr = ux * wy, uy * wx
-    det = np.abs(dl - dr)
-    mag = np.abs(dl)
-    mag += np.abs(dr)
-    np.abs(ux, out=ux)
-    np.abs(uy, out=uy)
-    np.abs(wx, out=wx)
-    np.abs(wy, out=wy)
-    span = ux + uy
-    span += wx
-    span += wy
+def _slack(e: float | np.ndarray, span: np.ndarray, mag: np.ndarray) -> np.ndarray:
+    """The orient2d determinant's largest change for coordinates moved by ``e`` plus the
+    filter's own error bound, as ``_candidates_numpy`` computes it."""
     slack = e * (2.0 * span + 8.0 * e)
     slack += _CCW_ERRBOUND_A * mag
     slack += _EPS4 * (mag + slack)
-    return det <= slack
+    return slack
 
 
 @njit(cache=True, nogil=True)
@@ -471,8 +472,8 @@ def _f32_error(x, y):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, depth,
-                      gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
+def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, emax,
+                      depth, gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
     # three phases per block of faces: gather the corner rows (a short loop, so the CPU
     # keeps many cache misses in flight on a mesh in random order), compute, scatter
     top = bins - 1
@@ -520,17 +521,21 @@ def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, ep
             longest[j] = math.sqrt(lm)
             ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
             sq[t, 0], sq[t, 1], sq[t, 2] = lu, lw, ax * ax + ay * ay
-            e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
-            e = e0 if e0 >= e1 else e1
-            if e0 != e0 or e1 != e1:
-                e = np.nan
-            if e2 > e or e2 != e2:
-                e = e2
             mag = abs(dl) + abs(dr)
             span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
-            slack = e * (2.0 * span + 8.0 * e)
+            slack = emax * (2.0 * span + 8.0 * emax)  # the bound first: exact only if in doubt
             slack += errbound * mag
             slack += eps4 * (mag + slack)
+            if det <= slack:
+                e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
+                e = e0 if e0 >= e1 else e1
+                if e0 != e0 or e1 != e1:
+                    e = np.nan
+                if e2 > e or e2 != e2:
+                    e = e2
+                slack = e * (2.0 * span + 8.0 * e)
+                slack += errbound * mag
+                slack += eps4 * (mag + slack)
             cand[j] = det <= slack
         for t in range(n):  # sides 01, 02, 12: corner 0 has 01 and 02, and so on
             _lower(dx2, faces[start + t, 0], _min2(sq[t, 0], sq[t, 1]))
