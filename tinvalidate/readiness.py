@@ -133,11 +133,15 @@ class Celerity:
     def speed(self, depth: np.ndarray) -> np.ndarray:
         """``sqrt(g h) + |u_ref| + a sqrt(g / h)`` with ``h = max(depth, min_depth)``."""
         h = np.maximum(depth, self.min_depth)
-        s = np.sqrt(self.gravity * h)
+        s = np.multiply(self.gravity, h)
+        np.sqrt(s, out=s)
         if self.velocity:
             s += abs(self.velocity)
         if self.amplitude:
-            s += self.amplitude * np.sqrt(self.gravity / h)
+            np.divide(self.gravity, h, out=h)
+            np.sqrt(h, out=h)
+            h *= self.amplitude
+            s += h
         return s
 
 
@@ -622,20 +626,24 @@ def written_decimals(values: np.ndarray, max_decimals: int = 15,
             if _reproduces(a, k, float(10 ** d)):
                 return d
         return None
+    v = v.reshape(len(v), -1) if v.ndim else v.reshape(1, 1)
     if columns is not None:
         v = v[:, :columns]
-    v = v.reshape(-1)
-    if v.size and not np.isfinite(float(v.min()) + float(v.max())):  # no copy when finite
-        v = v[np.isfinite(v)]
-    if not len(v):
+    if not v.size or (not np.isfinite(float(v.min()) + float(v.max()))
+                      and not np.isfinite(v).any()):
         return None
-    sample = v[:: max(1, len(v) // 20000)]
-    d = 0
-    while d <= max_decimals:
-        if np.array_equal(np.round(sample, d), sample) and np.array_equal(np.round(v, d), v):
+    sample = v[:: max(1, len(v) // 10000)]
+    for d in range(max_decimals + 1):  # blocks of rows: no copy of the column pair
+        if _round_trips(sample, d) and all(_round_trips(v[s:s + BLOCK], d)
+                                           for s in range(0, len(v), BLOCK)):
             return d
-        d += 1
     return None
+
+
+def _round_trips(b: np.ndarray, d: int) -> bool:
+    """Whether every finite value of ``b`` is unchanged by ``np.round(b, d)``."""
+    same = np.round(b, d) == b
+    return bool(same.all()) or bool((same | ~np.isfinite(b)).all())
 
 
 @njit(cache=True, nogil=True)

@@ -60,6 +60,11 @@ def _node_dx(ctx: MeshContext) -> np.ndarray:
     return _pass(ctx).node_dx
 
 
+def _depth(ctx: MeshContext) -> np.ndarray:
+    """Node depth, positive down (cached; R801 and R802)."""
+    return ctx.cached("readiness.depth", lambda: rd.depth_of(ctx.mesh.vertices))
+
+
 def _map_grid(ctx: MeshContext) -> rd.MapGrid:
     return ctx.cached("readiness.map_grid", lambda: rd.MapGrid.of(ctx.mesh.vertices,
                                                                    _MAP_BINS))
@@ -135,7 +140,7 @@ class Courant(Check["Courant.Params"]):
         used = ctx.face_count > 0
         dx = _node_dx(ctx)
         cel = rd.Celerity(g, p.min_depth_m, p.velocity_m_s, p.amplitude_m)
-        speed = cel.speed(rd.depth_of(ctx.mesh.vertices))
+        speed = cel.speed(_depth(ctx))
         r = rd.courant_time_scale(dx, speed)
         any_used = bool(used.any())
         r_min = float(np.min(r, where=used, initial=math.inf)) if any_used else math.inf
@@ -217,7 +222,7 @@ class Depth(Check["Depth.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         used = ctx.face_count > 0
-        h = rd.depth_of(ctx.mesh.vertices)
+        h = _depth(ctx)
         dry = used & (h <= p.dry_depth_m)
         n_used = int(used.sum())
         n_dry = int(dry.sum())
