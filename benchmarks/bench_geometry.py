@@ -20,56 +20,28 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
+from functools import partial
+from pathlib import Path
 
 import numpy as np
 
 from tinvalidate import TriMesh
-from tinvalidate.checks.registry import all_checks
 from tinvalidate.context import MeshContext
 from tinvalidate.engine import Engine
-from tinvalidate.expected import ResolvedExpectation
 from tinvalidate.rules import load_rules
-from tinvalidate.topology import twin_pairs
-from tinvalidate.triangulate import grid_tin
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _setup import fresh_context, grid_mesh, run_layer, warm_context
 
 
 def build(rows: int, cols: int, geographic: bool) -> TriMesh:
-    rng = np.random.default_rng(0)
-    z = rng.normal(size=(rows, cols)).cumsum(axis=1)
-    if geographic:
-        x = np.linspace(-70.0, -60.0, cols)
-        y = np.linspace(45.0, 38.0, rows)
-    else:
-        x = np.arange(cols) * 30.0 + 500000.0
-        y = 4.5e6 - np.arange(rows) * 30.0
-    v, f = grid_tin(z, x, y, "main")
-    return TriMesh(v, f, coordinates="geographic" if geographic else "projected")
+    z = np.random.default_rng(0).normal(size=(rows, cols)).cumsum(axis=1)
+    return grid_mesh(rows, cols, geographic, z)
 
 
-def fresh_context(mesh: TriMesh, rules, warm: MeshContext | None) -> MeshContext:
-    """A new context; with ``warm`` it reuses that context's edge incidence, boundary and
-    t(v), which the M/T layers build in every normal run before G4xx."""
-    ctx = MeshContext(mesh, expected=ResolvedExpectation.resolve(None, "default"),
-                      geometry=rules.geometry)
-    if warm is not None:
-        for name in ("faces", "incidence", "boundary", "face_count", "fans"):
-            ctx.__dict__[name] = getattr(warm, name)
-    return ctx
-
-
-def run_g4xx(mesh: TriMesh, rules, warm: MeshContext | None) -> tuple[float, float, dict]:
-    """Wall and CPU seconds of the seven G4xx checks (run() only, in code order)."""
-    ctx = fresh_context(mesh, rules, warm)
-    per: dict[str, tuple[float, float, bool]] = {}
-    w0, c0 = time.perf_counter(), time.process_time()
-    for code, cls in all_checks().items():
-        if not code.startswith("G"):
-            continue
-        w, c = time.perf_counter(), time.process_time()
-        out = cls().run(ctx, rules.params_for(code))
-        per[code] = (time.perf_counter() - w, time.process_time() - c, out.passed)
-    return time.perf_counter() - w0, time.process_time() - c0, per
+run_g4xx = partial(run_layer, "G")  # the seven G4xx checks' run(), in code order
 
 
 def run_engine(mesh: TriMesh, rules, warm: MeshContext) -> float:
@@ -106,13 +78,9 @@ def main() -> None:
         mesh = build(a.rows, a.cols, geographic)
         kind = "geographic, per-face frame" if geographic else "projected"
         print(f"mesh: {a.rows} x {a.cols} vertices, {mesh.n_faces:,} faces ({kind})")
-        warm = MeshContext(mesh)
-        t0 = time.perf_counter()
-        warm.incidence  # noqa: B018 - built by the M/T layers in a normal run
-        warm.boundary  # noqa: B018
-        twin_pairs(warm.incidence)  # cached on the incidence by M203 in a normal run
+        warm, t_warm = warm_context(mesh)
         print(f"  edge incidence + boundary loops (shared with M/T, not counted): "
-              f"{time.perf_counter() - t0:.3f} s")
+              f"{t_warm:.3f} s")
         run_g4xx(mesh, rules, warm)  # warm-up
         runs = [run_g4xx(mesh, rules, warm) for _ in range(a.repeat)]
         walls = [r[0] for r in runs]

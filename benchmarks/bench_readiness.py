@@ -49,88 +49,80 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from tinvalidate import TriMesh
-from tinvalidate.checks.registry import all_checks
-from tinvalidate.context import MeshContext
-from tinvalidate.expected import ResolvedExpectation
 from tinvalidate.rules import load_rules
-from tinvalidate.topology import twin_pairs
-from tinvalidate.triangulate import grid_tin
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _setup import grid_mesh, run_layer, warm_context
+from meshgen import unstructured
 
 
-def build(rows: int, cols: int, geographic: bool) -> TriMesh:
+def grid(rows: int, cols: int, geographic: bool) -> TriMesh:
+    """The grid TIN with a random-walk depth of 5..~300 m (elevation ``-depth``)."""
     rng = np.random.default_rng(0)
     depth = 5.0 + np.abs(rng.normal(size=(rows, cols)).cumsum(axis=1))
-    if geographic:
-        x = np.linspace(-70.0, -60.0, cols)
-        y = np.linspace(45.0, 38.0, rows)
-    else:
-        x = np.arange(cols) * 30.0 + 500000.0
-        y = 4.5e6 - np.arange(rows) * 30.0
-    v, f = grid_tin(-depth, x, y, "main")
-    return TriMesh(v, f, coordinates="geographic" if geographic else "projected")
+    return grid_mesh(rows, cols, geographic, -depth)
 
 
-def fresh_context(mesh: TriMesh, rules, warm: MeshContext) -> MeshContext:
-    ctx = MeshContext(mesh, expected=ResolvedExpectation.resolve(None, "default"),
-                      geometry=rules.geometry, readiness=rules.readiness)
-    for name in ("faces", "incidence", "boundary", "face_count", "fans"):
-        ctx.__dict__[name] = getattr(warm, name)
-    return ctx
+def coastal(n_vertices: int) -> TriMesh:
+    """meshgen's coastal-like unstructured TIN (random vertex and face order, metres)."""
+    v, f = unstructured(n_vertices)
+    return TriMesh(v, f, coordinates="projected")
 
 
-def run_layer(prefix: str, mesh: TriMesh, rules, warm: MeshContext) -> tuple[float, float,
-                                                                             dict]:
-    ctx = fresh_context(mesh, rules, warm)
-    per: dict[str, tuple[float, float, bool]] = {}
-    w0, c0 = time.perf_counter(), time.process_time()
-    for code, cls in all_checks().items():
-        if not code.startswith(prefix):
-            continue
-        w, c = time.perf_counter(), time.process_time()
-        out = cls().run(ctx, rules.params_for(code))
-        per[code] = (time.perf_counter() - w, time.process_time() - c, out.passed)
-    return time.perf_counter() - w0, time.process_time() - c0, per
+def compare(name: str, mesh: TriMesh, rules, repeat: int) -> float:
+    """Print G and R CPU/wall medians and the paired R/G CPU ratio; return that ratio."""
+    print(f"mesh {name}: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces")
+    warm, t_warm = warm_context(mesh)
+    print(f"  shared edge incidence + boundary (not counted): {t_warm:.3f} s")
+    for prefix in ("G", "R"):
+        run_layer(prefix, mesh, rules, warm)  # warm-up (and numba's cache load)
+    runs: dict[str, list] = {"G": [], "R": []}
+    for _ in range(repeat):  # G and R in turn, so each ratio pairs neighbouring runs
+        for prefix in ("G", "R"):
+            runs[prefix].append(run_layer(prefix, mesh, rules, warm))
+    for prefix, rs in runs.items():
+        print(f"  all {prefix}: CPU median {statistics.median(r[1] for r in rs):.3f} s "
+              f"{[round(r[1], 3) for r in rs]}, wall median "
+              f"{statistics.median(r[0] for r in rs):.3f} s")
+        print("    per check (last run, wall/CPU s): " + ", ".join(
+            f"{k} {w:.3f}/{c:.3f}" for k, (w, c, _) in rs[-1][2].items()))
+    ratios = [r[1] / g[1] for g, r in zip(runs["G"], runs["R"], strict=True)]
+    ratio = statistics.median(ratios)
+    print(f"  R8xx / G4xx CPU, paired: median {ratio:.2f} {[round(x, 2) for x in ratios]}")
+    return ratio
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rows", type=int, default=2000)
     ap.add_argument("--cols", type=int, default=2500)
+    ap.add_argument("--vertices", type=int, default=5_000_000,
+                    help="vertices of the unstructured mesh (about twice as many faces)")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--geographic", action="store_true", help="run the lon/lat variant")
+    ap.add_argument("--geographic", action="store_true", help="the grid in lon/lat")
+    ap.add_argument("--only", choices=["grid", "unstructured"], help="one mesh only")
     a = ap.parse_args()
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}; "
           f"TINVALIDATE_NUMBA={os.environ.get('TINVALIDATE_NUMBA', '(unset)')}; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     rules = load_rules({"extends": "default", "select": ["G", "R"],
                         "readiness": {"dt": 1.0}})
-    mesh = build(a.rows, a.cols, a.geographic)
-    kind = "geographic" if a.geographic else "projected"
-    print(f"mesh: {a.rows} x {a.cols} vertices, {mesh.n_faces:,} faces ({kind})")
-    warm = MeshContext(mesh)
-    t0 = time.perf_counter()
-    warm.incidence  # noqa: B018 - built by the S/M/T layers in a normal run
-    warm.boundary  # noqa: B018
-    twin_pairs(warm.incidence)
-    print(f"  shared edge incidence + boundary (not counted): {time.perf_counter() - t0:.3f} s")
-    results = {}
-    for prefix in ("G", "R"):
-        run_layer(prefix, mesh, rules, warm)  # warm-up (and numba JIT for G)
-        runs = [run_layer(prefix, mesh, rules, warm) for _ in range(a.repeat)]
-        tw = statistics.median(r[0] for r in runs)
-        tc = statistics.median(r[1] for r in runs)
-        results[prefix] = (tw, tc)
-        print(f"  all {prefix}: wall median {tw:.3f} s {[round(r[0], 3) for r in runs]}, "
-              f"CPU median {tc:.3f} s")
-        print("    per check (last run, wall/CPU s): " + ", ".join(
-            f"{k} {w:.3f}/{c:.3f}" for k, (w, c, _) in runs[-1][2].items()))
-    (gw, gc), (rw, rc) = results["G"], results["R"]
-    print(f"  ratio R8xx / G4xx: wall {rw / gw:.2f}, CPU {rc / gc:.2f}")
+    ratios = {}
+    if a.only != "unstructured":
+        kind = "geographic" if a.geographic else "projected"
+        ratios["grid"] = compare(f"grid {a.rows} x {a.cols} ({kind})",
+                                 grid(a.rows, a.cols, a.geographic), rules, a.repeat)
+    if a.only != "grid":
+        ratios["unstructured"] = compare("unstructured (random order)", coastal(a.vertices),
+                                         rules, a.repeat)
+    print("R8xx / G4xx CPU: " + ", ".join(f"{k} {v:.2f}" for k, v in ratios.items())
+          + f" (load average {os.getloadavg()[0]:.2f})")
 
 
 if __name__ == "__main__":
