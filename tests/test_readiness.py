@@ -539,3 +539,40 @@ def test_float32_error_bound_covers_every_rounding_error():
     assert rd.float32_error_bound(v) == np.inf
     v[0, 1] = 3.5e38  # beyond float32: no bound
     assert rd.float32_error_bound(v) == np.inf
+
+
+@pytest.mark.parametrize("dt", [None, 0.7])
+def test_courant_field_loop_matches_numpy(dt):
+    """R801's node loop gives the numpy numbers bit for bit: NaN and dry depths, nodes of
+    no face, zero-length shortest edges (C = inf) and the optional speed terms."""
+    from tinvalidate import readiness as rd
+
+    rng = np.random.default_rng(11)
+    n = 400
+    v = np.column_stack([rng.uniform(0, 1e4, n), rng.uniform(0, 5e3, n), rng.normal(-30, 40, n)])
+    depth = rd.depth_of(v)
+    depth[:5] = np.nan
+    dx = rng.uniform(0, 200, n)
+    dx[5:10] = 0.0
+    dx[10:12] = np.nan
+    used = rng.random(n) < 0.9
+    grid = rd.MapGrid.of(v, 16)
+    for cel in (rd.Celerity(9.81, 1.0), rd.Celerity(9.80665, 2.5, 0.8, 1.0)):
+        with np.errstate(invalid="ignore"):
+            a = rd.courant_field(v, depth, dx, used, cel, dt, grid, fast=False)
+        b = rd.courant_field(v, depth, dx, used, cel, dt, grid, fast=True)
+        assert np.isnan(a.r_min) and np.isnan(b.r_min)  # NaN depths: as np.min has it
+        keep = ~np.isnan(dx) & ~np.isnan(depth)
+        a2 = rd.courant_field(v, depth, dx, used & keep, cel, dt, grid, fast=False)
+        b2 = rd.courant_field(v, depth, dx, used & keep, cel, dt, grid, fast=True)
+        assert (a2.r_min, a2.r_max) == (b2.r_min, b2.r_max) and a2.r_min == 0.0
+        for x, y in ((a, b), (a2, b2)):
+            if dt is None:
+                assert x.c is None and y.c is None
+                continue
+            assert np.array_equal(x.c, y.c, equal_nan=True)
+            assert np.array_equal(x.cell_max, y.cell_max) and x.map_any == y.map_any
+            assert grid.map_of(x.cell_max, x.map_any) == grid.value_map(
+                grid.cells(v[:, 0], v[:, 1]), x.c)
+        none = rd.courant_field(v, depth, dx, np.zeros(n, bool), cel, dt, grid, fast=True)
+        assert none.r_min == none.r_max == np.inf

@@ -156,6 +156,95 @@ def courant(dt: float, r: np.ndarray) -> np.ndarray:
         return dt / r
 
 
+@dataclass
+class CourantField:
+    """R801's per-node numbers: the Courant number ``c`` at ``dt`` (NaN at nodes of no face;
+    None without a dt), the extreme time scales over the nodes of a face (``inf`` when
+    there are none) and the largest C per map cell (-inf where none, ``map_any``: whether
+    any C is finite)."""
+
+    c: np.ndarray | None
+    r_min: float
+    r_max: float
+    cell_max: np.ndarray | None
+    map_any: bool
+
+
+def courant_field(vertices: np.ndarray, depth: np.ndarray, dx: np.ndarray, used: np.ndarray,
+                  cel: Celerity, dt: float | None, grid: MapGrid, fast: bool | None = None
+                  ) -> CourantField:
+    """``C = dt / r`` with ``r = courant_time_scale(dx, cel.speed(depth))`` at every node,
+    the r range over the ``used`` nodes and the map maxima; on large meshes one numba loop
+    doing the same float64 operations (identical results, tested)."""
+    n = len(depth)
+    if fast if fast is not None else use_fast(2 * n):
+        c = np.empty(n)
+        cell_max = np.full(grid.bins * grid.bins, -np.inf)
+        out = _courant_kernel(frozen(vertices, np.float64), frozen(depth, np.float64),
+                              frozen(dx, np.float64), frozen(used, np.bool_),
+                              float(cel.gravity), float(cel.min_depth), float(cel.velocity),
+                              float(cel.amplitude), math.nan if dt is None else float(dt),
+                              dt is not None, float(grid.x0), float(grid.y0),
+                              float(grid.bins / grid.sx), float(grid.bins / grid.sy),
+                              grid.bins, c, cell_max)
+        r_min, r_max, any_used, map_any = out
+        if not any_used:
+            r_min = r_max = math.inf
+        if dt is None:
+            return CourantField(None, float(r_min), float(r_max), None, False)
+        return CourantField(c, float(r_min), float(r_max), cell_max, bool(map_any))
+    r = courant_time_scale(dx, cel.speed(depth))
+    any_used = bool(used.any())
+    r_min = float(np.min(r, where=used, initial=math.inf)) if any_used else math.inf
+    r_max = float(np.max(r, where=used, initial=-math.inf)) if any_used else math.inf
+    if dt is None:
+        return CourantField(None, r_min, r_max, None, False)
+    c = courant(dt, r)
+    c[~used] = np.nan
+    cells = grid.cells(vertices[:, 0], vertices[:, 1])
+    cell_max, map_any = grid.maxima(cells, c)
+    return CourantField(c, r_min, r_max, cell_max, map_any)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")  # x / 0 is inf or NaN, as in numpy
+def _courant_kernel(v, depth, dx, used, gravity, min_depth, velocity, amplitude, dt, has_dt,
+                    gx0, gy0, fx_scale, fy_scale, bins, c, cell_max):  # pragma: no cover
+    r_min, r_max = np.inf, -np.inf
+    any_used = False
+    map_any = False
+    top = bins - 1
+    for i in range(depth.shape[0]):
+        d = depth[i]
+        h = d if (d >= min_depth or d != d) else min_depth  # np.maximum: NaN wins
+        s = math.sqrt(gravity * h)
+        if velocity != 0.0:
+            s += abs(velocity)
+        if amplitude != 0.0:
+            s += math.sqrt(gravity / h) * amplitude
+        r = dx[i] / s
+        if not used[i]:
+            c[i] = np.nan
+            continue
+        if not any_used:
+            any_used = True
+        if r < r_min or r != r or r_min != r_min:  # np.min/np.max propagate NaN
+            r_min = r if r_min == r_min else r_min
+        if r > r_max or r != r or r_max != r_max:
+            r_max = r if r_max == r_max else r_max
+        if has_dt:
+            ci = dt / r
+            c[i] = ci
+            if ci == ci:
+                fx = min(max((v[i, 0] - gx0) * fx_scale, 0.0), top)
+                fy = min(max((v[i, 1] - gy0) * fy_scale, 0.0), top)
+                k = np.int16(fy) * bins + np.int16(fx)
+                if ci > cell_max[k]:
+                    cell_max[k] = ci
+                if not map_any and math.isfinite(ci):
+                    map_any = True
+    return r_min, r_max, any_used, map_any
+
+
 def largest_dt(c_max: float, r_min: float) -> float:
     """The largest float ``dt`` with ``dt / r_min <= c_max`` in float64, so that R801 passes
     at this dt and fails at the next representable one (division is correctly rounded and
@@ -961,12 +1050,22 @@ class MapGrid:
 
     def value_map(self, cells: np.ndarray, values: np.ndarray) -> dict:
         """The largest value in each cell (None where empty or every value is NaN)."""
+        return self.map_of(*self.maxima(cells, values))
+
+    def maxima(self, cells: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(the largest value in each cell, -inf where none; whether any value is finite)."""
+        grid = np.full(self.bins * self.bins, -np.inf)
         if not np.isfinite(values).any():
-            return {}
-        b = self.bins
-        grid = np.full(b * b, -np.inf)
+            return grid, False
         for s in range(0, len(cells), BLOCK):
             np.fmax.at(grid, cells[s:s + BLOCK], values[s:s + BLOCK])  # fmax skips NaN
+        return grid, True
+
+    def map_of(self, grid: np.ndarray, any_finite: bool) -> dict:
+        """``value_map``'s output from ``maxima``."""
+        if not any_finite:
+            return {}
+        b = self.bins
         rows = grid.reshape(b, b).tolist()
         return {"x_edges": np.linspace(self.x0, self.x0 + self.sx, b + 1).tolist(),
                 "y_edges": np.linspace(self.y0, self.y0 + self.sy, b + 1).tolist(),

@@ -140,11 +140,10 @@ class Courant(Check["Courant.Params"]):
         used = ctx.face_count > 0
         dx = _node_dx(ctx)
         cel = rd.Celerity(g, p.min_depth_m, p.velocity_m_s, p.amplitude_m)
-        speed = cel.speed(_depth(ctx))
-        r = rd.courant_time_scale(dx, speed)
-        any_used = bool(used.any())
-        r_min = float(np.min(r, where=used, initial=math.inf)) if any_used else math.inf
-        r_max = float(np.max(r, where=used, initial=-math.inf)) if any_used else math.inf
+        grid = _map_grid(ctx)
+        cf = rd.courant_field(ctx.mesh.vertices, _depth(ctx), dx, used, cel, dt, grid,
+                              use_fast(len(ctx.faces)))
+        r_min, r_max = cf.r_min, cf.r_max
         bounds: dict[str, Any] = {}
         if p.c_max is not None:
             bounds["largest_stable_dt_s"] = rd.largest_dt(p.c_max, r_min)
@@ -158,8 +157,7 @@ class Courant(Check["Courant.Params"]):
             hint = ", ".join(f"{k} = {_fmt(v)} s" for k, v in bounds.items())
             raise SkipCheck("no time step given (--dt SECONDS or readiness: {dt: ...})"
                             + (f"; {hint}" if hint else ""))
-        c = rd.courant(dt, r)
-        c[~used] = np.nan
+        c = cf.c
         too_high = np.flatnonzero(c > p.c_max) if p.c_max is not None else np.zeros(0, int)
         too_low = np.flatnonzero(c < p.c_min) if p.c_min is not None else np.zeros(0, int)
         bad = np.concatenate([worst_first(too_high, c, largest=True),
@@ -167,12 +165,9 @@ class Courant(Check["Courant.Params"]):
         stats, hist = _hist(c, "courant number", "")
         measured.update({"dt_s": dt, **stats, "nodes_above_c_max": len(too_high),
                          "nodes_below_c_min": len(too_low)})
-        grid = _map_grid(ctx)
-        cells = grid.cells(ctx.mesh.vertices[:, 0], ctx.mesh.vertices[:, 1],
-                           use_fast(len(ctx.faces)))
         data = {"histogram": hist,
                 "map": {"measure": "courant number", "unit": "", "of": "nodes (max per cell)",
-                        **grid.value_map(cells, c)}}
+                        **grid.map_of(cf.cell_max, cf.map_any)}}
         h = np.maximum(-np.asarray(ctx.mesh.vertices[bad, 2], np.float64), p.min_depth_m)
         fs = FindingSet("vertex", bad, c[bad],
                         note=[f"C = {ci:.6g} (dt {dt:g} s, dx {d:.6g} {unit}, "
