@@ -576,3 +576,17 @@ def test_courant_field_loop_matches_numpy(dt):
                 grid.cells(v[:, 0], v[:, 1]), x.c)
         none = rd.courant_field(v, depth, dx, np.zeros(n, bool), cel, dt, grid, fast=True)
         assert none.r_min == none.r_max == np.inf
+
+
+def test_rounding_moves_only_when_a_coordinate_changes():
+    from tinvalidate import readiness as rd
+
+    xy = np.column_stack([np.arange(50) * 30.0 + 5e5, np.arange(50) * 0.25, np.ones(50)])
+    for fast in (False, True):
+        assert not rd.Rounding().moves(xy, fast) and not rd.Rounding(2).moves(xy, fast)
+        assert rd.Rounding(1).moves(xy, fast)  # 0.25 -> 0.2
+        moved = xy.copy()
+        moved[49, 0] += 1e-3  # not a float32, the last value: no early exit before it
+        assert rd.Rounding().moves(moved, fast) and rd.Rounding(2).moves(moved, fast)
+        moved[49, 0] = np.nan
+        assert rd.Rounding().moves(moved, fast)

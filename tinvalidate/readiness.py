@@ -767,10 +767,27 @@ class Rounding:
             return np.asarray(a, np.float64).astype(np.float32).astype(np.float64)
         return np.round(np.asarray(a, np.float64), self.decimals)
 
+    def moves(self, xy: np.ndarray, fast: bool | None = None) -> bool:
+        """Whether this rounding changes any x or y of ``xy`` (a NaN counts as changed):
+        when it changes none, no node can newly coincide and no face can flip."""
+        if fast if fast is not None else use_fast(2 * len(xy)):
+            return bool(_moves(frozen(xy, np.float64), self.code))
+        return not all(np.array_equal(self.apply(xy[s:s + BLOCK, :2]), xy[s:s + BLOCK, :2])
+                       for s in range(0, len(xy), BLOCK))
+
     @property
     def code(self) -> float:
         """The kernels' form: the scale ``10**decimals``, or -1 for float32."""
         return -1.0 if self.decimals is None else float(10 ** self.decimals)
+
+
+@njit(cache=True, nogil=True)
+def _moves(xy, code):  # pragma: no cover - compiled; stops at the first changed value
+    for i in range(xy.shape[0]):
+        for c in range(2):
+            if _rounded(xy[i, c], code) != xy[i, c]:
+                return True
+    return False
 
 
 @njit(cache=True, nogil=True)
@@ -843,6 +860,8 @@ def orientation_changes(xy: np.ndarray, faces: np.ndarray, geographic: bool,
     out = []
     for rnd, cand in zip(roundings, cands, strict=True):
         parts = []
+        if len(cand) and not rnd.moves(xy, fast):
+            cand = cand[:0]
         for s in range(0, len(cand), BLOCK):
             c = cand[s:s + BLOCK]
             sub = xy[faces[c].reshape(-1), :2]  # the candidates' corners, rounded below

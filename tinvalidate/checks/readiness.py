@@ -372,8 +372,11 @@ class NodeValence(Check["NodeValence.Params"]):
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         t = ctx.face_count
         used = t > 0
-        boundary = np.zeros(ctx.n_vertices, bool)
-        boundary[ctx.edges[ctx.edge_face_count == 1].reshape(-1)] = True
+        if ctx.computed("boundary"):  # the T layer's boundary edges per vertex
+            boundary = ctx.boundary.vertex_boundary_degree > 0
+        else:
+            boundary = np.zeros(ctx.n_vertices, bool)
+            boundary[ctx.edges[ctx.edge_face_count == 1].reshape(-1)] = True
         high = np.flatnonzero(t > p.max_elements)
         low = np.flatnonzero(used & ~boundary & (t < p.min_interior_elements))
         bad = np.concatenate([high[np.argsort(-t[high], kind="stable")],
@@ -451,8 +454,8 @@ class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
         after = np.full(len(ctx.faces), 2, np.int8)
         per: dict[str, dict] = {}
         for (label, r), (idx, o_before, o_after) in zip(trials, changes, strict=True):
-            grp = rd.coincident_groups(xy, r)
-            sel = np.flatnonzero(grp >= 0)
+            grp = rd.coincident_groups(xy, r) if r.moves(xy) else None  # else none new
+            sel = np.flatnonzero(grp >= 0) if grp is not None else np.zeros(0, np.int64)
             newly = np.zeros(len(xy), bool)
             if len(sel):
                 # a rounded position is new when it gathers more than one input position
