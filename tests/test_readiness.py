@@ -487,6 +487,14 @@ def test_readiness_numba_and_numpy_kernels_agree_exactly(geographic):
                 assert np.array_equal(rw, rg, equal_nan=True)
         px, py = v[:, 0] + rng.normal(0, 1, len(v)), v[:, 1]  # some outside: clipped
         assert np.array_equal(grid.cells(px, py, fast=True), grid.cells(px, py))
+        vals = rng.normal(0, 1, len(v))
+        vals[::7] = np.nan
+        vals[3] = np.inf
+        cells = grid.cells(px, py)
+        want = grid.maxima(cells, vals)
+        got = grid.maxima(cells, vals, fast=True)
+        assert np.array_equal(want[0], got[0]) and want[1] == got[1] is True
+        assert grid.maxima(cells, vals * np.nan, fast=True)[1] is False
         xy = np.ascontiguousarray(v[:, :2])
         roundings = [rd.Rounding(int(rng.integers(0, 4))), rd.Rounding()]
         rounded = [r.apply(xy) for r in roundings]

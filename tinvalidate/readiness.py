@@ -1071,9 +1071,14 @@ class MapGrid:
         """The largest value in each cell (None where empty or every value is NaN)."""
         return self.map_of(*self.maxima(cells, values))
 
-    def maxima(self, cells: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, bool]:
-        """(the largest value in each cell, -inf where none; whether any value is finite)."""
+    def maxima(self, cells: np.ndarray, values: np.ndarray, fast: bool = False
+               ) -> tuple[np.ndarray, bool]:
+        """(the largest value in each cell, -inf where none; whether any value is finite);
+        ``fast``: one numba loop."""
         grid = np.full(self.bins * self.bins, -np.inf)
+        if fast and len(cells):
+            return grid, bool(_maxima_kernel(frozen(cells, np.int16),
+                                             frozen(values, np.float64), grid))
         if not np.isfinite(values).any():
             return grid, False
         for s in range(0, len(cells), BLOCK):
@@ -1089,6 +1094,18 @@ class MapGrid:
         return {"x_edges": np.linspace(self.x0, self.x0 + self.sx, b + 1).tolist(),
                 "y_edges": np.linspace(self.y0, self.y0 + self.sy, b + 1).tolist(),
                 "max": [[c if np.isfinite(c) else None for c in row] for row in rows]}
+
+
+@njit(cache=True, nogil=True)
+def _maxima_kernel(cells, values, grid):  # pragma: no cover - compiled; np.fmax.at
+    finite = False
+    for i in range(cells.shape[0]):
+        x = values[i]
+        if x > grid[cells[i]]:  # False for NaN: fmax skips it
+            grid[cells[i]] = x
+        if not finite and math.isfinite(x):
+            finite = True
+    return finite
 
 
 @njit(cache=True, nogil=True)

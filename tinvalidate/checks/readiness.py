@@ -282,6 +282,7 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         ff = _faces(ctx)
+        grid = _map_grid(ctx)
         _, unit, frame = _frame(ctx)
         limit = 2.0 * math.pi / p.slope_nodes
         ratio, measured_faces = rd.slope_ratio(ff, p.min_depth_m)
@@ -298,7 +299,7 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
                f"{limit:.4g} ({measured_faces} faces deeper than {p.min_depth_m:g} m)")
         data = {"histogram": hist,
                 "map": {"measure": "|grad h| dx / h", "unit": "", "of": "faces (max per cell)",
-                        **_map_grid(ctx).value_map(ff.cell, ratio)}}
+                        **grid.map_of(*grid.maxima(ff.cell, ratio, use_fast(len(ratio))))}}
         return Outcome(not len(bad), msg, measured, {"max_ratio": limit},
                        [fs] if len(bad) else [], data)
 
