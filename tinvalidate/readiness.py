@@ -5,10 +5,12 @@ Depth ``h`` is positive down: the readers store elevation ``z = -depth`` (fort.1
 depths are positive down, see ``io/adcirc.py``), so ``h = -z``. Lengths are metres on a
 sphere of radius ``MODEL_EARTH_RADIUS_M`` for geographic meshes and the file's own units for
 projected ones. Everything is vectorised and processed in blocks, so the temporaries stay
-small at 10 M faces. On meshes where the geometry layer uses its numba kernels
-(``_fast.use_fast``), the three per-element passes (shortest edge per node, the projected
-face field, the rounding-candidate filter of R806) run as fused numba loops doing the same
-float64 operations in the same order, so both paths give identical results (tested).
+small at 10 M faces. One pass over the faces (``face_pass``) gives R801's shortest edge
+per node, R803/R804's face field and R806's float32 candidates, so each face's corners are
+gathered once. On meshes where the geometry layer uses its numba kernels
+(``_fast.use_fast``), that pass, R801's node numbers and R806's tests run as numba loops
+doing the same float64 operations in the same order, so both paths give identical results
+(tested).
 """
 
 from __future__ import annotations
