@@ -567,7 +567,7 @@ def _f32_error(x, y):  # pragma: no cover - compiled
     return ex if ex >= ey else ey
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")  # its divisions are guarded or by 3
 def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, emax,
                       depth, gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
     # three phases per block of faces: gather the corner rows (a short loop, so the CPU
@@ -690,7 +690,7 @@ def _slope_kernel(gradient, longest, depth, min_depth, out):  # pragma: no cover
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")  # no division by zero checks: guarded
 def _wave_kernel(longest, depth, gravity, period, min_depth, out):  # pragma: no cover
     n = 0
     for j in range(depth.shape[0]):
