@@ -32,6 +32,7 @@ MODEL_EARTH_RADIUS_M = 6378206.4
 GRAVITY = 9.81  # m/s^2, ADCIRC's usual G (fort.15) and OceanMesh2D's CalcCFL
 M2_PERIOD_S = 12.42 * 3600.0  # principal lunar semi-diurnal tide, OceanMesh2D's wlfx
 BLOCK = 1 << 16  # faces or edges per block: temporaries stay in cache (see geometry.py)
+PASS_BLOCK = 1 << 14  # the numpy face pass keeps ~20 temporaries: 30% faster than BLOCK
 _DEG = math.pi / 180.0
 
 
@@ -436,8 +437,8 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
         return FacePass(out, dx, np.flatnonzero(cand))
     v = np.asarray(vertices, np.float64)
     found = []
-    for s in range(0, m, BLOCK):
-        f = faces[s:s + BLOCK]
+    for s in range(0, m, PASS_BLOCK):
+        f = faces[s:s + PASS_BLOCK]
         # whole rows, one gather a corner (take: 3-4x faster than v[f[:, 0]] here)
         c0, c1, c2 = (np.take(v, f[:, k], axis=0) for k in range(3))
         found.append(s + _pass_block(c0, c1, c2, f, grid, emax, out, slice(s, s + len(f)), dx))
