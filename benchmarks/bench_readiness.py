@@ -1,47 +1,29 @@
-"""Benchmark: the whole R8xx layer beside the whole G4xx layer on the same grid TIN.
+"""Benchmark: the whole R8xx layer beside the whole G4xx layer, on a grid TIN and on an
+unstructured mesh in random order, with the paired R/G CPU ratio (the issue's target:
+R8xx at most the cost of G4xx at 10 M faces).
 
-Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_readiness.py [--rows 2000 --cols 2500]``
-(defaults: 2000 x 2500 vertices, 9,990,002 faces; ``--rows 1000 --cols 500`` is ~1 M). The
-mesh is a main-diagonal grid TIN in projected metres with a random-walk depth of 5..~300 m
-(``--geographic`` maps the grid to lon/lat). Both layers run their checks' ``run`` on a fresh
-context that already holds the edge incidence, boundary loops, t(v) and twin pairs, which the
-S/M/T layers build in every normal run; R801 runs with a time step (``readiness.dt``), R806
-with both the file-precision and the float32 trial. Timings: medians of ``--repeat`` runs
-after one warm-up, wall clock and process CPU time. The issue's target: R8xx at most the
-cost of G4xx.
+Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_readiness.py [--repeat 3]
+[--rows 2000 --cols 2500] [--vertices 5000000] [--only grid|unstructured]``, with
+``TINVALIDATE_NUMBA=0`` for the numpy-only path. The grid is 2000 x 2500 vertices (9,991,002
+faces) in projected metres with a random-walk depth of 5..~300 m (``--geographic``: lon/lat);
+the unstructured mesh is ``meshgen.unstructured`` (5 M vertices, 9,995,526 faces, vertex and
+face order random; building it with Qhull takes a minute or two). Both layers run their
+checks' ``run`` on a fresh context that already holds the edge incidence, boundary loops,
+t(v) and twin pairs, which the S/M/T layers build in every normal run (``_setup.py``, shared
+with bench_geometry.py); R801 runs with a time step (``readiness.dt = 1``), R806 with its
+default float32 trial. After one warm-up of each, G and R run in turn ``--repeat`` times and
+each R run is divided by the G run just before it.
 
-Measured on the shared 2-core machine, numba 0.68 installed, commit 459047d ("before", a
-``git archive`` export on ``PYTHONPATH``) alternating with this code ("after"), load
-average 2.1-4.1. Command: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_readiness.py
-[--rows 1000 --cols 500] --repeat 3``, ``TINVALIDATE_NUMBA=0/1`` to force a path. R8xx now
-has numba loops of its own (shortest edge per node, face field, R803/R804 ratios, R806's
-candidate filter, map cells), chosen by ``_fast.use_fast`` exactly as G4xx's kernels, so
-both layers use numpy at 1 M faces and numba at 10 M. CPU s (wall s):
+R8xx's costs are one pass over the faces (``readiness.face_pass``: R803/R804's face field,
+R801's shortest edge per node from the face sides, R806's float32 candidates; each face's
+corner rows gathered once, a block at a time), R801's node loop, and what only R8xx does:
+four summaries (percentiles, histograms) of float64 values, ordering and reporting the
+failing nodes (at dt = 1 s most grid nodes have C > 0.5), R806's file precision and its
+coincidence hash. G4xx's cached measures (float32 shape measures, area, orientation) are
+nothing R8xx needs (depth gradients, longest and shortest edges), so R8xx shares the vertex
+rows, the frame decision and the context's topology with it, not its face measures.
 
-====================  ========================  ========================
-mesh, kernels         before: G4xx / R8xx       after: G4xx / R8xx
-====================  ========================  ========================
-1 M, numpy (default)  0.220 / 0.334, 1.52x      0.250 / 0.326, 1.31x
-                      (0.224 / 0.414)           (0.258 / 0.329)
-10 M, numba (default) 1.40 / 3.60, 2.57x        1.12 / 2.37, 2.12x
-                      (1.53 / 3.94)             (1.22 / 2.67)
-10 M, numpy           2.36 / 3.69, 1.56x        1.99 / 3.19, 1.60x
-1 M, numba (forced)   -                         0.154 / 0.186, 1.21x
-====================  ========================  ========================
-
-(1 M = 997,002 faces, 10 M = 9,991,002.) Earlier runs of this branch at load 6-9 gave
-R8xx/G4xx 1.4-2.0x CPU at 10 M with numba and 1.5-1.7x at 1 M with numpy; figures move
-by 30% between runs on this machine. In these runs R8xx's own time fell by a third at
-10 M with numba (3.60 -> 2.37 s CPU); at 1 M with numpy it barely moved.
-
-The target (R8xx no dearer than G4xx) is still not met: R8xx costs 1.2-2.1x G4xx. What is
-left is mostly work G4xx has no counterpart for: R806's hash sort of the rounded nodes and
-its inferred file precision, R801 ordering and reporting the failing nodes with their
-values (C > 0.5 at dt = 1 s on 30 m cells: 116,374 of 500,000 nodes at 1 M faces, more
-at 10 M where the random-walk depth grows deeper), and four summaries (percentiles,
-histograms) of float64 arrays. G4xx's cached face measures are float32 shape measures,
-area and orientation, none of which R8xx uses (it needs depth gradients and longest
-edges), so nothing is reused.
+MEASURED
 """
 
 from __future__ import annotations
