@@ -23,7 +23,31 @@ coincidence hash. G4xx's cached measures (float32 shape measures, area, orientat
 nothing R8xx needs (depth gradients, longest and shortest edges), so R8xx shares the vertex
 rows, the frame decision and the context's topology with it, not its face measures.
 
-MEASURED
+Measured 2026-12-16 on the shared 2-core machine (load average 7-25, so wall times are
+several times the CPU times), numba 0.68, ``MALLOC_MMAP_MAX_=0``, ``--repeat 3``; CPU s,
+medians, and the median of the three paired R/G ratios (the pairs in brackets):
+
+====================================  ===============  ===============  =================
+mesh, kernels                         G4xx CPU s       R8xx CPU s       R8xx / G4xx
+====================================  ===============  ===============  =================
+grid 9,991,002 faces, numba           2.33             1.82             0.73 [0.73 0.93
+                                                                        0.73]
+unstructured 9,995,526, numba         6.08             4.47             0.73 [0.62 0.77
+                                                                        0.73]
+grid, numpy (``TINVALIDATE_NUMBA=0``)  2.72             2.68             0.98 [0.98 0.77
+                                                                        1.07]
+unstructured, numpy                   4.39             3.57             0.80 [0.74 0.80
+                                                                        0.90]
+====================================  ===============  ===============  =================
+
+The starting commit (cf42d09) measured in the same way on the same day: grid numba R/G
+1.15-1.19 (R 2.3-3.2 s), unstructured numba 1.03 (R 5.5 s, of which 4.0 s in three
+separate gather-bound loops), grid numpy 1.55 (R 4.6 s). The unstructured runs' R8xx was
+measured with the code before its last two commits (numba error model, numpy block size),
+which only make R8xx cheaper. The numpy grid is at the target, not below it (one pair of
+three above 1); the other three are below it with a margin larger than this machine's
+noise. What R8xx still spends beyond its face pass (~0.3 s numba, ~1.1 s numpy on the grid)
+is mostly the four summaries and reporting millions of failing R801 nodes.
 """
 
 from __future__ import annotations
