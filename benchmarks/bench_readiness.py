@@ -41,10 +41,12 @@ unstructured, numpy                   4.39             3.57             0.80 [0.
 ====================================  ===============  ===============  =================
 
 The starting commit (cf42d09) measured in the same way on the same day: grid numba R/G
-1.15-1.19 (R 2.3-3.2 s), unstructured numba 1.03 (R 5.5 s, of which 4.0 s in three
-separate gather-bound loops), grid numpy 1.55 (R 4.6 s). The unstructured runs' R8xx was
-measured with the code before its last two commits (numba error model, numpy block size),
-which only make R8xx cheaper. The numpy grid is at the target, not below it (one pair of
+1.16-1.19 (R 2.3-3.2 s), unstructured numba 1.03 (R 5.5 s, of which 4.0 s in three
+separate gather-bound loops), grid numpy 1.55 (R 4.6 s). The two unstructured rows were
+measured on earlier commits of this branch (numba: before R806's unchanged-trial skip,
+R805's boundary reuse, R803's map loop and the numba error model; numpy: before the
+16384-face blocks), later changes meant to make R8xx cheaper, not re-measured on that
+mesh. The numpy grid is at the target, not below it (one pair of
 three above 1); the other three are below it with a margin larger than this machine's
 noise. What R8xx still spends beyond its face pass (~0.3 s numba, ~1.1 s numpy on the grid)
 is mostly the four summaries and reporting millions of failing R801 nodes.
