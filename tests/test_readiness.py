@@ -412,16 +412,19 @@ def test_precision_kernels_match_brute_force_on_random_triangles():
         xy = rng.uniform(0, 1, (n, 2)) * rng.choice([1, 1e-3, 1e5]) + rng.choice([0, 5e5])
         xy[rng.integers(0, n, 8)] = xy[rng.integers(0, n, 8)] + rng.normal(0, 1e-9, (8, 2))
         f = rng.integers(0, n, (120, 3))
-        rounded = [np.round(xy, int(rng.integers(0, 8))), xy.astype(np.float32).astype(float)]
-        changes = rd.orientation_changes(xy, f, False, rounded)
+        roundings = [rd.Rounding(int(rng.integers(0, 8))), rd.Rounding()]
+        rounded = [np.round(xy, roundings[0].decimals), xy.astype(np.float32).astype(float)]
+        changes = rd.orientation_changes(xy, f, False, roundings)
         for r, (idx, before, after) in zip(rounded, changes, strict=True):
             want = {k: (_orient(xy[a], xy[b], xy[c]), _orient(r[a], r[b], r[c]))
                     for k, (a, b, c) in enumerate(f)}
             want = {k: ba for k, ba in want.items() if ba[0] != ba[1]}
             got = {int(k): (int(b), int(a)) for k, b, a in zip(idx, before, after, strict=True)}
             assert got == want
-        for r in rounded:
+        for rnd, r in zip(roundings, rounded, strict=True):
             g = rd.coincident_groups(r)
+            for fast in (False, True):  # rounding on the fly gives the same groups
+                assert np.array_equal(rd.coincident_groups(xy, rnd, fast=fast), g)
             for i in range(n):
                 same = [j for j in range(n) if j != i and tuple(r[j]) == tuple(r[i])]
                 assert (g[i] >= 0) == bool(same)
@@ -488,14 +491,114 @@ def test_readiness_numba_and_numpy_kernels_agree_exactly(geographic):
                 assert np.array_equal(rw, rg, equal_nan=True)
         px, py = v[:, 0] + rng.normal(0, 1, len(v)), v[:, 1]  # some outside: clipped
         assert np.array_equal(grid.cells(px, py, fast=True), grid.cells(px, py))
+        vals = rng.normal(0, 1, len(v))
+        vals[::7] = np.nan
+        vals[3] = np.inf
+        cells = grid.cells(px, py)
+        want = grid.maxima(cells, vals)
+        got = grid.maxima(cells, vals, fast=True)
+        assert np.array_equal(want[0], got[0]) and want[1] == got[1] is True
+        assert grid.maxima(cells, vals * np.nan, fast=True)[1] is False
         xy = np.ascontiguousarray(v[:, :2])
-        rounded = [np.round(xy, int(rng.integers(0, 4))), xy.astype(np.float32).astype(float)]
+        roundings = [rd.Rounding(int(rng.integers(0, 4))), rd.Rounding()]
+        rounded = [r.apply(xy) for r in roundings]
+        assert np.array_equal(rounded[0], np.round(xy, roundings[0].decimals))
+        assert np.array_equal(rounded[1], xy.astype(np.float32).astype(float))
         ca = rd._candidates_numpy(xy[:, 0], xy[:, 1], f, geographic,
                                   [np.maximum(abs(r[:, 0] - xy[:, 0]), abs(r[:, 1] - xy[:, 1]))
                                    for r in rounded])
         assert sum(len(c) for c in ca) > 0
-        slow = rd.orientation_changes(xy, f, geographic, rounded, fast=False)
-        quick = rd.orientation_changes(xy, f, geographic, rounded, fast=True)
+        slow = rd.orientation_changes(xy, f, geographic, roundings, fast=False)
+        quick = rd.orientation_changes(v, f, geographic, roundings, fast=True)
         for (i1, b1, a1), (i2, b2, a2) in zip(slow, quick, strict=True):
             assert np.array_equal(i1, i2) and np.array_equal(b1, b2) and np.array_equal(a1, a2)
         assert sum(len(c[0]) for c in slow) > 0
+        # the one face pass: the same field, shortest edges and float32 candidates
+        a = rd.face_field(v, f, geographic, grid, fast=False)
+        for fast in (False, True):
+            fp = rd.face_pass(v, f, edges, geographic, grid, fast=fast)
+            for name in ("depth", "gradient", "longest", "cell"):
+                assert np.array_equal(getattr(fp.field, name), getattr(a, name),
+                                      equal_nan=True), name
+            assert np.array_equal(fp.node_dx, rd.node_dx(v, edges, geographic, fast=False))
+            if not geographic:
+                assert np.array_equal(fp.float32_candidates, ca[1])
+                given = rd.orientation_changes(v, f, geographic, roundings, fast=fast,
+                                               candidates=[None, fp.float32_candidates])
+                for (i1, b1, a1), (i2, b2, a2) in zip(slow, given, strict=True):
+                    assert np.array_equal(i1, i2) and np.array_equal(a1, a2)
+                    assert np.array_equal(b1, b2)
+        for d in range(5):  # the file precision, with and without the early-exit loop
+            w = np.round(xy, d)
+            w[3, 1] = np.nan
+            assert rd.written_decimals(w, fast=True) == rd.written_decimals(w, fast=False)
+            assert rd.written_decimals(np.column_stack([w, v[:, 2]]), fast=True,
+                                       columns=2) == rd.written_decimals(w, fast=False) <= d
+
+
+def test_float32_error_bound_covers_every_rounding_error():
+    """The bound that lets the face pass skip the exact float32 test is never below a
+    node's actual float32 rounding error (brute force over scales, subnormals included)."""
+    from tinvalidate import readiness as rd
+
+    rng = np.random.default_rng(3)
+    for scale in (0.0, 1e-44, 1e-30, 1e-3, 1.0, 179.9, 5e5, 1e7, 3e38):
+        v = rng.uniform(-1, 1, (500, 3)) * scale
+        bound = rd.float32_error_bound(v)
+        err = np.abs(v[:, :2].astype(np.float32).astype(np.float64) - v[:, :2]).max()
+        assert err <= bound < max(4 * err, 2.0 ** -148), scale
+    v[0, 1] = np.nan
+    assert rd.float32_error_bound(v) == np.inf
+    v[0, 1] = 3.5e38  # beyond float32: no bound
+    assert rd.float32_error_bound(v) == np.inf
+
+
+@pytest.mark.parametrize("dt", [None, 0.7])
+def test_courant_field_loop_matches_numpy(dt):
+    """R801's node loop gives the numpy numbers bit for bit: NaN and dry depths, nodes of
+    no face, zero-length shortest edges (C = inf) and the optional speed terms."""
+    from tinvalidate import readiness as rd
+
+    rng = np.random.default_rng(11)
+    n = 400
+    v = np.column_stack([rng.uniform(0, 1e4, n), rng.uniform(0, 5e3, n), rng.normal(-30, 40, n)])
+    depth = rd.depth_of(v)
+    depth[:5] = np.nan
+    dx = rng.uniform(0, 200, n)
+    dx[5:10] = 0.0
+    dx[10:12] = np.nan
+    used = rng.random(n) < 0.9
+    grid = rd.MapGrid.of(v, 16)
+    for cel in (rd.Celerity(9.81, 1.0), rd.Celerity(9.80665, 2.5, 0.8, 1.0)):
+        with np.errstate(invalid="ignore"):
+            a = rd.courant_field(v, depth, dx, used, cel, dt, grid, fast=False)
+        b = rd.courant_field(v, depth, dx, used, cel, dt, grid, fast=True)
+        assert np.isnan(a.r_min) and np.isnan(b.r_min)  # NaN depths: as np.min has it
+        keep = ~np.isnan(dx) & ~np.isnan(depth)
+        a2 = rd.courant_field(v, depth, dx, used & keep, cel, dt, grid, fast=False)
+        b2 = rd.courant_field(v, depth, dx, used & keep, cel, dt, grid, fast=True)
+        assert (a2.r_min, a2.r_max) == (b2.r_min, b2.r_max) and a2.r_min == 0.0
+        for x, y in ((a, b), (a2, b2)):
+            if dt is None:
+                assert x.c is None and y.c is None
+                continue
+            assert np.array_equal(x.c, y.c, equal_nan=True)
+            assert np.array_equal(x.cell_max, y.cell_max) and x.map_any == y.map_any
+            assert grid.map_of(x.cell_max, x.map_any) == grid.value_map(
+                grid.cells(v[:, 0], v[:, 1]), x.c)
+        none = rd.courant_field(v, depth, dx, np.zeros(n, bool), cel, dt, grid, fast=True)
+        assert none.r_min == none.r_max == np.inf
+
+
+def test_rounding_moves_only_when_a_coordinate_changes():
+    from tinvalidate import readiness as rd
+
+    xy = np.column_stack([np.arange(50) * 30.0 + 5e5, np.arange(50) * 0.25, np.ones(50)])
+    for fast in (False, True):
+        assert not rd.Rounding().moves(xy, fast) and not rd.Rounding(2).moves(xy, fast)
+        assert rd.Rounding(1).moves(xy, fast)  # 0.25 -> 0.2
+        moved = xy.copy()
+        moved[49, 0] += 1e-3  # not a float32, the last value: no early exit before it
+        assert rd.Rounding().moves(moved, fast) and rd.Rounding(2).moves(moved, fast)
+        moved[49, 0] = np.nan
+        assert rd.Rounding().moves(moved, fast)

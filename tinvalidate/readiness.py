@@ -5,10 +5,12 @@ Depth ``h`` is positive down: the readers store elevation ``z = -depth`` (fort.1
 depths are positive down, see ``io/adcirc.py``), so ``h = -z``. Lengths are metres on a
 sphere of radius ``MODEL_EARTH_RADIUS_M`` for geographic meshes and the file's own units for
 projected ones. Everything is vectorised and processed in blocks, so the temporaries stay
-small at 10 M faces. On meshes where the geometry layer uses its numba kernels
-(``_fast.use_fast``), the three per-element passes (shortest edge per node, the projected
-face field, the rounding-candidate filter of R806) run as fused numba loops doing the same
-float64 operations in the same order, so both paths give identical results (tested).
+small at 10 M faces. One pass over the faces (``face_pass``) gives R801's shortest edge
+per node, R803/R804's face field and R806's float32 candidates, so each face's corners are
+gathered once. On meshes where the geometry layer uses its numba kernels
+(``_fast.use_fast``), that pass, R801's node numbers and R806's tests run as numba loops
+doing the same float64 operations in the same order, so both paths give identical results
+(tested).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ MODEL_EARTH_RADIUS_M = 6378206.4
 GRAVITY = 9.81  # m/s^2, ADCIRC's usual G (fort.15) and OceanMesh2D's CalcCFL
 M2_PERIOD_S = 12.42 * 3600.0  # principal lunar semi-diurnal tide, OceanMesh2D's wlfx
 BLOCK = 1 << 16  # faces or edges per block: temporaries stay in cache (see geometry.py)
+PASS_BLOCK = 1 << 14  # the numpy face pass keeps ~20 temporaries: 30% faster than BLOCK
 _DEG = math.pi / 180.0
 
 
@@ -133,11 +136,15 @@ class Celerity:
     def speed(self, depth: np.ndarray) -> np.ndarray:
         """``sqrt(g h) + |u_ref| + a sqrt(g / h)`` with ``h = max(depth, min_depth)``."""
         h = np.maximum(depth, self.min_depth)
-        s = np.sqrt(self.gravity * h)
+        s = np.multiply(self.gravity, h)
+        np.sqrt(s, out=s)
         if self.velocity:
             s += abs(self.velocity)
         if self.amplitude:
-            s += self.amplitude * np.sqrt(self.gravity / h)
+            np.divide(self.gravity, h, out=h)
+            np.sqrt(h, out=h)
+            h *= self.amplitude
+            s += h
         return s
 
 
@@ -150,6 +157,95 @@ def courant_time_scale(dx: np.ndarray, speed: np.ndarray) -> np.ndarray:
 def courant(dt: float, r: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         return dt / r
+
+
+@dataclass
+class CourantField:
+    """R801's per-node numbers: the Courant number ``c`` at ``dt`` (NaN at nodes of no face;
+    None without a dt), the extreme time scales over the nodes of a face (``inf`` when
+    there are none) and the largest C per map cell (-inf where none, ``map_any``: whether
+    any C is finite)."""
+
+    c: np.ndarray | None
+    r_min: float
+    r_max: float
+    cell_max: np.ndarray | None
+    map_any: bool
+
+
+def courant_field(vertices: np.ndarray, depth: np.ndarray, dx: np.ndarray, used: np.ndarray,
+                  cel: Celerity, dt: float | None, grid: MapGrid, fast: bool | None = None
+                  ) -> CourantField:
+    """``C = dt / r`` with ``r = courant_time_scale(dx, cel.speed(depth))`` at every node,
+    the r range over the ``used`` nodes and the map maxima; on large meshes one numba loop
+    doing the same float64 operations (identical results, tested)."""
+    n = len(depth)
+    if fast if fast is not None else use_fast(2 * n):
+        c = np.empty(n)
+        cell_max = np.full(grid.bins * grid.bins, -np.inf)
+        out = _courant_kernel(frozen(vertices, np.float64), frozen(depth, np.float64),
+                              frozen(dx, np.float64), frozen(used, np.bool_),
+                              float(cel.gravity), float(cel.min_depth), float(cel.velocity),
+                              float(cel.amplitude), math.nan if dt is None else float(dt),
+                              dt is not None, float(grid.x0), float(grid.y0),
+                              float(grid.bins / grid.sx), float(grid.bins / grid.sy),
+                              grid.bins, c, cell_max)
+        r_min, r_max, any_used, map_any = out
+        if not any_used:
+            r_min = r_max = math.inf
+        if dt is None:
+            return CourantField(None, float(r_min), float(r_max), None, False)
+        return CourantField(c, float(r_min), float(r_max), cell_max, bool(map_any))
+    r = courant_time_scale(dx, cel.speed(depth))
+    any_used = bool(used.any())
+    r_min = float(np.min(r, where=used, initial=math.inf)) if any_used else math.inf
+    r_max = float(np.max(r, where=used, initial=-math.inf)) if any_used else math.inf
+    if dt is None:
+        return CourantField(None, r_min, r_max, None, False)
+    c = courant(dt, r)
+    c[~used] = np.nan
+    cells = grid.cells(vertices[:, 0], vertices[:, 1])
+    cell_max, map_any = grid.maxima(cells, c)
+    return CourantField(c, r_min, r_max, cell_max, map_any)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")  # x / 0 is inf or NaN, as in numpy
+def _courant_kernel(v, depth, dx, used, gravity, min_depth, velocity, amplitude, dt, has_dt,
+                    gx0, gy0, fx_scale, fy_scale, bins, c, cell_max):  # pragma: no cover
+    r_min, r_max = np.inf, -np.inf
+    any_used = False
+    map_any = False
+    top = bins - 1
+    for i in range(depth.shape[0]):
+        d = depth[i]
+        h = d if (d >= min_depth or d != d) else min_depth  # np.maximum: NaN wins
+        s = math.sqrt(gravity * h)
+        if velocity != 0.0:
+            s += abs(velocity)
+        if amplitude != 0.0:
+            s += math.sqrt(gravity / h) * amplitude
+        r = dx[i] / s
+        if not used[i]:
+            c[i] = np.nan
+            continue
+        if not any_used:
+            any_used = True
+        if r < r_min or r != r or r_min != r_min:  # np.min/np.max propagate NaN
+            r_min = r if r_min == r_min else r_min
+        if r > r_max or r != r or r_max != r_max:
+            r_max = r if r_max == r_max else r_max
+        if has_dt:
+            ci = dt / r
+            c[i] = ci
+            if ci == ci:
+                fx = min(max((v[i, 0] - gx0) * fx_scale, 0.0), top)
+                fy = min(max((v[i, 1] - gy0) * fy_scale, 0.0), top)
+                k = np.int16(fy) * bins + np.int16(fx)
+                if ci > cell_max[k]:
+                    cell_max[k] = ci
+                if not map_any and math.isfinite(ci):
+                    map_any = True
+    return r_min, r_max, any_used, map_any
 
 
 def largest_dt(c_max: float, r_min: float) -> float:
@@ -300,6 +396,250 @@ def _face_field_kernel(x, y, h, faces, gx0, gy0, fx_scale, fy_scale, bins, depth
         longest[j] = math.sqrt(lm)
 
 
+@dataclass
+class FacePass:
+    """What one pass over the faces gives the R8xx layer: R803/R804's face field, R801's
+    shortest edge at each node, and R806's single-precision candidates (faces whose
+    orientation float32 storage could flip, sorted; None when not computed here)."""
+
+    field: FaceField
+    node_dx: np.ndarray
+    float32_candidates: np.ndarray | None
+
+
+def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
+              geographic: bool, grid: MapGrid | None = None, fast: bool | None = None
+              ) -> FacePass:
+    """``face_field``, ``node_dx`` and (projected meshes) the float32 candidates of
+    ``orientation_changes`` in one pass over the faces, so the corners are gathered once.
+
+    The shortest edge at a node is the minimum over its faces' sides (every edge is a side;
+    ``sqrt`` is monotone and correctly rounded, so the minimum of the squared lengths gives
+    the same value); lon/lat meshes keep the per-edge haversine of ``node_dx`` (``edges``)."""
+    m = len(faces)
+    grid = grid or MapGrid.of(vertices)
+    if fast is None:
+        fast = use_fast(m)
+    if geographic or not m:
+        dx = node_dx(vertices, edges if edges is not None else np.zeros((0, 2), np.int64),
+                     geographic, fast)
+        return FacePass(face_field(vertices, faces, geographic, grid, fast=fast), dx, None)
+    out = FaceField(*(np.empty(m) for _ in range(3)), np.empty(m, np.int16))
+    dx = np.full(len(vertices), np.inf)
+    emax = float32_error_bound(vertices)
+    if fast:
+        cand = np.empty(m, np.bool_)
+        _face_pass_kernel(frozen(vertices, np.float64), frozen(faces, index_dtype(len(vertices))),
+                          float(grid.x0), float(grid.y0), float(grid.bins / grid.sx),
+                          float(grid.bins / grid.sy), grid.bins, _CCW_ERRBOUND_A, _EPS4, emax,
+                          out.depth, out.gradient, out.longest, out.cell, dx, cand)
+        np.sqrt(dx, out=dx)
+        return FacePass(out, dx, np.flatnonzero(cand))
+    v = np.asarray(vertices, np.float64)
+    found = []
+    for s in range(0, m, PASS_BLOCK):
+        f = faces[s:s + PASS_BLOCK]
+        # whole rows, one gather a corner (take: 3-4x faster than v[f[:, 0]] here)
+        c0, c1, c2 = (np.take(v, f[:, k], axis=0) for k in range(3))
+        found.append(s + _pass_block(c0, c1, c2, f, grid, emax, out, slice(s, s + len(f)), dx))
+    np.sqrt(dx, out=dx)
+    return FacePass(out, dx, np.concatenate(found))
+
+
+_EPS4 = 4.0 * float(np.finfo(np.float64).eps)
+
+
+def float32_error_bound(vertices: np.ndarray) -> float:
+    """An upper bound of every node's float32 rounding error in x and y (half a float32
+    step at the largest magnitude; inf when that is not finite, so nothing is ruled out)."""
+    if not len(vertices):
+        return 0.0
+    bx, by = float(np.abs(vertices[:, 0]).max()), float(np.abs(vertices[:, 1]).max())
+    top = float(np.finfo(np.float32).max)
+    if not (bx < top and by < top):  # NaN too
+        return math.inf
+    # |x| < 2**k rounds to within 2**(k - 25); float32's subnormal steps are 2**-149
+    big = max(bx, by)
+    return max(math.ldexp(1.0, math.frexp(big)[1] - 25), math.ldexp(1.0, -150)) if big else 0.0
+
+
+def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
+                grid: MapGrid, emax: float, out: FaceField, sl: slice,
+                dx2: np.ndarray) -> np.ndarray:
+    """``face_pass`` on one block of corner rows (x, y, z): ``face_field``'s projected
+    arithmetic, the squared sides lowered into ``dx2``; returns the block's float32
+    candidates (``_candidates_numpy``'s test, run only where the error bound ``emax``
+    leaves a doubt: the slack grows with the error, also in floating point)."""
+    x0, y0 = c0[:, 0], c0[:, 1]
+    ux, wx = c1[:, 0] - x0, c2[:, 0] - x0
+    uy, wy = c1[:, 1] - y0, c2[:, 1] - y0
+    cx = (ux + wx) / 3.0
+    cx += x0
+    cy = (uy + wy) / 3.0
+    cy += y0
+    out.cell[sl] = grid.cells(cx, cy)
+    h0 = -c0[:, 2]
+    du, dw = -c1[:, 2] - h0, -c2[:, 2] - h0
+    np.add(h0, (du + dw) / 3.0, out=out.depth[sl])
+    dl = ux * wy
+    dr = uy * wx
+    det = dl - dr
+    np.abs(det, out=det)
+    gx = du * wy
+    gx -= dw * uy
+    gy = dw * ux
+    gy -= du * wx
+    gx *= gx
+    gy *= gy
+    gx += gy
+    np.sqrt(gx, out=gx)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(gx, det, out=out.gradient[sl])
+    out.gradient[sl][det == 0] = np.nan
+    lu = ux * ux
+    lu += uy * uy
+    lw = wx * wx
+    lw += wy * wy
+    np.subtract(c2[:, 0], c1[:, 0], out=cx)  # the third side itself
+    np.subtract(c2[:, 1], c1[:, 1], out=cy)
+    cx *= cx
+    cy *= cy
+    cx += cy
+    np.minimum.at(dx2, f[:, 0], np.minimum(lu, lw))
+    np.minimum.at(dx2, f[:, 1], np.minimum(lu, cx))
+    np.minimum.at(dx2, f[:, 2], np.minimum(lw, cx))
+    np.abs(dl, out=dl)
+    dl += np.abs(dr, out=dr)  # mag
+    span = np.abs(ux)
+    span += np.abs(uy)
+    span += np.abs(wx)
+    span += np.abs(wy)
+    slack = _slack(emax, span, dl)
+    doubt = np.flatnonzero(det <= slack)
+    if len(doubt):
+        e = None
+        for c in (c0, c1, c2):
+            xy = c[doubt, :2]
+            d = xy.astype(np.float32).astype(np.float64)
+            d -= xy
+            np.abs(d, out=d)
+            ec = np.maximum(d[:, 0], d[:, 1])
+            e = ec if e is None else np.maximum(e, ec, out=e)
+        doubt = doubt[det[doubt] <= _slack(e, span[doubt], dl[doubt])]
+    wx -= ux
+    wy -= uy
+    wx *= wx
+    wy *= wy
+    wx += wy
+    np.maximum(lu, lw, out=lu)
+    np.maximum(lu, wx, out=lu)
+    np.sqrt(lu, out=out.longest[sl])
+    return doubt
+
+
+def _slack(e: float | np.ndarray, span: np.ndarray, mag: np.ndarray) -> np.ndarray:
+    """The orient2d determinant's largest change for coordinates moved by ``e`` plus the
+    filter's own error bound, as ``_candidates_numpy`` computes it."""
+    slack = e * (2.0 * span + 8.0 * e)
+    slack += _CCW_ERRBOUND_A * mag
+    slack += _EPS4 * (mag + slack)
+    return slack
+
+
+@njit(cache=True, nogil=True)
+def _lower(dx2, i, s):  # pragma: no cover - compiled
+    if s < dx2[i] or s != s:  # np.minimum propagates NaN
+        dx2[i] = s
+
+
+@njit(cache=True, nogil=True)
+def _min2(a, b):  # pragma: no cover - compiled; np.minimum (NaN propagates)
+    if a != a or b != b:
+        return np.nan
+    return a if a <= b else b
+
+
+@njit(cache=True, nogil=True)
+def _f32_error(x, y):  # pragma: no cover - compiled
+    ex = abs(np.float64(np.float32(x)) - x)
+    ey = abs(np.float64(np.float32(y)) - y)
+    if ex != ex or ey != ey:
+        return np.nan
+    return ex if ex >= ey else ey
+
+
+@njit(cache=True, nogil=True, error_model="numpy")  # its divisions are guarded or by 3
+def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, eps4, emax,
+                      depth, gradient, longest, cell, dx2, cand):  # pragma: no cover - vs numpy
+    # three phases per block of faces: gather the corner rows (a short loop, so the CPU
+    # keeps many cache misses in flight on a mesh in random order), compute, scatter
+    top = bins - 1
+    nb = 1024
+    c = np.empty((nb, 3, 3))
+    sq = np.empty((nb, 3))
+    m = faces.shape[0]
+    for start in range(0, m, nb):
+        n = min(nb, m - start)
+        for t in range(n):
+            for k in range(3):
+                i = faces[start + t, k]
+                c[t, k, 0] = v[i, 0]
+                c[t, k, 1] = v[i, 1]
+                c[t, k, 2] = v[i, 2]
+        for t in range(n):
+            j = start + t
+            x0, y0, h0 = c[t, 0, 0], c[t, 0, 1], -c[t, 0, 2]
+            x1, y1, h1 = c[t, 1, 0], c[t, 1, 1], -c[t, 1, 2]
+            x2, y2, h2 = c[t, 2, 0], c[t, 2, 1], -c[t, 2, 2]
+            ux, wx = x1 - x0, x2 - x0
+            uy, wy = y1 - y0, y2 - y0
+            fx = (((ux + wx) / 3.0 + x0) - gx0) * fx_scale
+            fy = (((uy + wy) / 3.0 + y0) - gy0) * fy_scale
+            fx = min(max(fx, 0.0), top)  # np.clip; NaN cannot occur for finite coordinates
+            fy = min(max(fy, 0.0), top)
+            cell[j] = np.int16(fy) * bins + np.int16(fx)
+            du, dw = h1 - h0, h2 - h0
+            depth[j] = h0 + (du + dw) / 3.0
+            dl, dr = ux * wy, uy * wx
+            det = abs(dl - dr)
+            gx = du * wy - dw * uy
+            gy = dw * ux - du * wx
+            g = math.sqrt(gx * gx + gy * gy)
+            gradient[j] = np.nan if det == 0 else g / det
+            lu = ux * ux + uy * uy
+            lw = wx * wx + wy * wy
+            vx, vy = wx - ux, wy - uy
+            lv = vx * vx + vy * vy
+            lm = lu if lu >= lw else lw
+            if lu != lu or lw != lw:
+                lm = np.nan
+            if lv > lm or lv != lv:  # np.maximum: NaN wins
+                lm = lv
+            longest[j] = math.sqrt(lm)
+            ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
+            sq[t, 0], sq[t, 1], sq[t, 2] = lu, lw, ax * ax + ay * ay
+            mag = abs(dl) + abs(dr)
+            span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
+            slack = emax * (2.0 * span + 8.0 * emax)  # the bound first: exact only if in doubt
+            slack += errbound * mag
+            slack += eps4 * (mag + slack)
+            if det <= slack:
+                e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
+                e = e0 if e0 >= e1 else e1
+                if e0 != e0 or e1 != e1:
+                    e = np.nan
+                if e2 > e or e2 != e2:
+                    e = e2
+                slack = e * (2.0 * span + 8.0 * e)
+                slack += errbound * mag
+                slack += eps4 * (mag + slack)
+            cand[j] = det <= slack
+        for t in range(n):  # sides 01, 02, 12: corner 0 has 01 and 02, and so on
+            _lower(dx2, faces[start + t, 0], _min2(sq[t, 0], sq[t, 1]))
+            _lower(dx2, faces[start + t, 1], _min2(sq[t, 0], sq[t, 2]))
+            _lower(dx2, faces[start + t, 2], _min2(sq[t, 1], sq[t, 2]))
+
+
 def slope_ratio(ff: FaceField, min_depth: float, fast: bool | None = None
                 ) -> tuple[np.ndarray, int]:
     """(``|grad h| * longest / depth`` where ``depth > min_depth`` and the gradient is
@@ -351,7 +691,7 @@ def _slope_kernel(gradient, longest, depth, min_depth, out):  # pragma: no cover
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")  # no division by zero checks: guarded
 def _wave_kernel(longest, depth, gravity, period, min_depth, out):  # pragma: no cover
     n = 0
     for j in range(depth.shape[0]):
@@ -364,21 +704,100 @@ def _wave_kernel(longest, depth, gravity, period, min_depth, out):  # pragma: no
     return n
 
 
-def written_decimals(values: np.ndarray, max_decimals: int = 15) -> int | None:
+def written_decimals(values: np.ndarray, max_decimals: int = 15,
+                     fast: bool | None = None, columns: int | None = None) -> int | None:
     """The fewest decimal places that reproduce every value exactly as read (the precision
-    the file was written with), or None when none up to ``max_decimals`` does."""
+    the file was written with), or None when none up to ``max_decimals`` does.
+    ``columns``: only the first ones of a 2-D ``values``."""
     v = np.asarray(values, dtype=np.float64)
-    if v.size and not np.isfinite(float(v.min()) + float(v.max())):  # no copy when finite
-        v = v[np.isfinite(v)]
-    if not len(v):
+    if fast if fast is not None else use_fast(v.size // 2):
+        a = frozen(v.reshape(len(v), -1) if v.ndim else v.reshape(1, 1), np.float64)
+        k = a.shape[1] if columns is None else columns
+        if not _any_finite(a, k):
+            return None
+        for d in range(max_decimals + 1):  # a wrong d fails within the first few values
+            if _reproduces(a, k, float(10 ** d)):
+                return d
         return None
-    sample = v[:: max(1, len(v) // 20000)]
-    d = 0
-    while d <= max_decimals:
-        if np.array_equal(np.round(sample, d), sample) and np.array_equal(np.round(v, d), v):
+    v = v.reshape(len(v), -1) if v.ndim else v.reshape(1, 1)
+    if columns is not None:
+        v = v[:, :columns]
+    if not v.size or (not np.isfinite(float(v.min()) + float(v.max()))
+                      and not np.isfinite(v).any()):
+        return None
+    sample = v[:: max(1, len(v) // 10000)]
+    for d in range(max_decimals + 1):  # blocks of rows: no copy of the column pair
+        if _round_trips(sample, d) and all(_round_trips(v[s:s + BLOCK], d)
+                                           for s in range(0, len(v), BLOCK)):
             return d
-        d += 1
     return None
+
+
+def _round_trips(b: np.ndarray, d: int) -> bool:
+    """Whether every finite value of ``b`` is unchanged by ``np.round(b, d)``."""
+    same = np.round(b, d) == b
+    return bool(same.all()) or bool((same | ~np.isfinite(b)).all())
+
+
+@njit(cache=True, nogil=True)
+def _any_finite(a, k):  # pragma: no cover - compiled
+    for i in range(a.shape[0]):
+        for c in range(k):
+            if math.isfinite(a[i, c]):
+                return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _reproduces(a, k, f):  # pragma: no cover - compiled; np.round(x, d) is rint(x * f) / f
+    for i in range(a.shape[0]):
+        for c in range(k):
+            x = a[i, c]
+            if math.isfinite(x) and np.rint(x * f) / f != x:
+                return False
+    return True
+
+
+@dataclass(frozen=True)
+class Rounding:
+    """A stored precision R806 tries: ``decimals`` places, or IEEE single (``None``)."""
+
+    decimals: int | None = None
+
+    def apply(self, a: np.ndarray) -> np.ndarray:
+        """``a`` as stored at this precision (float64)."""
+        if self.decimals is None:
+            return np.asarray(a, np.float64).astype(np.float32).astype(np.float64)
+        return np.round(np.asarray(a, np.float64), self.decimals)
+
+    def moves(self, xy: np.ndarray, fast: bool | None = None) -> bool:
+        """Whether this rounding changes any x or y of ``xy`` (a NaN counts as changed):
+        when it changes none, no node can newly coincide and no face can flip."""
+        if fast if fast is not None else use_fast(2 * len(xy)):
+            return bool(_moves(frozen(xy, np.float64), self.code))
+        return not all(np.array_equal(self.apply(xy[s:s + BLOCK, :2]), xy[s:s + BLOCK, :2])
+                       for s in range(0, len(xy), BLOCK))
+
+    @property
+    def code(self) -> float:
+        """The kernels' form: the scale ``10**decimals``, or -1 for float32."""
+        return -1.0 if self.decimals is None else float(10 ** self.decimals)
+
+
+@njit(cache=True, nogil=True)
+def _moves(xy, code):  # pragma: no cover - compiled; stops at the first changed value
+    for i in range(xy.shape[0]):
+        for c in range(2):
+            if _rounded(xy[i, c], code) != xy[i, c]:
+                return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _rounded(x, code):  # pragma: no cover - compiled; Rounding.apply of one value
+    if code < 0:
+        return np.float64(np.float32(x))
+    return np.rint(x * code) / code
 
 
 def _unwrapped(x: np.ndarray, faces: np.ndarray, geographic: bool
@@ -407,9 +826,10 @@ def _orient_float_then_exact(x0, y0, x1, y1, x2, y2) -> np.ndarray:
 
 
 def orientation_changes(xy: np.ndarray, faces: np.ndarray, geographic: bool,
-                        rounded: list[np.ndarray], fast: bool | None = None
+                        roundings: list[Rounding], fast: bool | None = None,
+                        candidates: list[np.ndarray | None] | None = None
                         ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """For each rounded copy of ``xy``: (faces whose exact plan-view orientation sign
+    """For each rounding of ``xy``: (faces whose exact plan-view orientation sign
     changes, sign before, sign after), signs +1 ccw, -1 cw, 0 collinear.
 
     Only faces that rounding could flip are decided: with every coordinate moved by at most
@@ -417,32 +837,42 @@ def orientation_changes(xy: np.ndarray, faces: np.ndarray, geographic: bool,
     ``2 e (|ux| + |uy| + |wx| + |wy|) + 8 e^2``, so a face whose floating-point determinant
     exceeds that plus the filter's own error bound keeps its sign; the candidates are decided
     before and after rounding by Shewchuk's filter and exact rational arithmetic.
-    Longitudes are unwrapped per face for geographic meshes."""
-    x, y = xy[:, 0], xy[:, 1]
-    err = np.empty((len(rounded), len(xy)))  # each node's largest rounding error
-    for k, r in enumerate(rounded):
-        d = r - xy
-        np.abs(d, out=d)
-        np.maximum(d[:, 0], d[:, 1], out=err[k])
-    errs = list(err)
+    Longitudes are unwrapped per face for geographic meshes. ``candidates``: a
+    trial's candidate faces when already found (``face_pass``), else None."""
+    cands = list(candidates) if candidates is not None else [None] * len(roundings)
+    todo = [k for k, c in enumerate(cands) if c is None]
     if fast is None:
         fast = use_fast(len(faces))
-    if fast and len(faces) and errs:
-        mask = np.zeros((len(errs), len(faces)), np.bool_)
+    if todo and fast and len(faces):
+        mask = np.zeros((len(todo), len(faces)), np.bool_)
         _candidates_kernel(frozen(xy, np.float64), frozen(faces, index_dtype(len(xy))),
-                           frozen(err, np.float64), geographic, _CCW_ERRBOUND_A,
-                           4.0 * float(np.finfo(np.float64).eps), mask)
-        cands = [np.flatnonzero(row) for row in mask]
-    else:
-        cands = _candidates_numpy(x, y, faces, geographic, errs)
+                           np.array([roundings[k].code for k in todo]), geographic,
+                           _CCW_ERRBOUND_A, _EPS4, mask)
+        found = [np.flatnonzero(row) for row in mask]
+    elif todo:
+        plan = xy[:, :2]
+        errs = []
+        for k in todo:
+            d = roundings[k].apply(plan)
+            d -= plan
+            np.abs(d, out=d)
+            errs.append(np.maximum(d[:, 0], d[:, 1]))
+        found = _candidates_numpy(xy[:, 0], xy[:, 1], faces, geographic, errs)
+    for k, c in zip(todo, found if todo else [], strict=True):
+        cands[k] = c
     out = []
-    for r, cand in zip(rounded, cands, strict=True):
+    for rnd, cand in zip(roundings, cands, strict=True):
         parts = []
+        if len(cand) and not rnd.moves(xy, fast):
+            cand = cand[:0]
         for s in range(0, len(cand), BLOCK):
             c = cand[s:s + BLOCK]
-            fc = faces[c]
-            before = _orient_float_then_exact(*_corners(x, y, fc, geographic))
-            after = _orient_float_then_exact(*_corners(r[:, 0], r[:, 1], fc, geographic))
+            sub = xy[faces[c].reshape(-1), :2]  # the candidates' corners, rounded below
+            local = np.arange(len(sub)).reshape(-1, 3)
+            r = rnd.apply(sub)
+            before = _orient_float_then_exact(*_corners(sub[:, 0], sub[:, 1], local,
+                                                        geographic))
+            after = _orient_float_then_exact(*_corners(r[:, 0], r[:, 1], local, geographic))
             diff = before != after
             if diff.any():
                 parts.append((c[diff], before[diff], after[diff]))
@@ -489,7 +919,17 @@ def _candidates_numpy(x: np.ndarray, y: np.ndarray, faces: np.ndarray, geographi
 
 
 @njit(cache=True, nogil=True)
-def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
+def _corner_error(xy, i, code):  # pragma: no cover - compiled
+    x, y = xy[i, 0], xy[i, 1]
+    ex = abs(_rounded(x, code) - x)
+    ey = abs(_rounded(y, code) - y)
+    if ex != ex or ey != ey:  # np.maximum propagates NaN
+        return np.nan
+    return ex if ex >= ey else ey
+
+
+@njit(cache=True, nogil=True)
+def _candidates_kernel(xy, faces, codes, geographic, errbound, eps4,
                        mask):  # pragma: no cover - compiled; compared with numpy
     for j in range(faces.shape[0]):
         i0, i1, i2 = faces[j, 0], faces[j, 1], faces[j, 2]
@@ -503,8 +943,10 @@ def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
         det = abs(dl - dr)
         mag = abs(dl) + abs(dr)
         span = abs(ux) + abs(uy) + abs(wx) + abs(wy)
-        for k in range(errs.shape[0]):
-            e0, e1, e2 = errs[k, i0], errs[k, i1], errs[k, i2]
+        for k in range(codes.shape[0]):
+            e0 = _corner_error(xy, i0, codes[k])
+            e1 = _corner_error(xy, i1, codes[k])
+            e2 = _corner_error(xy, i2, codes[k])
             e = e0 if e0 >= e1 else e1
             if e0 != e0 or e1 != e1:
                 e = np.nan
@@ -516,7 +958,8 @@ def _candidates_kernel(xy, faces, errs, geographic, errbound, eps4,
             mask[k, j] = det <= slack
 
 
-def coincident_groups(xy: np.ndarray) -> np.ndarray:
+def coincident_groups(xy: np.ndarray, rounding: Rounding | None = None,
+                      fast: bool | None = None) -> np.ndarray:
     """Group id per node (ids shared only by nodes at exactly the same x, y; -1 for a node
     alone at its position). One sort of a 64-bit hash of the two coordinates' bits finds the
     few hash values that repeat; only the nodes holding them are compared exactly (so hash
@@ -526,18 +969,13 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     if n < 2:
         return gid
     key = np.empty(n, np.uint64)
-    mul = np.uint64(0x9E3779B97F4A7C15)
-    mul2 = np.uint64(0xBF58476D1CE4E5B9)
-    for s in range(0, n, BLOCK):
-        bx = xy[s:s + BLOCK, 0] + 0.0  # -0.0 and 0.0 are one position
-        by = xy[s:s + BLOCK, 1] + 0.0
-        with np.errstate(over="ignore"):  # mix both words (a grid's raw bits collide)
-            k = bx.view(np.uint64) * mul
-            k ^= k >> np.uint64(31)
-            k += by.view(np.uint64)
-            k *= mul2
-            k ^= k >> np.uint64(29)
-        key[s:s + BLOCK] = k
+    if fast if fast is not None else use_fast(n):
+        _position_keys(frozen(xy, np.float64), 0.0 if rounding is None else rounding.code,
+                       key)
+    else:
+        for s in range(0, n, BLOCK):
+            b = xy[s:s + BLOCK, :2] if rounding is None else rounding.apply(xy[s:s + BLOCK, :2])
+            key[s:s + BLOCK] = _mix(b[:, 0] + 0.0, b[:, 1] + 0.0)  # -0.0 and 0.0: one place
     srt = np.sort(key)
     dup = srt[1:][srt[1:] == srt[:-1]]
     del srt
@@ -546,7 +984,8 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     dup = np.unique(dup)
     pos = np.minimum(np.searchsorted(dup, key), len(dup) - 1)
     idx = np.flatnonzero(dup[pos] == key)
-    x, y = xy[idx, 0] + 0.0, xy[idx, 1] + 0.0
+    p = xy[idx, :2] if rounding is None else rounding.apply(xy[idx, :2])
+    x, y = p[:, 0] + 0.0, p[:, 1] + 0.0
     sub = np.lexsort((y, x))
     xs, ys = x[sub], y[sub]
     start = np.ones(len(idx), bool)
@@ -555,6 +994,40 @@ def coincident_groups(xy: np.ndarray) -> np.ndarray:
     keep = np.bincount(g)[g] >= 2
     gid[idx[sub][keep]] = g[keep]
     return gid
+
+
+_MUL = np.uint64(0x9E3779B97F4A7C15)
+_MUL2 = np.uint64(0xBF58476D1CE4E5B9)
+
+
+def _mix(bx: np.ndarray, by: np.ndarray) -> np.ndarray:
+    """A 64-bit hash of both coordinates' bits (a grid's raw bits collide)."""
+    with np.errstate(over="ignore"):
+        k = bx.view(np.uint64) * _MUL
+        k ^= k >> np.uint64(31)
+        k += by.view(np.uint64)
+        k *= _MUL2
+        k ^= k >> np.uint64(29)
+    return k
+
+
+@njit(cache=True, nogil=True)
+def _position_keys(xy, code, out):  # pragma: no cover - compiled; the same hash as _mix
+    buf = np.empty(2, np.float64)
+    bits = buf.view(np.uint64)
+    s31, s29 = np.uint64(31), np.uint64(29)
+    for i in range(xy.shape[0]):
+        x, y = xy[i, 0], xy[i, 1]
+        if code != 0.0:
+            x, y = _rounded(x, code), _rounded(y, code)
+        buf[0] = x + 0.0
+        buf[1] = y + 0.0
+        k = bits[0] * _MUL
+        k ^= k >> s31
+        k += bits[1]
+        k *= _MUL2
+        k ^= k >> s29
+        out[i] = k
 
 
 @dataclass(frozen=True)
@@ -599,16 +1072,43 @@ class MapGrid:
 
     def value_map(self, cells: np.ndarray, values: np.ndarray) -> dict:
         """The largest value in each cell (None where empty or every value is NaN)."""
+        return self.map_of(*self.maxima(cells, values))
+
+    def maxima(self, cells: np.ndarray, values: np.ndarray, fast: bool = False
+               ) -> tuple[np.ndarray, bool]:
+        """(the largest value in each cell, -inf where none; whether any value is finite);
+        ``fast``: one numba loop."""
+        grid = np.full(self.bins * self.bins, -np.inf)
+        if fast and len(cells):
+            return grid, bool(_maxima_kernel(frozen(cells, np.int16),
+                                             frozen(values, np.float64), grid))
         if not np.isfinite(values).any():
-            return {}
-        b = self.bins
-        grid = np.full(b * b, -np.inf)
+            return grid, False
         for s in range(0, len(cells), BLOCK):
             np.fmax.at(grid, cells[s:s + BLOCK], values[s:s + BLOCK])  # fmax skips NaN
+        return grid, True
+
+    def map_of(self, grid: np.ndarray, any_finite: bool) -> dict:
+        """``value_map``'s output from ``maxima``."""
+        if not any_finite:
+            return {}
+        b = self.bins
         rows = grid.reshape(b, b).tolist()
         return {"x_edges": np.linspace(self.x0, self.x0 + self.sx, b + 1).tolist(),
                 "y_edges": np.linspace(self.y0, self.y0 + self.sy, b + 1).tolist(),
                 "max": [[c if np.isfinite(c) else None for c in row] for row in rows]}
+
+
+@njit(cache=True, nogil=True)
+def _maxima_kernel(cells, values, grid):  # pragma: no cover - compiled; np.fmax.at
+    finite = False
+    for i in range(cells.shape[0]):
+        x = values[i]
+        if x > grid[cells[i]]:  # False for NaN: fmax skips it
+            grid[cells[i]] = x
+        if not finite and math.isfinite(x):
+            finite = True
+    return finite
 
 
 @njit(cache=True, nogil=True)

@@ -47,12 +47,23 @@ def _frame(ctx: MeshContext) -> tuple[bool, str, dict]:
                               "down (fort.14/gr3 depth as written)"}
 
 
+def _pass(ctx: MeshContext) -> rd.FacePass:
+    """The one pass over the faces that R801, R803, R804 and R806 share (cached)."""
+    def compute() -> rd.FacePass:
+        geographic, _, _ = _frame(ctx)
+        return rd.face_pass(ctx.mesh.vertices, ctx.faces, ctx.edges if geographic else None,
+                            geographic, _map_grid(ctx))
+    return ctx.cached("readiness.pass", compute)
+
+
 def _node_dx(ctx: MeshContext) -> np.ndarray:
     """Shortest edge at each node (cached; shared by R801)."""
-    def compute() -> np.ndarray:
-        geographic, _, _ = _frame(ctx)
-        return rd.node_dx(ctx.mesh.vertices, ctx.edges, geographic)
-    return ctx.cached("readiness.node_dx", compute)
+    return _pass(ctx).node_dx
+
+
+def _depth(ctx: MeshContext) -> np.ndarray:
+    """Node depth, positive down (cached; R801 and R802)."""
+    return ctx.cached("readiness.depth", lambda: rd.depth_of(ctx.mesh.vertices))
 
 
 def _map_grid(ctx: MeshContext) -> rd.MapGrid:
@@ -61,10 +72,7 @@ def _map_grid(ctx: MeshContext) -> rd.MapGrid:
 
 
 def _faces(ctx: MeshContext) -> rd.FaceField:
-    def compute() -> rd.FaceField:
-        geographic, _, _ = _frame(ctx)
-        return rd.face_field(ctx.mesh.vertices, ctx.faces, geographic, _map_grid(ctx))
-    return ctx.cached("readiness.faces", compute)
+    return _pass(ctx).field
 
 
 def _face_findings(ff: rd.FaceField, bad: np.ndarray, values: np.ndarray, unit: str,
@@ -159,11 +167,10 @@ class Courant(Check["Courant.Params"]):
         used = ctx.face_count > 0
         dx = _node_dx(ctx)
         cel = rd.Celerity(g, p.min_depth_m, p.velocity_m_s, p.amplitude_m)
-        speed = cel.speed(rd.depth_of(ctx.mesh.vertices))
-        r = rd.courant_time_scale(dx, speed)
-        any_used = bool(used.any())
-        r_min = float(np.min(r, where=used, initial=math.inf)) if any_used else math.inf
-        r_max = float(np.max(r, where=used, initial=-math.inf)) if any_used else math.inf
+        grid = _map_grid(ctx)
+        cf = rd.courant_field(ctx.mesh.vertices, _depth(ctx), dx, used, cel, dt, grid,
+                              use_fast(len(ctx.faces)))
+        r_min, r_max = cf.r_min, cf.r_max
         bounds: dict[str, Any] = {}
         if p.c_max is not None:
             bounds["largest_stable_dt_s"] = rd.largest_dt(p.c_max, r_min)
@@ -178,8 +185,7 @@ class Courant(Check["Courant.Params"]):
                              for k, v in bounds.items())
             raise SkipCheck("no time step given (--dt SECONDS or readiness: {dt: ...})"
                             + (f"; {hint}" if hint else ""))
-        c = rd.courant(dt, r)
-        c[~used] = np.nan
+        c = cf.c
         too_high = np.flatnonzero(c > p.c_max) if p.c_max is not None else np.zeros(0, int)
         too_low = np.flatnonzero(c < p.c_min) if p.c_min is not None else np.zeros(0, int)
         bad = np.concatenate([worst_first(too_high, c, largest=True),
@@ -187,12 +193,9 @@ class Courant(Check["Courant.Params"]):
         stats, hist = _hist(c, "courant number", "")
         measured.update({"dt_s": dt, **stats, "nodes_above_c_max": len(too_high),
                          "nodes_below_c_min": len(too_low)})
-        grid = _map_grid(ctx)
-        cells = grid.cells(ctx.mesh.vertices[:, 0], ctx.mesh.vertices[:, 1],
-                           use_fast(len(ctx.faces)))
         data = {"histogram": hist,
                 "map": {"measure": "courant number", "unit": "", "of": "nodes (max per cell)",
-                        **grid.value_map(cells, c)}}
+                        **grid.map_of(cf.cell_max, cf.map_any)}}
         h = np.maximum(-np.asarray(ctx.mesh.vertices[bad, 2], np.float64), p.min_depth_m)
         fs = FindingSet("vertex", bad, c[bad],
                         note=[f"C = {_fmt(ci)} (dt {dt:g} s, dx {_fmt(d, units.length)}, "
@@ -253,7 +256,7 @@ class Depth(Check["Depth.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         used = ctx.face_count > 0
-        h = rd.depth_of(ctx.mesh.vertices)
+        h = _depth(ctx)
         dry = used & (h <= p.dry_depth_m)
         n_used = int(used.sum())
         n_dry = int(dry.sum())
@@ -329,6 +332,7 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         ff = _faces(ctx)
+        grid = _map_grid(ctx)
         _, unit, frame = _frame(ctx)
         limit = 2.0 * math.pi / p.slope_nodes
         ratio, measured_faces = rd.slope_ratio(ff, p.min_depth_m)
@@ -347,7 +351,7 @@ class BathymetricSlope(Check["BathymetricSlope.Params"]):
                f"{p.min_depth_m:g} m)")
         data = {"histogram": hist,
                 "map": {"measure": "|grad h| dx / h", "unit": "", "of": "faces (max per cell)",
-                        **_map_grid(ctx).value_map(ff.cell, ratio)}}
+                        **grid.map_of(*grid.maxima(ff.cell, ratio, use_fast(len(ratio))))}}
         return Outcome(not len(bad), msg, measured, {"max_ratio": limit},
                        [fs] if len(bad) else [], data)
 
@@ -443,8 +447,11 @@ class NodeValence(Check["NodeValence.Params"]):
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         t = ctx.face_count
         used = t > 0
-        boundary = np.zeros(ctx.n_vertices, bool)
-        boundary[ctx.edges[ctx.edge_face_count == 1].reshape(-1)] = True
+        if ctx.computed("boundary"):  # the T layer's boundary edges per vertex
+            boundary = ctx.boundary.vertex_boundary_degree > 0
+        else:
+            boundary = np.zeros(ctx.n_vertices, bool)
+            boundary[ctx.edges[ctx.edge_face_count == 1].reshape(-1)] = True
         high = np.flatnonzero(t > p.max_elements)
         low = np.flatnonzero(used & ~boundary & (t < p.min_interior_elements))
         bad = np.concatenate([high[np.argsort(-t[high], kind="stable")],
@@ -516,31 +523,33 @@ class CoordinatePrecision(Check["CoordinatePrecision.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         geographic, _, frame = _frame(ctx)
-        v = ctx.mesh.vertices
-        xy = np.ascontiguousarray(v[:, :2])
-        written = rd.written_decimals(xy.reshape(-1))
-        trials: list[tuple[str, np.ndarray]] = []
+        xy = ctx.mesh.vertices  # x, y in its first two columns
+        written = rd.written_decimals(xy, columns=2)
+        trials: list[tuple[str, rd.Rounding]] = []
         if p.decimals is not None:
-            trials.append((f"{p.decimals} decimals", np.round(xy, p.decimals)))
+            trials.append((f"{p.decimals} decimals", rd.Rounding(p.decimals)))
         if p.float32:
-            trials.append(("float32", xy.astype(np.float32).astype(np.float64)))
+            trials.append(("float32", rd.Rounding()))
         measured: dict[str, Any] = {"file_decimals": written, **frame}
         if not trials:
             raise SkipCheck("nothing to try: decimals is null and float32 is false")
-        changes = rd.orientation_changes(xy, ctx.faces, geographic, [r for _, r in trials])
+        known = _pass(ctx).float32_candidates if ctx.computed("readiness.pass") else None
+        changes = rd.orientation_changes(xy, ctx.faces, geographic, [r for _, r in trials],
+                                         candidates=[known if r.decimals is None else None
+                                                     for _, r in trials])
         vert_bad = np.zeros(len(xy), bool)
         before = np.full(len(ctx.faces), 2, np.int8)
         after = np.full(len(ctx.faces), 2, np.int8)
         per: dict[str, dict] = {}
         for (label, r), (idx, o_before, o_after) in zip(trials, changes, strict=True):
-            grp = rd.coincident_groups(r)
-            sel = np.flatnonzero(grp >= 0)
+            grp = rd.coincident_groups(xy, r) if r.moves(xy) else None  # else none new
+            sel = np.flatnonzero(grp >= 0) if grp is not None else np.zeros(0, np.int64)
             newly = np.zeros(len(xy), bool)
             if len(sel):
                 # a rounded position is new when it gathers more than one input position
                 # (nodes already at one point in the input are S105's)
-                rows = np.unique(np.column_stack([grp[sel].astype(np.float64), xy[sel]]),
-                                 axis=0)
+                rows = np.unique(np.column_stack([grp[sel].astype(np.float64),
+                                                  xy[sel, :2]]), axis=0)
                 distinct = np.bincount(rows[:, 0].astype(np.int64),
                                        minlength=int(grp.max()) + 1)
                 newly[sel] = distinct[grp[sel]] > 1
