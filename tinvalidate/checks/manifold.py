@@ -47,9 +47,16 @@ class NonManifoldEdge(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         bad = np.flatnonzero(ctx.edge_face_count > 2)
-        fs = FindingSet("edge", bad, ctx.edge_face_count[bad])
-        return self.count_outcome(fs, "edges with more than two faces",
-                                  max_faces_on_edge=int(ctx.edge_face_count.max(initial=0)))
+        return self.outcome(bad, ctx.edge_face_count[bad],
+                            int(ctx.edge_face_count.max(initial=0)))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray, counts: np.ndarray, max_count: int) -> Outcome:
+        """The outcome of edges ``bad`` with ``counts`` faces (the most on any edge:
+        ``max_count``)."""
+        fs = FindingSet("edge", bad, counts)
+        return cls.count_outcome(fs, "edges with more than two faces",
+                                 max_faces_on_edge=max_count)
 
 
 class NonManifoldVertex(Check):
@@ -135,8 +142,13 @@ class InconsistentOrientation(Check):
             e2, h1, h2 = twin_pairs(ctx.incidence)
             flat = ctx.faces.reshape(-1)
             bad = np.sort(e2[flat[h1] == flat[h2]])
-        return self.count_outcome(FindingSet("edge", bad), "interior edges with both faces "
-                                  "in the same direction")
+        return self.outcome(bad)
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray) -> Outcome:
+        """The outcome of edges ``bad`` (unique-edge ids)."""
+        return cls.count_outcome(FindingSet("edge", bad), "interior edges with both faces "
+                                 "in the same direction")
 
 
 class BoundaryLoop(Check):

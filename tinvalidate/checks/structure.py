@@ -96,8 +96,13 @@ class IndexOutOfRange(Check):
         else:
             bad = np.flatnonzero(np.any((f < 0) | (f >= ctx.n_vertices), axis=1))
         worst = f[bad].max(axis=1) if len(bad) else None
-        return self.count_outcome(FindingSet("face", bad, worst), "faces with an index out of "
-                                  f"range 0..{ctx.n_vertices - 1}", vertices=ctx.n_vertices)
+        return self.outcome(bad, worst, ctx.n_vertices)
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray, worst: np.ndarray | None, n_vertices: int) -> Outcome:
+        """The outcome of faces ``bad`` (positions) whose largest index is ``worst``."""
+        return cls.count_outcome(FindingSet("face", bad, worst), "faces with an index out of "
+                                 f"range 0..{n_vertices - 1}", vertices=n_vertices)
 
 
 class DegenerateFace(Check):
@@ -131,8 +136,12 @@ class DegenerateFace(Check):
     requires = ("S101",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bad = np.flatnonzero(ctx.repeated_index)
-        return self.count_outcome(FindingSet("face", bad), "faces with a repeated vertex index")
+        return self.outcome(np.flatnonzero(ctx.repeated_index))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray) -> Outcome:
+        """The outcome of faces ``bad`` (positions)."""
+        return cls.count_outcome(FindingSet("face", bad), "faces with a repeated vertex index")
 
 
 class DuplicateFace(Check):
@@ -167,13 +176,16 @@ class DuplicateFace(Check):
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
         if _fast.use_fast(len(f)):
-            bad = _fast.duplicate_faces(f, ctx.n_vertices)
-            return self.count_outcome(FindingSet("face", bad), "duplicate faces")
+            return self.outcome(_fast.duplicate_faces(f, ctx.n_vertices))
         lo = np.minimum(np.minimum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         hi = np.maximum(np.maximum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         mid = f[:, 0].astype(np.int64) + f[:, 1] + f[:, 2] - lo - hi
-        bad = _duplicate_rows(np.column_stack([lo, mid, hi]))
-        return self.count_outcome(FindingSet("face", bad), "duplicate faces")
+        return self.outcome(_duplicate_rows(np.column_stack([lo, mid, hi])))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray) -> Outcome:
+        """The outcome of faces ``bad`` (positions of the copies after the first)."""
+        return cls.count_outcome(FindingSet("face", bad), "duplicate faces")
 
 
 class OrphanVertex(Check):
@@ -204,8 +216,12 @@ class OrphanVertex(Check):
     requires = ("S101",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bad = np.flatnonzero(ctx.face_count == 0)
-        return self.count_outcome(FindingSet("vertex", bad), "orphan vertices")
+        return self.outcome(np.flatnonzero(ctx.face_count == 0))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray) -> Outcome:
+        """The outcome of vertices ``bad`` (positions)."""
+        return cls.count_outcome(FindingSet("vertex", bad), "orphan vertices")
 
 
 class CoincidentVertices(Check):
@@ -292,9 +308,13 @@ class NonFiniteCoordinate(Check):
     }
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bad = np.flatnonzero(~np.all(np.isfinite(ctx.mesh.vertices), axis=1))
-        return self.count_outcome(FindingSet("vertex", bad), "vertices with a non-finite "
-                                  "coordinate")
+        return self.outcome(np.flatnonzero(~np.all(np.isfinite(ctx.mesh.vertices), axis=1)))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray) -> Outcome:
+        """The outcome of vertices ``bad`` (positions)."""
+        return cls.count_outcome(FindingSet("vertex", bad), "vertices with a non-finite "
+                                 "coordinate")
 
 
 CHECKS = [IndexOutOfRange, DegenerateFace, DuplicateFace, OrphanVertex, CoincidentVertices,

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..checks.base import Check, FindingSet, Outcome
+from ..checks.base import Check, Outcome
 from ..context import MeshContext
 from ..mesh import TriMesh
 from ..report import MeshSummary, Report
@@ -193,26 +193,20 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
 
 
 def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]]) -> dict[str, Any]:
-    """The partitioned checks' outcomes (each the in-memory check's message and findings)."""
-    p, n_v = ctx.parts, ctx.n_vertices
-    count = Check.count_outcome
+    """The partitioned checks' outcomes, each from its check's own outcome builder (one
+    source for the messages) or, for T301, the in-memory check itself."""
+    p, c = ctx.parts, checks
     return {
-        "S101": lambda: count(FindingSet("face", p["out_of_range"], p["worst"] if len(
-            p["worst"]) else None), f"faces with an index out of range 0..{n_v - 1}",
-            vertices=n_v),
-        "S102": lambda: count(FindingSet("face", p["degenerate"]),
-                              "faces with a repeated vertex index"),
-        "S103": lambda: count(FindingSet("face", p["duplicates"]), "duplicate faces"),
-        "S104": lambda: count(FindingSet("vertex", p["orphans"]), "orphan vertices"),
-        "S106": lambda: count(FindingSet("vertex", p["non_finite"]),
-                              "vertices with a non-finite coordinate"),
-        "M201": lambda: count(FindingSet("edge", p["fin"], p["fin_count"]),
-                              "edges with more than two faces",
-                              max_faces_on_edge=p["max_count"]),
-        "M203": lambda: count(FindingSet("edge", p["same_way"]),
-                              "interior edges with both faces in the same direction"),
-        # T301 is the in-memory check itself: it reads sum_k, chi, V, E, F of the context
-        "T301": lambda: checks["T301"]().run(ctx, None),
+        "S101": lambda: c["S101"].outcome(p["out_of_range"], p["worst"] if len(p["worst"])
+                                          else None, ctx.n_vertices),
+        "S102": lambda: c["S102"].outcome(p["degenerate"]),
+        "S103": lambda: c["S103"].outcome(p["duplicates"]),
+        "S104": lambda: c["S104"].outcome(p["orphans"]),
+        "S106": lambda: c["S106"].outcome(p["non_finite"]),
+        "M201": lambda: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
+        "M203": lambda: c["M203"].outcome(p["same_way"]),
+        # T301 reads sum_k, chi, V, E, F of the context
+        "T301": lambda: c["T301"]().run(ctx, None),
     }
 
 
