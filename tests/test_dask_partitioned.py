@@ -95,19 +95,42 @@ def _brute(faces: np.ndarray, n_v: int) -> dict:
                   for i in range(3) if f[i] < f[(i + 1) % 3])
     same = sorted(e for e, c in edges.items() if c == 2 and fwd[e] != 1)
     used = {int(x) for f in faces for x in f}
-    return {"E": len(edges), "fins": sorted(e for e, c in edges.items() if c > 2),
+    # fans: faces around v glued across edges (v, w) with exactly two faces (a Python
+    # union-find per vertex); vertices on a fin edge are left to M201
+    fans = {}
+    for v in used:
+        around = [i for i, f in enumerate(faces) if v in f.tolist()]
+        root = {i: i for i in around}
+
+        def find(i, root=root):
+            while root[i] != i:
+                i = root[i]
+            return i
+        for w in {int(x) for i in around for x in faces[i]} - {v}:
+            e = tuple(sorted((v, w)))
+            on = [i for i in around if w in faces[i].tolist()]
+            if edges[e] == 2 and len(on) == 2:
+                root[find(on[0])] = find(on[1])
+        fans[v] = len({find(i) for i in around})
+    fin_v = {x for e, c in edges.items() if c > 2 for x in e}
+    pinched = sorted(v for v, k in fans.items() if k > 1 and v not in fin_v)
+    return {"fan_vertices": pinched, "fans": [fans[v] for v in pinched],
+            "max_fans": max(fans.values(), default=0), "E": len(edges),
+            "fins": sorted(e for e, c in edges.items() if c > 2),
             "dup": dup, "same": same, "orphans": [v for v in range(n_v) if v not in used]}
 
 
 def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
-    """A 4x4-vertex grid, a fin on edge (5, 6), face 0 repeated twice, face 9 flipped and two
-    orphans: the
-    merged counts equal brute force for chunk sizes 1..7 and 1..5 vertex partitions."""
+    """A 4x4-vertex grid, a fin on edge (5, 6), face 0 repeated twice, face 9 flipped, two
+    orphans and a bowtie at corner 15: the merged counts equal brute force for chunk sizes
+    1..7 and 1..5 vertex partitions."""
     from tests.conftest import grid_mesh
 
     base = grid_mesh(4, 4)
-    v = np.vstack([base.vertices, [[9.0, 9, 0], [5.0, 5, 1], [8.0, 8, 0]]])
-    f = np.vstack([base.faces, [[5, 6, 17]], base.faces[:1], base.faces[:1][:, ::-1]])
+    v = np.vstack([base.vertices, [[9.0, 9, 0], [5.0, 5, 1], [8.0, 8, 0], [4, 3, 0],
+                                   [3, 4, 0]]])
+    f = np.vstack([base.faces, [[5, 6, 17]], base.faces[:1], base.faces[:1][:, ::-1],
+                   [[15, 19, 20]]])
     f[9] = f[9, ::-1]  # one flipped interior face: its two-face edges run the same way
     mesh = TriMesh(v, f, source="hand")
     lines = ["hand-made", f"{len(f)} {len(v)}"]
@@ -115,7 +138,8 @@ def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
     lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in enumerate(f.tolist())]
     (tmp_path / "m.14").write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
     want = _brute(f, len(v))
-    assert want["dup"] == [len(f) - 2, len(f) - 1] and want["orphans"] == [16, 18]
+    assert want["dup"] == [len(f) - 3, len(f) - 2] and want["orphans"] == [16, 18]
+    assert want["fan_vertices"] == [15] and want["fans"] == [2]
     for chunk in (1, 3, 7):
         store = tmp_path / f"m{chunk}.zarr"
         convert(str(tmp_path / "m.14"), store, chunk)
@@ -129,6 +153,8 @@ def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
                 want["same"] and len(want["same"]) >= 2
             assert p["orphans"].tolist() == want["orphans"]
             assert p["sum_k"] == len(v) - want["E"] + len(f)  # Corollary 1
+            assert p["fan_vertices"].tolist() == want["fan_vertices"]
+            assert p["fans"].tolist() == want["fans"] and p["max_fans"] == want["max_fans"]
     assert np.array_equal(read_mesh(str(tmp_path / "m.14")).faces, mesh.faces)
 
 
@@ -138,7 +164,7 @@ def test_unpartitioned_checks_fall_back_in_memory_with_the_reason(client, tmp_pa
     store, _ = _store(tmp_path, path, mesh.n_faces)
     with caplog.at_level(logging.WARNING, logger="tinvalidate.dask"):
         dask = validate_store(client, str(store), "default")
-    assert "M202" in caplog.text and "not partitioned" in caplog.text
+    assert "M204" in caplog.text and "not partitioned" in caplog.text
     assert dask.to_json(timings=False) == validate(_bare(mesh)).to_json(timings=False)
 
 

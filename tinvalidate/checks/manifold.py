@@ -100,9 +100,15 @@ class NonManifoldVertex(Check):
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         fans = ctx.fans_per_vertex
         bad = np.flatnonzero((fans > 1) & ~ctx.on_nonmanifold_edge)
-        fs = FindingSet("vertex", bad, fans[bad])
-        return self.count_outcome(fs, "vertices where several fans meet",
-                                  max_fans=int(fans.max(initial=0)))
+        return self.outcome(bad, fans[bad], int(fans.max(initial=0)))
+
+    @classmethod
+    def outcome(cls, bad: np.ndarray, fans: np.ndarray, max_fans: int) -> Outcome:
+        """The outcome of vertices ``bad`` with ``fans`` fans (the most at any vertex:
+        ``max_fans``)."""
+        fs = FindingSet("vertex", bad, fans)
+        return cls.count_outcome(fs, "vertices where several fans meet",
+                                 max_fans=max_fans)
 
 
 class InconsistentOrientation(Check):

@@ -1,9 +1,9 @@
 """Per-partition kernels of the partitioned checks (each runs as one Dask task on a worker,
 reading its rows of the store itself). Faces are split into row chunks; vertices into
-ranges of positions ("vertex partitions"); every edge and every face key goes to the
-partition of its lowest vertex, so an edge's faces, and a face's copies, meet in one task
-and the partitions' results concatenate in the in-memory engine's order (edges sorted by
-(lo, hi), faces by position)."""
+ranges of positions ("vertex partitions"); every face goes to the partition of each of its
+vertices, so a partition sees every face around its vertices: an edge belongs to the
+partition of its lowest vertex, a face key too, and the partitions' results concatenate
+in the in-memory engine's order (edges sorted by (lo, hi), faces by position)."""
 
 from __future__ import annotations
 
@@ -35,61 +35,76 @@ def face_chunk_structure(path: str, lo: int, hi: int, n_vertices: int) -> dict[s
             np.zeros(0, np.int64), "degenerate": degen + lo}
 
 
-def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray) -> list[dict]:
-    """Faces ``lo:hi`` cut for the vertex partitions: their vertex ids (t(v)), their edges
-    (lo, hi) and their sorted vertex triples with the face position (duplicates)."""
+def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray) -> list[tuple]:
+    """Faces ``lo:hi`` cut for the vertex partitions: each face with its position goes to
+    the partition of every one of its vertices (at most three), so a partition holds every
+    face around each of its vertices."""
     f = _faces(path, lo, hi)
-    ids = f.reshape(-1)
-    a, b = f.reshape(-1), f[:, [1, 2, 0]].reshape(-1)
-    elo, ehi = np.minimum(a, b), np.maximum(a, b)
-    s = np.sort(f, axis=1)
-    pos = np.arange(lo, hi, dtype=np.int64)
-    by_v = _split(ids, bounds, ids)
-    by_e = _split(elo, bounds, elo, ehi, (a < b).astype(np.int8))  # direction: lo -> hi
-    by_f = _split(s[:, 0], bounds, s[:, 0], s[:, 1], s[:, 2], pos)
-    return [{"ids": by_v[q][0], "edges": by_e[q], "keys": by_f[q]}
-            for q in range(len(bounds) - 1)]
+    part = np.searchsorted(bounds, f, side="right") - 1
+    first = np.ones(f.shape, bool)  # a face goes to each of its partitions once
+    first[:, 1] = part[:, 1] != part[:, 0]
+    first[:, 2] = (part[:, 2] != part[:, 0]) & (part[:, 2] != part[:, 1])
+    row = np.broadcast_to(np.arange(len(f))[:, None], f.shape)[first]
+    out = _split(f[first], bounds, f[row], row + np.int64(lo))
+    return [(q[0], q[1]) for q in out]
 
 
-def edge_partition(parts: list[dict], q: int, n_vertices: int,
-                   bounds: np.ndarray) -> tuple[dict[str, Any], np.ndarray, list[np.ndarray]]:
-    """Partition ``q``'s unique edges with their face counts (M201) and the two-face ones
-    whose faces traverse them the same way (M203), its duplicate faces
-    (S103); then the low ends of its edges and their high ends cut for the vertex
-    partitions (d(v)), which stay on the workers."""
-    elo = np.concatenate([p["edges"][0] for p in parts]) if parts else np.zeros(0, np.int64)
-    ehi = np.concatenate([p["edges"][1] for p in parts]) if parts else np.zeros(0, np.int64)
-    fwd = np.concatenate([p["edges"][2] for p in parts]) if parts else np.zeros(0, np.int8)
-    key, inv, count = np.unique(elo * np.int64(n_vertices) + ehi, return_inverse=True,
-                                return_counts=True)
-    ulo, uhi = key // n_vertices, key % n_vertices
-    fin = np.flatnonzero(count > 2)
-    n_fwd = np.bincount(inv.reshape(-1), weights=fwd, minlength=len(key))
-    same = np.flatnonzero((count == 2) & (n_fwd != 1))  # both faces one way (M203)
-    k = [np.concatenate([p["keys"][j] for p in parts]) for j in range(4)]
-    order = np.lexsort((k[3], k[2], k[1], k[0]))
-    s = [c[order] for c in k]
-    dup = np.zeros(len(order), bool)
-    if len(order) > 1:
-        dup[1:] = (s[0][1:] == s[0][:-1]) & (s[1][1:] == s[1][:-1]) & (s[2][1:] == s[2][:-1])
-    return {"n_edges": len(key), "fin": fin, "fin_count": count[fin], "fin_lo": ulo[fin],
-            "fin_hi": uhi[fin], "max_count": int(count.max(initial=0)),
-            "same_way": same, "same_lo": ulo[same], "same_hi": uhi[same],
-            "duplicates": np.sort(s[3][dup])}, ulo, [h[0] for h in _split(uhi, bounds, uhi)]
+def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[str, Any]:
+    """Vertex partition ``r`` from every face around its vertices: its unique edges (those
+    whose low end is in ``r``, in the in-memory order: sorted by (lo, hi)) with their face
+    counts (M201) and same-way twins (M203), its duplicate faces (keyed by their lowest
+    vertex, S103), and per vertex t(v) (orphans, S104), d(v) (the partial sum of
+    6 k(v) = 6 - 3 d + 2 t, exact integers, T301) and fans (M202)."""
+    from .. import topology as topo
 
-
-def vertex_partition(scatter: list[dict], lo_ends: np.ndarray, hi_ends: list[np.ndarray],
-                     r: int, bounds: np.ndarray) -> dict[str, Any]:
-    """Vertex partition ``r``: t(v), d(v), the partial sum of 6 k(v) = 6 - 3 d + 2 t (exact
-    integers, additive over partitions) and its orphans (t = 0, S104)."""
     v0, v1 = int(bounds[r]), int(bounds[r + 1])
     n = v1 - v0
-    ids = [p["ids"] for p in scatter]
-    t = np.bincount(np.concatenate(ids) - v0, minlength=n) if ids else np.zeros(n, np.int64)
-    ends = [lo_ends, *hi_ends]
-    d = np.bincount(np.concatenate(ends) - v0, minlength=n)
-    return {"six_k": int(6 * n - 3 * int(d.sum()) + 2 * int(t.sum())),
-            "orphans": np.flatnonzero(t == 0) + v0}
+    f = np.concatenate([s[0] for s in shares]) if shares else np.zeros((0, 3), np.int64)
+    pos = np.concatenate([s[1] for s in shares]) if shares else np.zeros(0, np.int64)
+    uniq, inv = np.unique(f, return_inverse=True)  # local ids keep the global order
+    sub = inv.reshape(-1, 3)
+    n_loc = len(uniq)
+    inc = topo.edge_incidence(sub, n_loc)
+    own = np.zeros(n_loc, bool)
+    own[(uniq >= v0) & (uniq < v1)] = True
+    at = uniq[own] - v0  # own local vertices -> partition offsets
+    mine = own[inc.edges[:, 0]] if len(inc.edges) else np.zeros(0, bool)
+    e_lo, e_hi = uniq[inc.edges[mine, 0]], uniq[inc.edges[mine, 1]]
+    count = inc.face_count[mine]
+    fin = np.flatnonzero(count > 2)
+    e2, h1, h2 = topo.twin_pairs(inc)
+    flat = sub.reshape(-1)
+    same_all = np.zeros(len(inc.edges), bool)
+    same_all[e2[flat[h1] == flat[h2]]] = True
+    same = np.flatnonzero(same_all[mine])
+    # duplicates: the faces whose lowest vertex is in r, sorted triples, by position
+    s = np.sort(f, axis=1)
+    keyed = (s[:, 0] >= v0) & (s[:, 0] < v1)
+    s, kp = s[keyed], pos[keyed]
+    order = np.lexsort((kp, s[:, 2], s[:, 1], s[:, 0]))
+    s, kp = s[order], kp[order]
+    dup = np.zeros(len(order), bool)
+    if len(order) > 1:
+        dup[1:] = np.all(s[1:] == s[:-1], axis=1)
+    t_loc = topo.vertex_face_counts(sub, n_loc)
+    t = np.zeros(n, np.int64)
+    t[at] = t_loc[own]
+    d = np.zeros(n, np.int64)
+    d[at] = topo.vertex_degrees(inc.edges, n_loc)[own]
+    fans = np.zeros(n, np.int64)
+    fans[at] = topo.vertex_fans(sub, inc, n_loc, t_loc).per_vertex[own]
+    nonman = np.zeros(n_loc, bool)
+    nonman[inc.edges[inc.face_count > 2].reshape(-1)] = True
+    on_fin = np.zeros(n, bool)
+    on_fin[at] = nonman[own]
+    pinch = np.flatnonzero((fans > 1) & ~on_fin)
+    return {"n_edges": len(e_lo), "fin": fin, "fin_count": count[fin], "fin_lo": e_lo[fin],
+            "fin_hi": e_hi[fin], "max_count": int(count.max(initial=0)),
+            "same_way": same, "same_lo": e_lo[same], "same_hi": e_hi[same],
+            "duplicates": np.sort(kp[dup]),
+            "six_k": int(6 * n - 3 * int(d.sum()) + 2 * int(t.sum())),
+            "orphans": np.flatnonzero(t == 0) + v0,
+            "fan_vertices": pinch + v0, "fans": fans[pinch], "max_fans": int(fans.max(initial=0))}
 
 
 def vertex_chunk_finite(path: str, lo: int, hi: int) -> np.ndarray:

@@ -2,14 +2,16 @@
 engine's Engine (prerequisites, severities, targets' consequences, finding listings and
 the report), so the report is the in-memory engine's byte for byte (timings aside).
 
-Partitioned here (:data:`PARTITIONED`): S101, S102 and S106 per chunk; S103 (face keys),
-M201 (edge-face counts) and M203 (orientation twins) by lowest-vertex partition; S104 and
-T301 by vertex partition (t(v), d(v) and the integer sum of 6 k(v) add over partitions).
+Partitioned here (:data:`PARTITIONED`): S101, S102 and S106 per chunk; the rest by vertex
+partition, each partition given every face around its vertices (a face goes to the
+partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
+(orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
+(t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex.
 The driver holds what is one entry per vertex (coordinates and labels: the coordinate-
 system decision and the findings' locations read them) and only the listed findings'
 faces; never the face table.
 
-Not partitioned yet: M202, M204, T302-T305, G4xx, F5xx, R8xx, B7xx and the cross-checks. A
+Not partitioned yet: M204, T302-T305, G4xx, F5xx, R8xx, B7xx and the cross-checks. A
 rule set selecting any of them is validated by the in-memory engine on one worker, from
 the whole mesh read out of the store, and the reason is logged (``tinvalidate.dask``).
 """
@@ -31,7 +33,7 @@ from .store import open_store
 
 log = logging.getLogger("tinvalidate.dask")
 
-PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M203", "T301")
+PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "T301")
 
 
 class _Rows:
@@ -127,7 +129,7 @@ class StoreContext(MeshContext):
         """The in-memory engine's summary: edges and chi once a check derived the edges,
         sum k once T301 ran (no boundary or component counts: no check here derives them)."""
         s = MeshSummary(vertices=self.n_vertices, faces=self.n_faces)
-        if not self.ran & {"M201", "M203", "T301"} or not self.index_valid:
+        if not self.ran & {"M201", "M202", "M203", "T301"} or not self.index_valid:
             return s
         s.edges, s.chi = self.n_edges, self.n_vertices - self.n_edges + self.n_faces
         if "T301" in self.ran:
@@ -165,30 +167,28 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
     out["index_valid"] = len(out["out_of_range"]) == 0
     if not out["index_valid"]:
         return out  # every other check needs valid indices: the gates skip them
-    scat = [delayed(kernels.face_chunk_scatter, nout=len(bounds) - 1)(path, a, b, bounds)
-            for a, b in fr]
     n_p = len(bounds) - 1
-    edges = [delayed(kernels.edge_partition, nout=3)([s[q] for s in scat], q, n_v, bounds)
-             for q in range(n_p)]
-    his = [delayed(list, nout=n_p)(e[2]) for e in edges]
-    # each task's inputs are its own shares only (a vertex partition never gets all edges)
-    verts = [delayed(kernels.vertex_partition)([s[r] for s in scat], edges[r][1],
-                                               [h[r] for h in his], r, bounds)
+    scat = [delayed(kernels.face_chunk_scatter, nout=n_p)(path, a, b, bounds) for a, b in fr]
+    # each task's inputs are its own shares only (a vertex partition never gets all faces)
+    parts = [delayed(kernels.vertex_partition)([s[r] for s in scat], r, bounds)
              for r in range(n_p)]
-    e_res, v_res = client.compute([[e[0] for e in edges], verts], sync=True)
-    offsets = np.cumsum([0] + [e["n_edges"] for e in e_res])
+    res = client.compute(parts, sync=True)
+    offsets = np.cumsum([0] + [e["n_edges"] for e in res])
     out.update({
         "n_edges": int(offsets[-1]),
-        "fin": cat([e["fin"] + off for e, off in zip(e_res, offsets, strict=False)]),
-        "fin_count": cat([e["fin_count"] for e in e_res]),
-        "fin_lo": cat([e["fin_lo"] for e in e_res]), "fin_hi": cat([e["fin_hi"] for e in e_res]),
-        "same_way": cat([e["same_way"] + off for e, off in zip(e_res, offsets, strict=False)]),
-        "same_lo": cat([e["same_lo"] for e in e_res]),
-        "same_hi": cat([e["same_hi"] for e in e_res]),
-        "max_count": max([e["max_count"] for e in e_res], default=0),
-        "duplicates": np.sort(cat([e["duplicates"] for e in e_res])),
-        "orphans": cat([v["orphans"] for v in v_res]),
-        "sum_k": Fraction(sum(v["six_k"] for v in v_res), 6)})
+        "fin": cat([e["fin"] + off for e, off in zip(res, offsets, strict=False)]),
+        "fin_count": cat([e["fin_count"] for e in res]),
+        "fin_lo": cat([e["fin_lo"] for e in res]), "fin_hi": cat([e["fin_hi"] for e in res]),
+        "same_way": cat([e["same_way"] + off for e, off in zip(res, offsets, strict=False)]),
+        "same_lo": cat([e["same_lo"] for e in res]),
+        "same_hi": cat([e["same_hi"] for e in res]),
+        "max_count": max([e["max_count"] for e in res], default=0),
+        "duplicates": np.sort(cat([e["duplicates"] for e in res])),
+        "orphans": cat([v["orphans"] for v in res]),
+        "sum_k": Fraction(sum(v["six_k"] for v in res), 6),
+        "fan_vertices": cat([v["fan_vertices"] for v in res]),
+        "fans": cat([v["fans"] for v in res]),
+        "max_fans": max([v["max_fans"] for v in res], default=0)})
     return out
 
 
@@ -204,6 +204,7 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]]) -> dict[str, An
         "S104": lambda: c["S104"].outcome(p["orphans"]),
         "S106": lambda: c["S106"].outcome(p["non_finite"]),
         "M201": lambda: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
+        "M202": lambda: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
         "M203": lambda: c["M203"].outcome(p["same_way"]),
         # T301 reads sum_k, chi, V, E, F of the context
         "T301": lambda: c["T301"]().run(ctx, None),
