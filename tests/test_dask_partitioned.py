@@ -75,7 +75,7 @@ def test_partitioned_report_equals_in_memory(client, tmp_path, path):
         for mf in (None, 3):
             memory = validate(_bare(mesh), rs, select=list(PARTITIONED), max_findings=mf)
             dask = validate_store(client, str(store), rs, select=list(PARTITIONED),
-                                  max_findings=mf)
+                                  max_findings=mf, scratch=str(tmp_path) if mf else None)
             assert dask.to_json(timings=False) == memory.to_json(timings=False), (rs, mf)
 
 
@@ -164,7 +164,7 @@ def test_unpartitioned_checks_fall_back_in_memory_with_the_reason(client, tmp_pa
     store, _ = _store(tmp_path, path, mesh.n_faces)
     with caplog.at_level(logging.WARNING, logger="tinvalidate.dask"):
         dask = validate_store(client, str(store), "default")
-    assert "M204" in caplog.text and "not partitioned" in caplog.text
+    assert "G401" in caplog.text and "not partitioned" in caplog.text
     assert dask.to_json(timings=False) == validate(_bare(mesh)).to_json(timings=False)
 
 
@@ -188,7 +188,7 @@ def test_convert_and_run_from_the_command_line(tmp_path, capsys):
     assert codes["memory-doc"] == codes["dask-doc"]
     fails = [c["code"] for lay in codes["dask-doc"]["layers"] for c in lay["checks"]
              if c["status"] == "fail"]
-    assert fails == ["M201"]
+    assert fails == ["M201", "M204", "T303", "T304"]  # as fixtures/manifest.yaml has it
 
 
 def test_stream_converter_refuses_bad_fort14(tmp_path):
@@ -204,3 +204,73 @@ def test_stream_converter_refuses_bad_fort14(tmp_path):
     p.write_text("t\n999999 999999\n1 0 0 1\n", encoding="utf-8")
     with pytest.raises(InputError, match="bytes"):
         convert(str(p), tmp_path / "d.zarr", 2)
+
+
+def _loops_brute(faces: list[tuple[int, int, int]]) -> tuple[int, list[set]]:
+    """Oracle: components by a Python union-find over face vertices; boundary loops as the
+    boundary edges (one face) grouped by a walk that leaves each vertex with exactly two
+    boundary edges along the other one (no pinched vertex in between here)."""
+    from collections import Counter
+
+    root: dict[int, int] = {}
+
+    def find(x):
+        root.setdefault(x, x)
+        while root[x] != x:
+            x = root[x]
+        return x
+    for a, b, c in faces:
+        root[find(a)] = find(b)
+        root[find(c)] = find(b)
+    n_comp = len({find(v) for f in faces for v in f})
+    count = Counter(tuple(sorted((f[i], f[(i + 1) % 3]))) for f in faces for i in range(3))
+    bnd = {e for e, c in count.items() if c == 1}
+    return n_comp, sorted(bnd)
+
+
+def test_components_and_loops_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
+    """A 4x4-vertex grid without its centre square (a hole), a triangle pinched onto
+    corner 15 (a second loop through it, one component) and a detached triangle: 2
+    components, 4 boundary loops (12 + 4 + 3 + 3 edges, all closed), corner 15 pinched with 4
+    boundary edges, 2 holes; for chunk sizes 1..7 and 1..5 vertex partitions."""
+    from tests.conftest import grid_mesh
+    from tinvalidate.dask_engine import merge
+
+    base = grid_mesh(4, 4)
+    centre = [i for i, f in enumerate(base.faces.tolist()) if set(f) <= {5, 6, 9, 10}]
+    assert len(centre) == 2
+    keep = np.delete(base.faces, centre, axis=0)
+    v = np.vstack([base.vertices, [[4, 3, 0], [3, 4, 0], [9, 9, 0], [10, 9, 0], [9, 10, 0]]])
+    f = np.vstack([keep, [[15, 16, 17], [18, 19, 20]]])
+    n_comp, bnd = _loops_brute([tuple(x) for x in f.tolist()])
+    assert n_comp == 2 and len(bnd) == 12 + 4 + 3 + 3
+    lines = ["hand-made", f"{len(f)} {len(v)}"]
+    lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in enumerate(v.tolist())]
+    lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in enumerate(f.tolist())]
+    (tmp_path / "h.14").write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+    want_loops = sorted([frozenset(e for e in bnd if set(e) <= {5, 6, 9, 10}),
+                         frozenset(e for e in bnd if set(e) <= {15, 16, 17}),
+                         frozenset(e for e in bnd if set(e) <= {18, 19, 20})], key=min)
+    outer = frozenset(bnd) - frozenset().union(*want_loops)
+    assert [len(x) for x in want_loops] == [4, 3, 3] and len(outer) == 12
+    for chunk in (1, 3, 7):
+        store = tmp_path / f"h{chunk}.zarr"
+        convert(str(tmp_path / "h.14"), store, chunk)
+        for parts in (1, 2, 5):
+            scratch = tmp_path / f"shuffle{chunk}-{parts}"  # odd runs shuffle through disk
+            scratch.mkdir()
+            p = compute_partitions(client, str(store), vertex_partitions=parts,
+                                   scratch=str(scratch) if parts != 2 else None)
+            assert list(scratch.iterdir()) == []  # the shuffle files are removed
+            n, vc, count, first = merge.components(p["res"], len(v))
+            assert n == 2 and count.tolist() == [len(keep) + 1, 1]
+            assert first.tolist() == [0, len(keep) + 1]
+            assert vc.tolist() == [0] * 18 + [1] * 3
+            b, lo, hi, *_ = merge.boundary(p["res"], p["edge_offsets"], len(v))
+            edges = list(zip(lo.tolist(), hi.tolist(), strict=True))
+            assert edges == bnd and b.n_loops == 4 and b.closed.all()
+            got = {frozenset(e for e, lp in zip(edges, b.loop_of_edge, strict=True) if lp == k)
+                   for k in range(4)}
+            assert got == {outer, *want_loops}
+            assert np.flatnonzero(b.vertex_boundary_degree > 2).tolist() == [15]
+            assert b.vertex_boundary_degree[15] == 4

@@ -31,29 +31,34 @@ def component_table(ctx: MeshContext) -> dict[str, np.ndarray]:
     """Per face component: element count, bounding box, its first face (the element a
     finding names) and its outer boundary loop (-1 for a closed component)."""
     def compute() -> dict[str, np.ndarray]:
-        f = ctx.mesh.faces
-        fc = ctx.vertex_component[f[:, 0]]
-        n = ctx.n_components
-        count = np.bincount(fc, minlength=n)
-        first = np.unique(fc, return_index=True)[1]
-        xy = ctx.mesh.vertices[:, :2]
-        vc = ctx.vertex_component
-        used = vc >= 0
-        lo = np.full((n, 2), np.inf)
-        hi = np.full((n, 2), -np.inf)
-        np.minimum.at(lo, vc[used], xy[used])
-        np.maximum.at(hi, vc[used], xy[used])
-        outer = np.full(n, -1, np.int64)
-        repeated = bool(ctx.repeated_index.any())
-        loops = loop_table(ctx) if not repeated else {"area": np.zeros(0)}  # S102 gates
-        if len(loops["area"]):
-            order = np.lexsort((-loops["area"], loops["component"]))
-            comp_sorted = loops["component"][order]
-            starts = np.unique(comp_sorted, return_index=True)[1]
-            outer[comp_sorted[starts]] = order[starts]
-        return {"count": count, "first": first, "lo": lo, "hi": hi, "outer": outer}
+        fc = ctx.vertex_component[ctx.mesh.faces[:, 0]]
+        count = np.bincount(fc, minlength=ctx.n_components)
+        return component_table_from(ctx, count, np.unique(fc, return_index=True)[1])
 
     return ctx.cached("topology.components", compute)
+
+
+def component_table_from(ctx: MeshContext, count: np.ndarray, first: np.ndarray) -> dict[
+        str, np.ndarray]:
+    """:func:`component_table` from each component's element count and first face (what a
+    partitioned engine merges without the face table)."""
+    n = ctx.n_components
+    xy = ctx.mesh.vertices[:, :2]
+    vc = ctx.vertex_component
+    used = vc >= 0
+    lo = np.full((n, 2), np.inf)
+    hi = np.full((n, 2), -np.inf)
+    np.minimum.at(lo, vc[used], xy[used])
+    np.maximum.at(hi, vc[used], xy[used])
+    outer = np.full(n, -1, np.int64)
+    repeated = bool(ctx.repeated_index.any())
+    loops = loop_table(ctx) if not repeated else {"area": np.zeros(0)}  # S102 gates
+    if len(loops["area"]):
+        order = np.lexsort((-loops["area"], loops["component"]))
+        comp_sorted = loops["component"][order]
+        starts = np.unique(comp_sorted, return_index=True)[1]
+        outer[comp_sorted[starts]] = order[starts]
+    return {"count": count, "first": first, "lo": lo, "hi": hi, "outer": outer}
 
 
 def loop_table(ctx: MeshContext) -> dict[str, np.ndarray]:

@@ -35,10 +35,13 @@ def face_chunk_structure(path: str, lo: int, hi: int, n_vertices: int) -> dict[s
             np.zeros(0, np.int64), "degenerate": degen + lo}
 
 
-def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray) -> list[tuple]:
+def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray,
+                       scratch: str | None = None) -> list[Any]:
     """Faces ``lo:hi`` cut for the vertex partitions: each face with its position goes to
     the partition of every one of its vertices (at most three), so a partition holds every
-    face around each of its vertices."""
+    face around each of its vertices. With ``scratch`` (a directory every worker reads),
+    each share is written there as ``.npy`` and only its file name and row count stay in
+    memory (a shuffle through disk: a worker never holds other tasks' shares)."""
     f = _faces(path, lo, hi)
     part = np.searchsorted(bounds, f, side="right") - 1
     first = np.ones(f.shape, bool)  # a face goes to each of its partitions once
@@ -46,7 +49,28 @@ def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray) -> list[
     first[:, 2] = (part[:, 2] != part[:, 0]) & (part[:, 2] != part[:, 1])
     row = np.broadcast_to(np.arange(len(f))[:, None], f.shape)[first]
     out = _split(f[first], bounds, f[row], row + np.int64(lo))
-    return [(q[0], q[1]) for q in out]
+    if scratch is None:
+        return [(q[0], q[1]) for q in out]
+    names: list[Any] = []
+    for q, (fq, pq) in enumerate(out):
+        if len(pq) == 0:
+            names.append(None)
+            continue
+        name = f"{scratch}/{q}-{lo}.npy"
+        np.save(name, np.column_stack([fq, pq]))
+        names.append((name, len(pq)))
+    return names
+
+
+def _share(s: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A share as (faces, positions): in memory, or read from its scratch file."""
+    if isinstance(s, tuple) and len(s) == 2 and isinstance(s[0], str):
+        a = np.load(s[0])
+        if len(a) != s[1]:
+            raise RuntimeError(f"shuffle file {s[0]} has {len(a)} rows, {s[1]} written "
+                               "(is the scratch directory shared by every worker?)")
+        return a[:, :3], a[:, 3]
+    return s
 
 
 def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[str, Any]:
@@ -59,8 +83,10 @@ def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[st
 
     v0, v1 = int(bounds[r]), int(bounds[r + 1])
     n = v1 - v0
-    f = np.concatenate([s[0] for s in shares]) if shares else np.zeros((0, 3), np.int64)
-    pos = np.concatenate([s[1] for s in shares]) if shares else np.zeros(0, np.int64)
+    got = [_share(s) for s in shares if s is not None]
+    f = np.concatenate([s[0] for s in got]) if got else np.zeros((0, 3), np.int64)
+    pos = np.concatenate([s[1] for s in got]) if got else np.zeros(0, np.int64)
+    del got
     uniq, inv = np.unique(f, return_inverse=True)  # local ids keep the global order
     sub = inv.reshape(-1, 3)
     n_loc = len(uniq)
@@ -91,8 +117,9 @@ def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[st
     t[at] = t_loc[own]
     d = np.zeros(n, np.int64)
     d[at] = topo.vertex_degrees(inc.edges, n_loc)[own]
+    fan = topo.vertex_fans(sub, inc, n_loc, t_loc)
     fans = np.zeros(n, np.int64)
-    fans[at] = topo.vertex_fans(sub, inc, n_loc, t_loc).per_vertex[own]
+    fans[at] = fan.per_vertex[own]
     nonman = np.zeros(n_loc, bool)
     nonman[inc.edges[inc.face_count > 2].reshape(-1)] = True
     on_fin = np.zeros(n, bool)
@@ -104,7 +131,53 @@ def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[st
             "duplicates": np.sort(kp[dup]),
             "six_k": int(6 * n - 3 * int(d.sum()) + 2 * int(t.sum())),
             "orphans": np.flatnonzero(t == 0) + v0,
-            "fan_vertices": pinch + v0, "fans": fans[pinch], "max_fans": int(fans.max(initial=0))}
+            "fan_vertices": pinch + v0, "fans": fans[pinch], "max_fans": int(fans.max(initial=0)),
+            **_components(sub, pos, inc, uniq, own, n, at),
+            **_boundary(sub, inc, fan, uniq, own, np.cumsum(mine) - 1)}
+
+
+def _components(sub: np.ndarray, pos: np.ndarray, inc: Any, uniq: np.ndarray,
+                own: np.ndarray, n: int, at: np.ndarray) -> dict[str, Any]:
+    """The local mesh's components (faces joined through shared vertices; numbered by their
+    smallest vertex), what the driver merges them with: each own vertex's local component,
+    each halo vertex's (global id, local component), and per local component its faces
+    whose first vertex is own (count, first position: each face counted once)."""
+    from .. import topology as topo
+
+    k, comp = topo.face_components(inc.edges, sub, len(uniq))
+    own_comp = np.full(n, -1, np.int64)
+    own_comp[at] = comp[own]
+    f0 = own[sub[:, 0]]
+    fc = comp[sub[f0, 0]]
+    first = np.full(k, np.iinfo(np.int64).max, np.int64)
+    np.minimum.at(first, fc, pos[f0])
+    return {"n_comp": int(k), "own_comp": own_comp, "halo_v": uniq[~own],
+            "halo_comp": comp[~own], "comp_count": np.bincount(fc, minlength=k),
+            "comp_first": first}
+
+
+def _boundary(sub: np.ndarray, inc: Any, fan: Any, uniq: np.ndarray, own: np.ndarray,
+              rank: np.ndarray) -> dict[str, Any]:
+    """Boundary edges (one face side) whose low end is own: their rank among the
+    partition's edges and their half-edge's start and end (global ids); and every end of a
+    boundary edge at an own vertex: the edge (lo, hi), whether the end is the half-edge's
+    start, and its fan (a dense id in this partition; the fans around an own vertex are
+    exact here)."""
+    flat = sub.reshape(-1)
+    bed = np.flatnonzero(inc.face_count == 1)
+    h = inc.order[inc.first[bed]]
+    after = h - h % 3 + (h % 3 + 1) % 3  # the corner at the half-edge's end
+    lo, hi = uniq[inc.edges[bed, 0]], uniq[inc.edges[bed, 1]]
+    mine = own[inc.edges[bed, 0]]
+    corners = np.concatenate([h, after])
+    keep = own[flat[corners]]
+    _, fan_id = np.unique(fan.label(corners[keep], flat), return_inverse=True)
+    both = np.concatenate([np.ones(len(bed), bool), np.zeros(len(bed), bool)])
+    return {"b_rank": rank[bed[mine]], "b_lo": lo[mine], "b_hi": hi[mine],
+            "b_p": uniq[flat[h[mine]]], "b_q": uniq[flat[after[mine]]],
+            "end_lo": np.concatenate([lo, lo])[keep], "end_hi": np.concatenate([hi, hi])[keep],
+            "end_is_p": both[keep], "end_fan": fan_id.reshape(-1).astype(np.int64),
+            "n_fans": int(fan_id.max(initial=-1)) + 1}
 
 
 def vertex_chunk_finite(path: str, lo: int, hi: int) -> np.ndarray:

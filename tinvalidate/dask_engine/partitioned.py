@@ -19,7 +19,10 @@ the whole mesh read out of the store, and the reason is logged (``tinvalidate.da
 from __future__ import annotations
 
 import logging
+import shutil
+import tempfile
 import time
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -27,13 +30,14 @@ import numpy as np
 from ..checks.base import Check, Outcome
 from ..context import MeshContext
 from ..mesh import TriMesh
-from ..report import MeshSummary, Report
-from . import kernels
+from ..report import Report
+from . import kernels, merge
 from .store import open_store
 
 log = logging.getLogger("tinvalidate.dask")
 
-PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "T301")
+PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
+               "T302", "T303", "T304")
 
 
 class _Rows:
@@ -94,13 +98,22 @@ def load_trimesh(path: str) -> Any:
 
 
 class _Edges:
-    """The unique edges a listed finding names: global edge index -> (lo, hi)."""
+    """The unique edges the checks and listings name (the listed findings', the boundary
+    edges): global edge index (an int or an array of them) -> (lo, hi)."""
 
     def __init__(self, index: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-        self.at = {int(i): np.array([a, b]) for i, a, b in zip(index, lo, hi, strict=True)}
+        o = np.argsort(index, kind="stable")
+        self.index, self.lohi = index[o], np.column_stack([lo[o], hi[o]])
 
-    def __getitem__(self, i: int) -> np.ndarray:
-        return self.at[int(i)]
+    def __getitem__(self, i: Any) -> np.ndarray:
+        at = np.searchsorted(self.index, i)
+        if not np.all(self.index[np.clip(at, 0, len(self.index) - 1)] == i):
+            raise KeyError(f"edge {i} is not held on the driver")
+        return self.lohi[at]
+
+
+# the checks whose in-memory run derives the edge table (the summary then shows E and chi)
+_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304"}
 
 
 class StoreContext(MeshContext):
@@ -110,32 +123,62 @@ class StoreContext(MeshContext):
         super().__init__(mesh, None, **settings)  # type: ignore[arg-type]
         self.parts = parts
         self.__dict__["index_valid"] = parts["index_valid"]
+        # S102 gates what reads this; the store has the degenerate faces' list, not a mask
+        self.__dict__["repeated_index"] = np.array([len(parts["degenerate"]) > 0])
         if "sum_k" in parts:  # the merged integer sum of 6 k(v), not a per-vertex array
             self.__dict__["sum_k"] = parts["sum_k"]
         self.ran: set[str] = set()
 
+    def computed(self, name: str) -> bool:
+        """As in memory: the edge table once a check that derives it ran, sum k once T301
+        ran; components and boundary once a check read them (they are merged lazily)."""
+        if name == "incidence":
+            return bool(self.ran & _EDGE_CHECKS)
+        if name == "six_k":
+            return "T301" in self.ran
+        return super().computed(name)
+
     @property
     def edges(self) -> Any:  # type: ignore[override]
         p = self.parts
-        return _Edges(np.concatenate([p["fin"], p["same_way"]]),
-                      np.concatenate([p["fin_lo"], p["same_lo"]]),
-                      np.concatenate([p["fin_hi"], p["same_hi"]]))
+        index = [p["fin"], p["same_way"]]
+        lo, hi = [p["fin_lo"], p["same_lo"]], [p["fin_hi"], p["same_hi"]]
+        if "boundary" in self.__dict__:
+            index.append(self.boundary.edges)
+            lo.append(self._boundary_ends[0])
+            hi.append(self._boundary_ends[1])
+        return _Edges(np.concatenate(index), np.concatenate(lo), np.concatenate(hi))
 
     @property
     def n_edges(self) -> int:  # type: ignore[override]
         return self.parts["n_edges"]
 
-    def summary(self) -> MeshSummary:
-        """The in-memory engine's summary: edges and chi once a check derived the edges,
-        sum k once T301 ran (no boundary or component counts: no check here derives them)."""
-        s = MeshSummary(vertices=self.n_vertices, faces=self.n_faces)
-        if not self.ran & {"M201", "M202", "M203", "T301"} or not self.index_valid:
-            return s
-        s.edges, s.chi = self.n_edges, self.n_vertices - self.n_edges + self.n_faces
-        if "T301" in self.ran:
-            k = self.parts["sum_k"]
-            s.sum_k = str(k.numerator) if k.denominator == 1 else f"{k.numerator}/{k.denominator}"
-        return s
+    @cached_property
+    def _components(self) -> tuple[int, np.ndarray]:  # type: ignore[override]
+        n, vc, *self._component_faces = merge.components(self.parts["res"], self.n_vertices)
+        return n, vc
+
+    @cached_property
+    def boundary(self) -> Any:  # type: ignore[override]
+        b, *self._boundary_ends = merge.boundary(self.parts["res"], self.parts["edge_offsets"],
+                                                 self.n_vertices)
+        return b
+
+    def cached(self, name: str, compute: Any) -> Any:
+        """The component and loop tables from the merged pieces, through the in-memory
+        functions (checks.topology); everything else as in memory."""
+        if name not in self._cache and name == "topology.components":
+            from ..checks.topology import component_table_from
+
+            _ = self.n_components
+            self._cache[name] = component_table_from(self, *self._component_faces)
+        elif name not in self._cache and name == "topology.loops":
+            from ..checks.topology import loop_table
+
+            b = self.boundary
+            self._cache[name] = loop_table(merge.loop_view(
+                b, *self._boundary_ends[2:], self.mesh.vertices, self.vertex_component))
+        return super().cached(name, compute)
 
 
 def _ranges(n: int, size: int) -> list[tuple[int, int]]:
@@ -143,9 +186,12 @@ def _ranges(n: int, size: int) -> list[tuple[int, int]]:
 
 
 def compute_partitions(client: Any, path: str, chunk: int | None = None,
-                       vertex_partitions: int | None = None) -> dict[str, Any]:
+                       vertex_partitions: int | None = None,
+                       scratch: str | None = None) -> dict[str, Any]:
     """Every partitioned quantity of the store, merged; ``chunk`` rows per face/vertex task
-    (default: the store's chunk), ``vertex_partitions`` (default: V / chunk)."""
+    (default: the store's chunk), ``vertex_partitions`` (default: V / chunk); ``scratch``:
+    a directory every worker reads and writes, to shuffle the faces through disk (the
+    workers' memory then holds one task's faces at a time; removed afterwards)."""
     from fractions import Fraction
 
     from dask import delayed
@@ -168,11 +214,18 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
     if not out["index_valid"]:
         return out  # every other check needs valid indices: the gates skip them
     n_p = len(bounds) - 1
-    scat = [delayed(kernels.face_chunk_scatter, nout=n_p)(path, a, b, bounds) for a, b in fr]
+    if scratch is not None:
+        scratch = tempfile.mkdtemp(prefix="tinvalidate-shuffle-", dir=scratch)
+    scat = [delayed(kernels.face_chunk_scatter, nout=n_p)(path, a, b, bounds, scratch)
+            for a, b in fr]
     # each task's inputs are its own shares only (a vertex partition never gets all faces)
     parts = [delayed(kernels.vertex_partition)([s[r] for s in scat], r, bounds)
              for r in range(n_p)]
-    res = client.compute(parts, sync=True)
+    try:
+        res = client.compute(parts, sync=True)
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
     offsets = np.cumsum([0] + [e["n_edges"] for e in res])
     out.update({
         "n_edges": int(offsets[-1]),
@@ -188,7 +241,8 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
         "sum_k": Fraction(sum(v["six_k"] for v in res), 6),
         "fan_vertices": cat([v["fan_vertices"] for v in res]),
         "fans": cat([v["fans"] for v in res]),
-        "max_fans": max([v["max_fans"] for v in res], default=0)})
+        "max_fans": max([v["max_fans"] for v in res], default=0),
+        "res": res, "edge_offsets": offsets})  # the pieces merge.py joins when read
     return out
 
 
@@ -206,8 +260,8 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]]) -> dict[str, An
         "M201": lambda: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
         "M202": lambda: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
         "M203": lambda: c["M203"].outcome(p["same_way"]),
-        # T301 reads sum_k, chi, V, E, F of the context
-        "T301": lambda: c["T301"]().run(ctx, None),
+        # these are the in-memory checks themselves, on the merged quantities of the context
+        **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
 
 
@@ -216,7 +270,7 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
                    ignore: list[str] | None = None, max_findings: int | None = None,
                    geometry: dict[str, Any] | None = None,
                    dt: float | None = None, chunk: int | None = None,
-                   vertex_partitions: int | None = None) -> Report:
+                   vertex_partitions: int | None = None, scratch: str | None = None) -> Report:
     """Validate the store at ``path`` (see the module docstring for what is partitioned)."""
     from ..checks.registry import all_checks
     from ..coordinates import coordinates_of
@@ -236,7 +290,7 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
                              select=select, ignore=ignore, max_findings=max_findings,
                              geometry=geometry, dt=dt, pure=False).result()
-    parts = compute_partitions(client, path, chunk, vertex_partitions)
+    parts = compute_partitions(client, path, chunk, vertex_partitions, scratch)
     t1 = time.perf_counter()
     mesh = StoreMesh(open_store(path))
     if isinstance(expected, dict):
@@ -265,9 +319,10 @@ def _closure(codes: set[str], checks: dict[str, type[Check]]) -> set[str]:
 
 
 def _partitioned(cls: type[Check], outcome: Any, ctx: StoreContext) -> type[Check]:
-    """``cls`` with its ``run`` answered from the partitions."""
+    """``cls`` with its ``run`` answered from the partitions (``outcome``, or when None the
+    in-memory ``run`` on the store context)."""
     def run(self: Check, _ctx: MeshContext, params: Any) -> Outcome:
         ctx.ran.add(cls.code)
-        return outcome()
+        return cls.run(self, ctx, params) if outcome is None else outcome()
 
     return type(cls.__name__, (cls,), {"run": run})
