@@ -1,19 +1,24 @@
 """The Dask engine on a large grid TIN written chunk by chunk to a zarr store (never whole
 in memory), beside the in-memory engine on the same store (issue 20).
 
-Checks: the partitioned ones (S101-S104, S106, M201, T301; tinvalidate.dask_engine.
-partitioned.PARTITIONED) on both engines. Reports wall time, faces/s and peak memory (the
-driver's and each worker's ru_maxrss, MiB); the in-memory engine runs in its own subprocess
-(its peak is its own) and only up to --memory-max faces. Run e.g.:
+Checks: the partitioned ones (tinvalidate.dask_engine.partitioned.PARTITIONED: S101-S104,
+S106, M201-M204, T301-T304) and the lower-star ECC at 401 thresholds, on both engines (the
+dask engine computes the ECC in the same partition pass; the in-memory engine with
+filtration.ecc). G4xx and F5xx are not partitioned and not run. Reports wall time, faces/s
+and peak memory (the driver's and each worker's ru_maxrss, MiB); the in-memory engine runs
+in its own subprocess (its peak is its own) and only up to --memory-max faces. Run e.g.:
 
-    python benchmarks/bench_dask.py --faces 2e6 10e6 --workers 2 --memory-limit 3GB
+    nice -n 10 python benchmarks/bench_dask.py --faces 1e7 4e7 2e8 --workers 2 \
+        --memory-limit 4GB --dir /tmp/bench-dask --scratch /tmp/bench-dask --delete
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
+import shutil
 import subprocess
 import sys
 import time
@@ -60,12 +65,15 @@ def _maxrss_mib() -> float:
 
 IN_MEMORY = """
 import json, resource, sys, time
+import numpy as np
+from tinvalidate import filtration as fl
 from tinvalidate.dask_engine.partitioned import PARTITIONED, load_trimesh
 from tinvalidate.engine import validate
 t0 = time.perf_counter()
 m = load_trimesh(sys.argv[1])
 r = validate(m, select=list(PARTITIONED))
-print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok,
+chi = fl.ecc(m, 401)
+print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok, "ecc_sum": int(chi.sum()),
                   "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
@@ -79,10 +87,17 @@ def main() -> None:
     ap.add_argument("--memory-max", type=float, default=40e6)
     ap.add_argument("--dir", default="/tmp/tinvalidate-bench-dask")
     ap.add_argument("--reuse", action="store_true", help="keep a store written before")
+    ap.add_argument("--scratch", default=None,
+                    help="shuffle the faces through this directory (shared by the workers)")
+    ap.add_argument("--delete", action="store_true", help="delete each store after its run")
     a = ap.parse_args()
 
     from tinvalidate.dask_engine.cluster import client_for
-    from tinvalidate.dask_engine.partitioned import PARTITIONED, validate_store
+    from tinvalidate.dask_engine.partitioned import (
+        PARTITIONED,
+        compute_partitions,
+        validate_store,
+    )
 
     Path(a.dir).mkdir(parents=True, exist_ok=True)
     rows = []
@@ -100,23 +115,32 @@ def main() -> None:
             t_write = time.perf_counter() - t0
             client.restart()  # fresh workers: each size's peak is its own
             t0 = time.perf_counter()
-            rep = validate_store(client, str(store), "default", select=list(PARTITIONED))
+            parts = compute_partitions(client, str(store), scratch=a.scratch, thresholds=401)
+            rep = validate_store(client, str(store), "default", select=list(PARTITIONED),
+                                 parts=parts)
             wall = time.perf_counter() - t0
             peaks = sorted(client.run(_maxrss_mib).values())
             row = {"faces": n_f, "vertices": n_v, "write_s": round(t_write, 1),
                    "dask_s": round(wall, 1), "dask_faces_per_s": round(n_f / wall),
                    "worker_peak_mib": [round(p) for p in peaks],
-                   "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok}
+                   "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok,
+                   "ecc_sum": int(parts["ecc"][1].sum()),
+                   "load_avg": [round(x, 1) for x in os.getloadavg()]}
+            del parts
             if n_f <= a.memory_max:
                 out = subprocess.run([sys.executable, "-c", IN_MEMORY, str(store)],
                                      capture_output=True, text=True, check=True)
                 mem = json.loads(out.stdout.strip().splitlines()[-1])
                 row.update({"memory_s": round(mem["seconds"], 1),
                             "memory_faces_per_s": round(n_f / mem["seconds"]),
-                            "memory_peak_mib": round(mem["peak_mib"]), "memory_ok": mem["ok"]})
+                            "memory_peak_mib": round(mem["peak_mib"]), "memory_ok": mem["ok"],
+                            "memory_ecc_sum": mem["ecc_sum"]})
             print(json.dumps(row), flush=True)
             rows.append(row)
-    print(f"checks: {', '.join(PARTITIONED)}; {a.workers} workers, memory limit "
+            if a.delete:
+                shutil.rmtree(store, ignore_errors=True)
+    print(f"checks: {', '.join(PARTITIONED)} and the ECC (401 thresholds); {a.workers} "
+          f"workers, memory limit "
           f"{a.memory_limit} each, chunks of {a.chunk} rows")
 
 

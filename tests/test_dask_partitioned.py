@@ -17,6 +17,7 @@ import yaml
 pytest.importorskip("distributed")
 pytest.importorskip("zarr")
 
+from tinvalidate import filtration as fl
 from tinvalidate.cli import main
 from tinvalidate.dask_engine.partitioned import PARTITIONED, compute_partitions, validate_store
 from tinvalidate.dask_engine.store import convert, open_store
@@ -70,12 +71,22 @@ def test_partitioned_report_equals_in_memory(client, tmp_path, path):
     if mesh.vertex_labels is not None:
         assert np.array_equal(g["vertex_labels"][:], mesh.vertex_labels)
     assert g["faces"].chunks[0] == chunk and -(-mesh.n_faces // chunk) >= 9
+    # the lower-star ECC at 401 thresholds and at an unsorted explicit set, exactly
+    parts = compute_partitions(client, str(store), thresholds=401)
+    assert parts["index_valid"] == ("ecc" in parts)
+    if "ecc" in parts:
+        assert np.array_equal(parts["ecc"][0], fl.threshold_grid(mesh, 401))
+        assert np.array_equal(parts["ecc"][1], fl.ecc(_bare(mesh), 401))
+        th = np.array([np.inf, -1e300, 0.0, 1.5, -2.0, 10.0])
+        p2 = compute_partitions(client, str(store), thresholds=th)
+        assert np.array_equal(p2["ecc"][1], fl.ecc(_bare(mesh), th))
     rules = ["default", "adcirc"] if path.parent.parent == FIX else ["default"]
     for rs in rules:
         for mf in (None, 3):
             memory = validate(_bare(mesh), rs, select=list(PARTITIONED), max_findings=mf)
             dask = validate_store(client, str(store), rs, select=list(PARTITIONED),
-                                  max_findings=mf, scratch=str(tmp_path) if mf else None)
+                                  max_findings=mf, scratch=str(tmp_path) if mf else None,
+                                  parts=parts if (rs, mf) == ("default", None) else None)
             assert dask.to_json(timings=False) == memory.to_json(timings=False), (rs, mf)
 
 
@@ -120,6 +131,16 @@ def _brute(faces: np.ndarray, n_v: int) -> dict:
             "dup": dup, "same": same, "orphans": [v for v in range(n_v) if v not in used]}
 
 
+def _chi_brute(z: np.ndarray, faces: np.ndarray, h: float) -> int:
+    """Oracle: chi of the sublevel complex z <= h (cells whose vertices are all at or
+    below h), counted in plain Python."""
+    verts = {i for i, zi in enumerate(z.tolist()) if zi <= h}
+    edges = {tuple(sorted((int(f[i]), int(f[(i + 1) % 3])))) for f in faces for i in range(3)}
+    n_e = sum(1 for e in edges if set(e) <= verts)
+    n_f = sum(1 for f in faces if {int(x) for x in f} <= verts)
+    return len(verts) - n_e + n_f
+
+
 def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
     """A 4x4-vertex grid, a fin on edge (5, 6), face 0 repeated twice, face 9 flipped, two
     orphans and a bowtie at corner 15: the merged counts equal brute force for chunk sizes
@@ -153,6 +174,9 @@ def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
                 want["same"] and len(want["same"]) >= 2
             assert p["orphans"].tolist() == want["orphans"]
             assert p["sum_k"] == len(v) - want["E"] + len(f)  # Corollary 1
+            th = np.linspace(-0.5, 6.5, 15)
+            pe = compute_partitions(client, str(store), vertex_partitions=parts, thresholds=th)
+            assert pe["ecc"][1].tolist() == [_chi_brute(v[:, 2], f, h) for h in th]
             assert p["fan_vertices"].tolist() == want["fan_vertices"]
             assert p["fans"].tolist() == want["fans"] and p["max_fans"] == want["max_fans"]
     assert np.array_equal(read_mesh(str(tmp_path / "m.14")).faces, mesh.faces)

@@ -40,7 +40,7 @@ def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray,
     """Faces ``lo:hi`` cut for the vertex partitions: each face with its position goes to
     the partition of every one of its vertices (at most three), so a partition holds every
     face around each of its vertices. With ``scratch`` (a directory every worker reads),
-    each share is written there as ``.npy`` and only its file name and row count stay in
+    each share is written there (raw int64 rows) and only its file name and row count stay in
     memory (a shuffle through disk: a worker never holds other tasks' shares)."""
     f = _faces(path, lo, hi)
     part = np.searchsorted(bounds, f, side="right") - 1
@@ -56,8 +56,8 @@ def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray,
         if len(pq) == 0:
             names.append(None)
             continue
-        name = f"{scratch}/{q}-{lo}.npy"
-        np.save(name, np.column_stack([fq, pq]))
+        name = f"{scratch}/{q}-{lo}.i64"  # raw int64 rows (np.load's header parse is not
+        np.column_stack([fq, pq]).astype(np.int64).tofile(name)  # thread-safe on 3.11)
         names.append((name, len(pq)))
     return names
 
@@ -65,7 +65,7 @@ def face_chunk_scatter(path: str, lo: int, hi: int, bounds: np.ndarray,
 def _share(s: Any) -> tuple[np.ndarray, np.ndarray]:
     """A share as (faces, positions): in memory, or read from its scratch file."""
     if isinstance(s, tuple) and len(s) == 2 and isinstance(s[0], str):
-        a = np.load(s[0])
+        a = np.fromfile(s[0], np.int64).reshape(-1, 4)
         if len(a) != s[1]:
             raise RuntimeError(f"shuffle file {s[0]} has {len(a)} rows, {s[1]} written "
                                "(is the scratch directory shared by every worker?)")
@@ -73,12 +73,14 @@ def _share(s: Any) -> tuple[np.ndarray, np.ndarray]:
     return s
 
 
-def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[str, Any]:
+def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray,
+                     ecc: tuple[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Vertex partition ``r`` from every face around its vertices: its unique edges (those
     whose low end is in ``r``, in the in-memory order: sorted by (lo, hi)) with their face
     counts (M201) and same-way twins (M203), its duplicate faces (keyed by their lowest
     vertex, S103), and per vertex t(v) (orphans, S104), d(v) (the partial sum of
-    6 k(v) = 6 - 3 d + 2 t, exact integers, T301) and fans (M202)."""
+    6 k(v) = 6 - 3 d + 2 t, exact integers, T301) and fans (M202). With ``ecc`` (the
+    store's path, ascending thresholds): the partition's share of the lower-star ECC."""
     from .. import topology as topo
 
     v0, v1 = int(bounds[r]), int(bounds[r + 1])
@@ -132,8 +134,34 @@ def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray) -> dict[st
             "six_k": int(6 * n - 3 * int(d.sum()) + 2 * int(t.sum())),
             "orphans": np.flatnonzero(t == 0) + v0,
             "fan_vertices": pinch + v0, "fans": fans[pinch], "max_fans": int(fans.max(initial=0)),
+            **({} if ecc is None else {"ecc_hist": _ecc_hist(
+                ecc, uniq, (v0, v1), inc.edges[mine], sub[keyed])}),
             **_components(sub, pos, inc, uniq, own, n, at),
             **_boundary(sub, inc, fan, uniq, own, np.cumsum(mine) - 1)}
+
+
+def _ecc_hist(ecc: tuple[str, np.ndarray], uniq: np.ndarray, own: tuple[int, int],
+              edges: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Vertices - edges + faces born at each threshold (``hist[j]``: births in
+    ``(th[j-1], th[j]]``; births above the last in ``hist[n]``) over the cells this
+    partition owns: its vertices ``own`` (a range: orphans too), its edges (low end
+    here), its face keys (lowest vertex here). A birth is the largest z of the cell's
+    vertices, never for a non-finite one (``filtration.lower_star``'s ranks). Exact
+    integers that add over partitions."""
+    from .store import open_store
+
+    path, th = ecc
+    arr = open_store(path)["vertices"]
+    z = np.asarray(arr.oindex[uniq, 2], np.float64)
+    z[~np.isfinite(z)] = np.inf  # never born
+    zv = np.asarray(arr[own[0]:own[1], 2], np.float64)
+    n = len(th)
+    hist = np.zeros(n + 1, np.int64)
+    for born, sign in ((zv, 1), (z[edges].max(axis=1) if len(edges) else z[:0], -1),
+                       (z[faces].max(axis=1) if len(faces) else z[:0], 1)):
+        at = np.searchsorted(th, born[np.isfinite(born)], side="left")
+        hist += sign * np.bincount(at, minlength=n + 1)
+    return hist
 
 
 def _components(sub: np.ndarray, pos: np.ndarray, inc: Any, uniq: np.ndarray,

@@ -185,13 +185,31 @@ def _ranges(n: int, size: int) -> list[tuple[int, int]]:
     return [(lo, min(n, lo + size)) for lo in range(0, n, max(1, size))] or [(0, 0)]
 
 
+def _threshold_grid(vertices: Any, n: int, chunk: int) -> np.ndarray:
+    """``filtration.threshold_grid`` for ``n`` thresholds (linspace over the finite z
+    range), with z read a chunk at a time (the driver never holds the coordinates twice)."""
+    if n < 1:
+        raise ValueError("the number of thresholds must be >= 1")
+    lo, hi = np.inf, -np.inf
+    for a in range(0, vertices.shape[0], chunk):
+        z = np.asarray(vertices[a:a + chunk, 2], np.float64)
+        z = z[np.isfinite(z)]
+        if len(z):
+            lo, hi = min(lo, float(z.min())), max(hi, float(z.max()))
+    return np.zeros(0) if lo > hi else np.linspace(lo, hi, n)
+
+
 def compute_partitions(client: Any, path: str, chunk: int | None = None,
                        vertex_partitions: int | None = None,
-                       scratch: str | None = None) -> dict[str, Any]:
+                       scratch: str | None = None,
+                       thresholds: int | np.ndarray | None = None) -> dict[str, Any]:
     """Every partitioned quantity of the store, merged; ``chunk`` rows per face/vertex task
     (default: the store's chunk), ``vertex_partitions`` (default: V / chunk); ``scratch``:
     a directory every worker reads and writes, to shuffle the faces through disk (the
-    workers' memory then holds one task's faces at a time; removed afterwards)."""
+    workers' memory then holds one task's faces at a time; removed afterwards);
+    ``thresholds`` (a count, as ``filtration.threshold_grid`` takes it, or an array): the
+    lower-star ECC there too, ``out["ecc"] = (thresholds, chi)``, equal to
+    ``filtration.ecc``."""
     from fractions import Fraction
 
     from dask import delayed
@@ -219,7 +237,15 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
     scat = [delayed(kernels.face_chunk_scatter, nout=n_p)(path, a, b, bounds, scratch)
             for a, b in fr]
     # each task's inputs are its own shares only (a vertex partition never gets all faces)
-    parts = [delayed(kernels.vertex_partition)([s[r] for s in scat], r, bounds)
+    ecc = None
+    if thresholds is not None:
+        from ..filtration import threshold_grid
+
+        grid = (_threshold_grid(g["vertices"], int(thresholds), chunk)
+                if np.isscalar(thresholds) else threshold_grid(None, thresholds))
+        th_order = np.argsort(grid, kind="stable")
+        ecc = (path, grid[th_order])
+    parts = [delayed(kernels.vertex_partition)([s[r] for s in scat], r, bounds, ecc)
              for r in range(n_p)]
     try:
         res = client.compute(parts, sync=True)
@@ -243,6 +269,10 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
         "fans": cat([v["fans"] for v in res]),
         "max_fans": max([v["max_fans"] for v in res], default=0),
         "res": res, "edge_offsets": offsets})  # the pieces merge.py joins when read
+    if ecc is not None:
+        chi = np.zeros(len(grid), np.int64)
+        chi[th_order] = np.cumsum(np.sum([v["ecc_hist"] for v in res], axis=0))[:len(grid)]
+        out["ecc"] = (grid, chi)
     return out
 
 
@@ -270,8 +300,10 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
                    ignore: list[str] | None = None, max_findings: int | None = None,
                    geometry: dict[str, Any] | None = None,
                    dt: float | None = None, chunk: int | None = None,
-                   vertex_partitions: int | None = None, scratch: str | None = None) -> Report:
-    """Validate the store at ``path`` (see the module docstring for what is partitioned)."""
+                   vertex_partitions: int | None = None, scratch: str | None = None,
+                   parts: dict[str, Any] | None = None) -> Report:
+    """Validate the store at ``path`` (see the module docstring for what is partitioned);
+    ``parts``: :func:`compute_partitions` of it, when already computed."""
     from ..checks.registry import all_checks
     from ..coordinates import coordinates_of
     from ..engine import Engine, resolve_expectation, resolved_rules, validate
@@ -290,7 +322,8 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
                              select=select, ignore=ignore, max_findings=max_findings,
                              geometry=geometry, dt=dt, pure=False).result()
-    parts = compute_partitions(client, path, chunk, vertex_partitions, scratch)
+    if parts is None:
+        parts = compute_partitions(client, path, chunk, vertex_partitions, scratch)
     t1 = time.perf_counter()
     mesh = StoreMesh(open_store(path))
     if isinstance(expected, dict):
