@@ -4,9 +4,10 @@ in memory), beside the in-memory engine on the same store (issue 20).
 Checks: the partitioned ones (tinvalidate.dask_engine.partitioned.PARTITIONED: S101-S104,
 S106, M201-M204, T301-T304) and the lower-star ECC at 401 thresholds, on both engines (the
 dask engine computes the ECC in the same partition pass; the in-memory engine with
-filtration.ecc). G4xx and F5xx are not partitioned and not run. Reports wall time, faces/s
-and peak memory (the driver's and each worker's ru_maxrss, MiB); the in-memory engine runs
-in its own subprocess (its peak is its own) and only up to --memory-max faces. Run e.g.:
+filtration.ecc). G4xx and F5xx are not partitioned and not run. Reports wall time, faces/s,
+CPU seconds (the workers' since their restart plus the driver's) and peak memory (the
+driver's and each worker's ru_maxrss, MiB); the in-memory engine runs in its own subprocess
+(its peak is its own) and only up to --memory-max faces. Run e.g.:
 
     nice -n 10 python benchmarks/bench_dask.py --faces 1e7 4e7 2e8 --workers 2 \
         --memory-limit 4GB --dir /tmp/bench-dask --scratch /tmp/bench-dask --delete
@@ -63,6 +64,12 @@ def _maxrss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def _cpu_s() -> float:
+    """This process's CPU seconds (user + system): on a shared machine the honest cost."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 IN_MEMORY = """
 import json, resource, sys, time
 import numpy as np
@@ -73,8 +80,9 @@ t0 = time.perf_counter()
 m = load_trimesh(sys.argv[1])
 r = validate(m, select=list(PARTITIONED))
 chi = fl.ecc(m, 401)
+u = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok, "ecc_sum": int(chi.sum()),
-                  "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+                  "cpu_s": u.ru_utime + u.ru_stime, "peak_mib": u.ru_maxrss / 1024}))
 """
 
 
@@ -114,14 +122,16 @@ def main() -> None:
                 n_v, n_f = write_grid_store(store, n, a.chunk)
             t_write = time.perf_counter() - t0
             client.restart()  # fresh workers: each size's peak is its own
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), _cpu_s()
             parts = compute_partitions(client, str(store), scratch=a.scratch, thresholds=401)
             rep = validate_store(client, str(store), "default", select=list(PARTITIONED),
                                  parts=parts)
             wall = time.perf_counter() - t0
             peaks = sorted(client.run(_maxrss_mib).values())
+            cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - c0
             row = {"faces": n_f, "vertices": n_v, "write_s": round(t_write, 1),
                    "dask_s": round(wall, 1), "dask_faces_per_s": round(n_f / wall),
+                   "dask_cpu_s": round(cpu, 1),
                    "worker_peak_mib": [round(p) for p in peaks],
                    "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok,
                    "ecc_sum": int(parts["ecc"][1].sum()),
@@ -134,6 +144,7 @@ def main() -> None:
                 row.update({"memory_s": round(mem["seconds"], 1),
                             "memory_faces_per_s": round(n_f / mem["seconds"]),
                             "memory_peak_mib": round(mem["peak_mib"]), "memory_ok": mem["ok"],
+                            "memory_cpu_s": round(mem["cpu_s"], 1),
                             "memory_ecc_sum": mem["ecc_sum"]})
             print(json.dumps(row), flush=True)
             rows.append(row)

@@ -19,7 +19,12 @@ pytest.importorskip("zarr")
 
 from tinvalidate import filtration as fl
 from tinvalidate.cli import main
-from tinvalidate.dask_engine.partitioned import PARTITIONED, compute_partitions, validate_store
+from tinvalidate.dask_engine.partitioned import (
+    PARTITIONED,
+    compute_partitions,
+    load_trimesh,
+    validate_store,
+)
 from tinvalidate.dask_engine.store import convert, open_store
 from tinvalidate.engine import validate
 from tinvalidate.errors import InputError
@@ -48,10 +53,14 @@ def client():
 
 
 def _bare(mesh: TriMesh) -> TriMesh:
-    """The reader's mesh without what a store does not carry (boundary declarations)."""
+    """The reader's mesh without what a store does not carry (the file's line numbers, a
+    source raster, the reader's informational extras)."""
     return TriMesh(mesh.vertices, mesh.faces, mesh.vertex_labels, mesh.face_labels,
                    mesh.source, mesh.format, mesh.coordinates, mesh.crs,
-                   elevation=mesh.elevation)
+                   elevation=mesh.elevation, boundaries=mesh.boundaries,
+                   boundary_lines=mesh.boundary_lines, nodestrings=mesh.nodestrings,
+                   expected_topology=mesh.expected_topology, labels=mesh.labels,
+                   title=mesh.title)
 
 
 def _store(tmp_path: Path, path: Path, n_faces: int) -> tuple[Path, int]:
@@ -225,6 +234,15 @@ def test_stream_converter_refuses_bad_fort14(tmp_path):
     with pytest.raises(InputError, match="node 9") as e:
         convert(str(p), tmp_path / "c.zarr", 2)
     assert e.value.line == 6
+    # a bad boundary section: the reader's own message at the file's line, as read_mesh
+    p.write_text("t\n1 3\n1 0 0 1\n2 1 0 1\n3 0 1 1\n1 3 1 2 3\n1 = NOPE\n2 = NETA\n"
+                 "2\n1\n7\n", encoding="utf-8")
+    with pytest.raises(InputError) as want:
+        read_mesh(str(p))
+    with pytest.raises(InputError) as e:
+        convert(str(p), tmp_path / "e.zarr", 2)
+    assert (e.value.message, e.value.line) == (want.value.message, want.value.line)
+    assert e.value.line is not None and e.value.line > 6
     p.write_text("t\n999999 999999\n1 0 0 1\n", encoding="utf-8")
     with pytest.raises(InputError, match="bytes"):
         convert(str(p), tmp_path / "d.zarr", 2)
@@ -298,3 +316,40 @@ def test_components_and_loops_merge_exactly_on_a_hand_made_mesh(client, tmp_path
             assert got == {outer, *want_loops}
             assert np.flatnonzero(b.vertex_boundary_degree > 2).tolist() == [15]
             assert b.vertex_boundary_degree[15] == 4
+
+
+def _declaring() -> list[Path]:
+    out = []
+    for p in _meshes():
+        m = read_mesh(str(p))
+        if any(x is not None for x in (m.boundaries, m.boundary_lines, m.nodestrings,
+                                       m.expected_topology)):
+            out.append(p)
+    return out
+
+
+@pytest.mark.parametrize("path", _declaring(), ids=lambda p: p.name)
+def test_a_store_keeps_the_files_declarations(client, tmp_path, path):
+    """Boundary sections (a fort.14's streamed), line elements, nodestrings and expected
+    topology survive the store: every B7xx and T30x check (from-file expectations under the
+    adcirc rules) reports as on the file, on the store's engine."""
+    mesh = read_mesh(str(path))
+    store, _ = _store(tmp_path, path, mesh.n_faces)
+    g = open_store(store)
+    b, got = mesh.boundaries, load_trimesh(str(store))
+    if b is not None:
+        assert [(s.kind, s.number, s.ibtype, s.line, s.nodes.tolist(),
+                 None if s.paired is None else s.paired.tolist(),
+                 {k: v.tolist() for k, v in s.values.items()}) for s in b.segments] == \
+            [(s.kind, s.number, s.ibtype, s.line, s.nodes.tolist(),
+              None if s.paired is None else s.paired.tolist(),
+              {k: v.tolist() for k, v in s.values.items()}) for s in got.boundaries.segments]
+        assert (b.neta, b.nvel, b.neta_line, b.nvel_line, b.trailing_line) == (
+            got.boundaries.neta, got.boundaries.nvel, got.boundaries.neta_line,
+            got.boundaries.nvel_line, got.boundaries.trailing_line)
+    assert "boundaries" in g["declarations"].attrs or b is None
+    rules = ["default", "adcirc"] if path.suffix in (".14", ".gr3", ".grd") else ["default"]
+    for rs in rules:
+        memory = validate(_bare(mesh), rs, select=["B7", "T30"])
+        dask = validate_store(client, str(store), rs, select=["B7", "T30"])
+        assert dask.to_json(timings=False) == memory.to_json(timings=False), rs

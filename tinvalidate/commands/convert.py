@@ -24,5 +24,6 @@ def command(mesh: str, out: str, chunk: int) -> None:
     if Path(out).exists():
         raise InputError(f"{out}: exists; the store is written new (remove it first)")
     attrs = convert(mesh, out, chunk)
+    kept = ", ".join(attrs["declarations"]) or "none"
     click.echo(f"wrote {out} from {mesh} ({attrs['format']}, chunks of {chunk} rows; "
-               f"not carried: {attrs['not_carried']})")
+               f"declarations kept: {kept}; not carried: {attrs['not_carried']})")

@@ -6,14 +6,17 @@ Partitioned here (:data:`PARTITIONED`): S101, S102 and S106 per chunk; the rest 
 partition, each partition given every face around its vertices (a face goes to the
 partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
 (orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
-(t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex.
-The driver holds what is one entry per vertex (coordinates and labels: the coordinate-
-system decision and the findings' locations read them) and only the listed findings'
-faces; never the face table.
+(t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex;
+T302-T304 and M204 from components and boundary loops merged on the driver
+(``merge.py``), through the in-memory checks themselves. The lower-star ECC
+(``thresholds=``) is counted in the same pass. The driver holds what is one entry per
+vertex (coordinates, labels, the merged component of each vertex) and the boundary edges,
+never the face table.
 
-Not partitioned yet: M204, T302-T305, G4xx, F5xx, R8xx, B7xx and the cross-checks. A
-rule set selecting any of them is validated by the in-memory engine on one worker, from
-the whole mesh read out of the store, and the reason is logged (``tinvalidate.dask``).
+Not partitioned yet: G4xx, F5xx, R8xx, B7xx, S105 and the cross-checks. A rule set
+selecting any of them is validated by the in-memory engine on one worker, from the whole
+mesh read out of the store (with the file's declarations), and the reason is logged
+(``tinvalidate.dask``).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from ..checks.base import Check, Outcome
 from ..context import MeshContext
 from ..mesh import TriMesh
 from ..report import Report
-from . import kernels, merge
+from . import declarations, kernels, merge
 from .store import open_store
 
 log = logging.getLogger("tinvalidate.dask")
@@ -71,9 +74,12 @@ class StoreMesh:
         self.coordinates, self.crs = a.get("coordinates") or "unknown", a.get("crs")
         self.elevation: str | None = a.get("z") or None
         self.extras: dict[str, Any] = {}
-        # a store is the bare triangle list: no declarations, raster, labels note or lines
+        # the file's declarations (boundary sections, line elements, nodestrings, expected
+        # topology, labels note, title); a store keeps no source raster or file lines
         self.boundaries = self.boundary_lines = self.nodestrings = None
-        self.expected_topology = self.raster = self.labels = self.title = self.lines = None
+        self.expected_topology = self.labels = self.title = None
+        self.raster = self.lines = None
+        self.__dict__.update(declarations.read(group))
 
     @property
     def n_vertices(self) -> int:
@@ -94,7 +100,8 @@ def load_trimesh(path: str) -> Any:
     sm = StoreMesh(g)
     return TriMesh(sm.vertices, np.asarray(g["faces"][:]), sm.vertex_labels,
                    None if sm.face_labels is None else np.asarray(g["face_labels"][:]),
-                   sm.source, sm.format, sm.coordinates, sm.crs, elevation=sm.elevation)
+                   sm.source, sm.format, sm.coordinates, sm.crs, elevation=sm.elevation,
+                   **declarations.read(g))
 
 
 class _Edges:

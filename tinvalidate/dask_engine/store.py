@@ -5,10 +5,13 @@ reads each array and the partitioned checks read one chunk at a time.
 
 A fort.14 is streamed: nodes and elements are parsed a block of lines at a time
 and each block is written as it is parsed, so the face table is never whole in memory (the
-node-label lookup, one entry per vertex, is). Other formats are read by their reader and
-written chunk by chunk. What the store does not carry: a file's boundary declarations
-(fort.14 boundary sections, line elements) — a store is validated as the bare triangle list;
-the group's attributes record that and the source file's name, format and sha256.
+node-label lookup, one entry per vertex, is); its boundary sections, after the elements,
+are parsed by the fort.14 reader's section parser. Other formats are read by their reader
+and written chunk by chunk. The file's declarations (boundary sections, line elements,
+nodestrings, expected topology, labels note, title) are kept too (``declarations.py``), so
+a store validates like its file; what it does not carry is the file's line numbers and a
+grid TIN's source raster. The group's attributes record the source file's name, format
+and sha256.
 """
 
 from __future__ import annotations
@@ -62,12 +65,15 @@ def convert(src: str, out: str | Path, chunk: int = DEFAULT_CHUNK) -> dict[str, 
     if chunk < 1:
         raise InputError(f"--chunk {chunk}: rows per chunk must be at least 1")
     g = zarr.open_group(str(out), mode="w")
+    from . import declarations
+
     if _is_fort14(src):
         attrs = _stream_fort14(src, g, chunk)
     else:
         mesh = read_mesh(src)
-        attrs = {"format": mesh.format, "coordinates": mesh.coordinates, "crs": mesh.crs,
-                 "z": mesh.elevation}
+        attrs = {"declarations": declarations.write(g, mesh)}
+        attrs.update({"format": mesh.format, "coordinates": mesh.coordinates,
+                      "crs": mesh.crs, "z": mesh.elevation})
         for name, arr in (("vertices", mesh.vertices), ("faces", mesh.faces),
                           ("vertex_labels", mesh.vertex_labels),
                           ("face_labels", mesh.face_labels)):
@@ -80,7 +86,7 @@ def convert(src: str, out: str | Path, chunk: int = DEFAULT_CHUNK) -> dict[str, 
                 z[lo:lo + chunk] = a[lo:lo + chunk]
     attrs.update({"tinvalidate_store": STORE_VERSION, "source": str(src),
                   "sha256": file_sha256(src), "chunk": chunk,
-                  "not_carried": "boundary declarations (validated as the bare triangle list)"})
+                  "not_carried": "the file's line numbers and source raster"})
     g.attrs.update(attrs)
     return attrs
 
@@ -124,7 +130,7 @@ def _stream_fort14(src: str, g: Any, chunk: int) -> dict[str, Any]:
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", src) from exc
     with fh:
-        fh.readline()
+        head0 = fh.readline()
         head = fh.readline().split()
         try:
             ne, n_p = int(head[0]), int(head[1])
@@ -173,4 +179,53 @@ def _stream_fort14(src: str, g: Any, chunk: int) -> dict[str, Any]:
                                  "in the node table", src, first + lo + j)
             faces[lo:lo + n] = order[pos]
             flab[lo:lo + n] = a[:, 0].astype(np.int64)
-    return {"format": "adcirc", "coordinates": "unknown", "crs": None, "z": "-depth"}
+        title = head0.decode("utf-8", "replace").strip()
+        boundaries = _tail_boundaries(fh, src, 2 + n_p + ne, sl, order)
+    from . import declarations
+
+    written = declarations.write(g, _Declared(boundaries, title))
+    return {"format": "adcirc", "coordinates": "unknown", "crs": None, "z": "-depth",
+            "declarations": written}
+
+
+class _Declared:
+    """A fort.14's declarations as ``declarations.write`` reads them off a TriMesh."""
+
+    boundary_lines = nodestrings = expected_topology = labels = None
+
+    def __init__(self, boundaries: Any, title: str):
+        self.boundaries, self.title = boundaries, title
+
+
+def _tail_boundaries(fh: Any, src: str, before: int, sl: np.ndarray,
+                     order: np.ndarray) -> Any:
+    """The boundary sections after the element table, parsed by the fort.14 reader's own
+    section parser on a copy of the file's tail (the lines after ``before``), its line
+    numbers shifted back to the file's."""
+    import dataclasses
+    import shutil
+    import tempfile
+
+    from ..io._text import LineFile
+    from ..io.adcirc import _boundaries
+
+    with tempfile.NamedTemporaryFile(suffix=".14-tail") as tmp:
+        shutil.copyfileobj(fh, tmp)
+        tmp.flush()
+        try:
+            with LineFile(Path(tmp.name)) as lf:
+                b = _boundaries(lf, 0, sl, order, "adcirc")
+        except InputError as exc:
+            raise InputError(exc.message, src, None if exc.line is None else
+                             exc.line + before) from None
+    if b is None:
+        return None
+
+    def seg(s: Any) -> Any:
+        return dataclasses.replace(s, line=s.line + before)
+
+    return dataclasses.replace(
+        b, open=[seg(s) for s in b.open], land=[seg(s) for s in b.land],
+        generic=[seg(s) for s in b.generic], neta_line=b.neta_line + before,
+        nvel_line=b.nvel_line + before,
+        trailing_line=None if b.trailing_line is None else b.trailing_line + before)
