@@ -54,6 +54,9 @@ def boundary(res: list[dict[str, Any]], edge_offsets: np.ndarray, n_vertices: in
     lo, hi = _cat([r["b_lo"] for r in res]), _cat([r["b_hi"] for r in res])
     p, q = _cat([r["b_p"] for r in res]), _cat([r["b_q"] for r in res])
     nb = len(ids)
+    if n_vertices > 3_000_000_000:  # lo * V + hi must fit in int64
+        raise ValueError(f"{n_vertices} vertices: the boundary merge keys edges as "
+                         "lo * V + hi in int64 (at most 3e9 vertices)")
     key = lo * np.int64(n_vertices) + hi  # sorted: the edges are in (lo, hi) order
     e_at = np.searchsorted(key, _cat([r["end_lo"] for r in res]) * np.int64(n_vertices)
                            + _cat([r["end_hi"] for r in res]))

@@ -135,6 +135,7 @@ class StoreContext(MeshContext):
         if "sum_k" in parts:  # the merged integer sum of 6 k(v), not a per-vertex array
             self.__dict__["sum_k"] = parts["sum_k"]
         self.ran: set[str] = set()
+        self._edge_lookup: tuple[bool, _Edges] | None = None
 
     def computed(self, name: str) -> bool:
         """As in memory: the edge table once a check that derives it ran, sum k once T301
@@ -147,6 +148,12 @@ class StoreContext(MeshContext):
 
     @property
     def edges(self) -> Any:  # type: ignore[override]
+        key = "boundary" in self.__dict__
+        if self._edge_lookup is None or self._edge_lookup[0] != key:
+            self._edge_lookup = (key, self._held_edges())
+        return self._edge_lookup[1]
+
+    def _held_edges(self) -> _Edges:
         p = self.parts
         index = [p["fin"], p["same_way"]]
         lo, hi = [p["fin_lo"], p["same_lo"]], [p["fin_hi"], p["same_hi"]]
