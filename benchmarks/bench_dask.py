@@ -2,9 +2,10 @@
 in memory), beside the in-memory engine on the same store (issue 20).
 
 Checks: the partitioned ones (tinvalidate.dask_engine.partitioned.PARTITIONED: S101-S104,
-S106, M201-M204, T301-T304) and the lower-star ECC at 401 thresholds, on both engines (the
-dask engine computes the ECC in the same partition pass; the in-memory engine with
-filtration.ecc). G4xx and F5xx are not partitioned and not run. Reports wall time, faces/s,
+S106, M201-M204, T301-T304, G404, G405; or --checks) and the lower-star ECC at 401
+thresholds, on both engines (the dask engine computes the ECC in the same partition pass;
+the in-memory engine with filtration.ecc). The other G4xx and F5xx are not partitioned
+and not run. Reports wall time, faces/s,
 CPU seconds (the workers' since their restart plus the driver's) and peak memory (the
 driver's and each worker's ru_maxrss, MiB); the in-memory engine runs in its own subprocess
 (its peak is its own) and only up to --memory-max faces. Run e.g.:
@@ -74,11 +75,11 @@ IN_MEMORY = """
 import json, resource, sys, time
 import numpy as np
 from tinvalidate import filtration as fl
-from tinvalidate.dask_engine.partitioned import PARTITIONED, load_trimesh
+from tinvalidate.dask_engine.partitioned import load_trimesh
 from tinvalidate.engine import validate
 t0 = time.perf_counter()
 m = load_trimesh(sys.argv[1])
-r = validate(m, select=list(PARTITIONED))
+r = validate(m, select=sys.argv[2].split(","))
 chi = fl.ecc(m, 401)
 u = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok, "ecc_sum": int(chi.sum()),
@@ -98,6 +99,8 @@ def main() -> None:
     ap.add_argument("--scratch", default=None,
                     help="shuffle the faces through this directory (shared by the workers)")
     ap.add_argument("--delete", action="store_true", help="delete each store after its run")
+    ap.add_argument("--checks", default=None,
+                    help="comma-separated codes (default: every partitioned check)")
     a = ap.parse_args()
 
     from tinvalidate.dask_engine.cluster import client_for
@@ -107,6 +110,7 @@ def main() -> None:
         validate_store,
     )
 
+    checks = a.checks.split(",") if a.checks else list(PARTITIONED)
     Path(a.dir).mkdir(parents=True, exist_ok=True)
     rows = []
     with client_for(workers=a.workers, memory_limit=a.memory_limit) as client:
@@ -124,8 +128,7 @@ def main() -> None:
             client.restart()  # fresh workers: each size's peak is its own
             t0, c0 = time.perf_counter(), _cpu_s()
             parts = compute_partitions(client, str(store), scratch=a.scratch, thresholds=401)
-            rep = validate_store(client, str(store), "default", select=list(PARTITIONED),
-                                 parts=parts)
+            rep = validate_store(client, str(store), "default", select=checks, parts=parts)
             wall = time.perf_counter() - t0
             peaks = sorted(client.run(_maxrss_mib).values())
             cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - c0
@@ -138,7 +141,8 @@ def main() -> None:
                    "load_avg": [round(x, 1) for x in os.getloadavg()]}
             del parts
             if n_f <= a.memory_max:
-                out = subprocess.run([sys.executable, "-c", IN_MEMORY, str(store)],
+                out = subprocess.run([sys.executable, "-c", IN_MEMORY, str(store),
+                                      ",".join(checks)],
                                      capture_output=True, text=True, check=True)
                 mem = json.loads(out.stdout.strip().splitlines()[-1])
                 row.update({"memory_s": round(mem["seconds"], 1),
@@ -150,7 +154,7 @@ def main() -> None:
             rows.append(row)
             if a.delete:
                 shutil.rmtree(store, ignore_errors=True)
-    print(f"checks: {', '.join(PARTITIONED)} and the ECC (401 thresholds); {a.workers} "
+    print(f"checks: {', '.join(checks)} and the ECC (401 thresholds); {a.workers} "
           f"workers, memory limit "
           f"{a.memory_limit} each, chunks of {a.chunk} rows")
 

@@ -353,3 +353,33 @@ def test_a_store_keeps_the_files_declarations(client, tmp_path, path):
         memory = validate(_bare(mesh), rs, select=["B7", "T30"])
         dask = validate_store(client, str(store), rs, select=["B7", "T30"])
         assert dask.to_json(timings=False) == memory.to_json(timings=False), rs
+
+
+def test_orientation_counts_merge_when_chunks_disagree(client, tmp_path):
+    """A 6x6-vertex grid with its first 20 of 50 faces reversed (chunks of 3: the first
+    chunks are all clockwise, the mesh is counterclockwise): G405 lists exactly those 20
+    faces, as in memory, and G404 none; and with 30 reversed the dominant turns clockwise."""
+    from tests.conftest import grid_mesh
+
+    base = grid_mesh(6, 6)
+    for n_flip, dominant, want in ((20, "counterclockwise", list(range(20))),
+                                   (30, "clockwise", list(range(30, 50)))):
+        f = base.faces.copy()
+        f[:n_flip] = f[:n_flip, ::-1]
+        lines = ["flipped", f"{len(f)} {len(base.vertices)}"]
+        lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in
+                  enumerate(base.vertices.tolist())]
+        lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in
+                  enumerate(f.tolist())]
+        src = tmp_path / f"flip{n_flip}.14"
+        src.write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+        store = tmp_path / f"flip{n_flip}.zarr"
+        convert(str(src), store, 3)
+        sel = ["G404", "G405"]
+        dask = validate_store(client, str(store), select=sel)
+        memory = validate(_bare(read_mesh(str(src))), select=sel)
+        assert dask.to_json(timings=False) == memory.to_json(timings=False)
+        g405 = json.loads(dask.to_json(timings=False))["layers"][-1]["checks"][-1]
+        assert g405["code"] == "G405" and g405["measured"]["dominant"] == dominant
+        assert [x["index"] for x in g405["findings"]] == want[:len(g405["findings"])]
+        assert g405["finding_count"] == len(want)

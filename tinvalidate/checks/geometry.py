@@ -340,11 +340,18 @@ class ZeroArea(Check["ZeroArea.Params"]):
         if rep is not None:
             zero &= ~rep
         bad = np.flatnonzero(zero)
-        fs = FindingSet("face", bad, np.abs(g.area[bad]))
+        return self.outcome(bad, np.abs(g.area[bad]), g.exact_evaluations,
+                            0 if rep is None else int(rep.sum()), setup(ctx).measured())
+
+    @staticmethod
+    def outcome(bad: np.ndarray, area: np.ndarray, exact_evaluations: int,
+                repeated: int, frame: dict) -> Outcome:
+        """The outcome of faces ``bad`` with plan areas ``area`` (absolute)."""
+        fs = FindingSet("face", bad, area)
         return Check.count_outcome(fs, "faces with zero plan-view area",
-                                   exact_evaluations=g.exact_evaluations,
-                                   repeated_index_faces=0 if rep is None else int(rep.sum()),
-                                   **setup(ctx).measured())
+                                   exact_evaluations=exact_evaluations,
+                                   repeated_index_faces=repeated,
+                                   **frame)
 
 
 class InvertedFace(Check["InvertedFace.Params"]):
@@ -392,15 +399,28 @@ class InvertedFace(Check["InvertedFace.Params"]):
         g = face_geometry(ctx)
         ccw = int(np.count_nonzero(g.orient > 0))
         cw = int(np.count_nonzero(g.orient < 0))
-        dominant = "counterclockwise" if ccw >= cw else "clockwise"
-        want = dominant if p.expected == "dominant" else p.expected
-        wrong = -1 if want == "counterclockwise" else 1
+        dominant, want, wrong = self.wanted(ccw, cw, p.expected)
         bad = np.flatnonzero(g.orient == wrong)
-        fs = FindingSet("face", bad, g.area[bad])
+        return self.outcome(bad, g.area[bad], ccw, cw, len(g.orient), dominant, want,
+                            g.wrapped_faces, setup(ctx).measured())
+
+    @staticmethod
+    def wanted(ccw: int, cw: int, expected: str) -> tuple[str, str, int]:
+        """(dominant orientation, the one wanted, the orient sign of a finding)."""
+        dominant = "counterclockwise" if ccw >= cw else "clockwise"
+        want = dominant if expected == "dominant" else expected
+        return dominant, want, -1 if want == "counterclockwise" else 1
+
+    @staticmethod
+    def outcome(bad: np.ndarray, area: np.ndarray, ccw: int, cw: int, n_faces: int,
+                dominant: str, want: str, wrapped: int, frame: dict) -> Outcome:
+        """The outcome of faces ``bad`` (signed plan areas ``area``) not ``want``, of
+        ``ccw`` counterclockwise and ``cw`` clockwise faces among ``n_faces``."""
+        fs = FindingSet("face", bad, area)
         measured = {"count": len(bad), "counterclockwise": ccw, "clockwise": cw,
-                    "zero": int(len(g.orient) - ccw - cw), "dominant": dominant,
-                    "expected": want, "antimeridian_unwrapped_faces": g.wrapped_faces,
-                    **setup(ctx).measured()}
+                    "zero": int(n_faces - ccw - cw), "dominant": dominant,
+                    "expected": want, "antimeridian_unwrapped_faces": wrapped,
+                    **frame}
         msg = (f"all {ccw + cw} oriented faces {want} (dominant: {dominant})" if not len(bad)
                else f"{len(bad)} faces not {want} (dominant: {dominant}; "
                f"{ccw} counterclockwise, {cw} clockwise)")

@@ -79,8 +79,9 @@ def vertex_partition(shares: list[tuple], r: int, bounds: np.ndarray,
     whose low end is in ``r``, in the in-memory order: sorted by (lo, hi)) with their face
     counts (M201) and same-way twins (M203), its duplicate faces (keyed by their lowest
     vertex, S103), and per vertex t(v) (orphans, S104), d(v) (the partial sum of
-    6 k(v) = 6 - 3 d + 2 t, exact integers, T301) and fans (M202). With ``ecc`` (the
-    store's path, ascending thresholds): the partition's share of the lower-star ECC."""
+    6 k(v) = 6 - 3 d + 2 t, exact integers, T301) and fans (M202); its local components
+    and boundary ends, which the driver merges (``merge.py``: T302-T304, M204). With
+    ``ecc`` (the store's path, ascending thresholds): its share of the lower-star ECC."""
     from .. import topology as topo
 
     v0, v1 = int(bounds[r]), int(bounds[r + 1])
@@ -214,3 +215,31 @@ def vertex_chunk_finite(path: str, lo: int, hi: int) -> np.ndarray:
 
     v = np.asarray(open_store(path)["vertices"][lo:hi])
     return np.flatnonzero(~np.all(np.isfinite(v), axis=1)) + lo
+
+
+def face_chunk_geometry(path: str, lo: int, hi: int, frame: Any, mode: str, fast: bool,
+                        min_area: float, sign: int | None = None) -> dict[str, Any]:
+    """G404 and G405 on faces ``lo:hi``: ``geometry.measures.face_geometry`` of the chunk
+    (per face, so the values are the whole mesh's; ``fast`` as the in-memory engine picks it
+    for the whole mesh), its zero-area faces (repeated-index faces are S102's) and
+    orientation counts, and the positions of the faces of orientation ``sign`` (default:
+    the chunk's rarer one, which the findings usually are) with their signed areas."""
+    from ..geometry.measures import face_geometry
+    from .store import open_store
+
+    f = _faces(path, lo, hi)
+    uniq, inv = np.unique(f, return_inverse=True)
+    v = np.asarray(open_store(path)["vertices"].oindex[uniq, :], np.float64)
+    g = face_geometry(v, inv.reshape(-1, 3), frame, mode, fast=fast)  # type: ignore[arg-type]
+    rep = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+    zero = g.orient == 0
+    if min_area > 0:
+        zero |= np.abs(g.area) <= min_area
+    zero &= ~rep
+    ccw, cw = int(np.count_nonzero(g.orient > 0)), int(np.count_nonzero(g.orient < 0))
+    if sign is None:
+        sign = -1 if cw <= ccw else 1
+    odd = np.flatnonzero(g.orient == sign)
+    return {"zero": np.flatnonzero(zero) + lo, "zero_area": np.abs(g.area[zero]),
+            "exact": int(g.exact_evaluations), "wrapped": int(g.wrapped_faces),
+            "ccw": ccw, "cw": cw, "sign": sign, "odd": odd + lo, "odd_area": g.area[odd]}

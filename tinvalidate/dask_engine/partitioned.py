@@ -8,12 +8,14 @@ partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
 (orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
 (t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex;
 T302-T304 and M204 from components and boundary loops merged on the driver
-(``merge.py``), through the in-memory checks themselves. The lower-star ECC
+(``merge.py``), through the in-memory checks themselves; G404 and G405 per face chunk
+(``geometry.py``). The lower-star ECC
 (``thresholds=``) is counted in the same pass. The driver holds what is one entry per
 vertex (coordinates, labels, the merged component of each vertex) and the boundary edges,
 never the face table.
 
-Not partitioned yet: G4xx, F5xx, R8xx, B7xx, S105 and the cross-checks. A rule set
+Not partitioned yet: G401-G403, G406, G407, F5xx, R8xx, B7xx, S105 and the cross-checks
+(and G404/G405 in the mean-latitude frame). A rule set
 selecting any of them is validated by the in-memory engine on one worker, from the whole
 mesh read out of the store (with the file's declarations), and the reason is logged
 (``tinvalidate.dask``).
@@ -35,12 +37,13 @@ from ..context import MeshContext
 from ..mesh import TriMesh
 from ..report import Report
 from . import declarations, kernels, merge
+from .geometry import FacePass
 from .store import open_store
 
 log = logging.getLogger("tinvalidate.dask")
 
 PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
-               "T302", "T303", "T304")
+               "T302", "T303", "T304", "G404", "G405")
 
 
 class _Rows:
@@ -290,20 +293,22 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
     return out
 
 
-def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]]) -> dict[str, Any]:
+def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
+              faces: Any) -> dict[str, Any]:
     """The partitioned checks' outcomes, each from its check's own outcome builder (one
     source for the messages) or, for T301, the in-memory check itself."""
     p, c = ctx.parts, checks
     return {
-        "S101": lambda: c["S101"].outcome(p["out_of_range"], p["worst"] if len(p["worst"])
+        "S101": lambda _p: c["S101"].outcome(p["out_of_range"], p["worst"] if len(p["worst"])
                                           else None, ctx.n_vertices),
-        "S102": lambda: c["S102"].outcome(p["degenerate"]),
-        "S103": lambda: c["S103"].outcome(p["duplicates"]),
-        "S104": lambda: c["S104"].outcome(p["orphans"]),
-        "S106": lambda: c["S106"].outcome(p["non_finite"]),
-        "M201": lambda: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
-        "M202": lambda: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
-        "M203": lambda: c["M203"].outcome(p["same_way"]),
+        "S102": lambda _p: c["S102"].outcome(p["degenerate"]),
+        "S103": lambda _p: c["S103"].outcome(p["duplicates"]),
+        "S104": lambda _p: c["S104"].outcome(p["orphans"]),
+        "S106": lambda _p: c["S106"].outcome(p["non_finite"]),
+        "M201": lambda _p: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
+        "M202": lambda _p: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
+        "M203": lambda _p: c["M203"].outcome(p["same_way"]),
+        "G404": faces.zero_area, "G405": faces.inverted,
         # these are the in-memory checks themselves, on the merged quantities of the context
         **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
@@ -328,9 +333,12 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     engine = Engine(rs)
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
-    if rest or reference is not None:
+    mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
+        needed & {"G404", "G405"})  # its latitude is a mean over the used vertices
+    if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
-               "a reference mesh (T305) is not partitioned")
+               "a reference mesh (T305) is not partitioned" if reference is not None else
+               "G404/G405 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
@@ -346,7 +354,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
                        expected=resolve_expectation(rs, mesh, expected))  # type: ignore[arg-type]
     coordinates_of(ctx)
     engine.checks = dict(engine.checks)  # the registry's dict is shared: replace in a copy
-    outcomes = _outcomes(ctx, all_checks())
+    n_f = mesh.n_faces
+    ranges = _ranges(n_f, chunk or int(open_store(path).attrs.get("chunk") or n_f or 1))
+    faces = FacePass(client, path, ctx, ranges,
+                     rs.params_for("G404").min_area if "G404" in needed else 0.0)
+    outcomes = _outcomes(ctx, all_checks(), faces)
     for code in PARTITIONED:
         engine.checks[code] = _partitioned(engine.checks[code], outcomes[code], ctx)
     timings = {"read": 0.0, "partitions": t1 - t0, "setup": time.perf_counter() - t1}
@@ -370,6 +382,6 @@ def _partitioned(cls: type[Check], outcome: Any, ctx: StoreContext) -> type[Chec
     in-memory ``run`` on the store context)."""
     def run(self: Check, _ctx: MeshContext, params: Any) -> Outcome:
         ctx.ran.add(cls.code)
-        return cls.run(self, ctx, params) if outcome is None else outcome()
+        return cls.run(self, ctx, params) if outcome is None else outcome(params)
 
     return type(cls.__name__, (cls,), {"run": run})
