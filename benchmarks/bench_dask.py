@@ -25,6 +25,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -87,6 +88,25 @@ print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok, "ecc_sum": in
 """
 
 
+def _dask_run(client: Any, store: Path, n_f: int, checks: list[str],
+              scratch: str | None) -> dict:
+    """The dask engine on ``store`` with fresh workers (each size's peak is its own)."""
+    from tinvalidate.dask_engine.partitioned import compute_partitions, validate_store
+
+    client.restart()
+    t0, c0 = time.perf_counter(), _cpu_s()
+    parts = compute_partitions(client, str(store), scratch=scratch, thresholds=401)
+    rep = validate_store(client, str(store), "default", select=checks, parts=parts)
+    wall = time.perf_counter() - t0
+    peaks = sorted(client.run(_maxrss_mib).values())
+    cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - c0
+    return {"dask_s": round(wall, 1), "dask_faces_per_s": round(n_f / wall),
+            "dask_cpu_s": round(cpu, 1), "worker_peak_mib": [round(p) for p in peaks],
+            "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok,
+            "ecc_sum": int(parts["ecc"][1].sum()),
+            "load_avg": [round(x, 1) for x in os.getloadavg()]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--faces", type=float, nargs="+", default=[2e6])
@@ -99,16 +119,14 @@ def main() -> None:
     ap.add_argument("--scratch", default=None,
                     help="shuffle the faces through this directory (shared by the workers)")
     ap.add_argument("--delete", action="store_true", help="delete each store after its run")
+    ap.add_argument("--memory-only", action="store_true",
+                    help="only the in-memory engine (on the store written here)")
     ap.add_argument("--checks", default=None,
                     help="comma-separated codes (default: every partitioned check)")
     a = ap.parse_args()
 
     from tinvalidate.dask_engine.cluster import client_for
-    from tinvalidate.dask_engine.partitioned import (
-        PARTITIONED,
-        compute_partitions,
-        validate_store,
-    )
+    from tinvalidate.dask_engine.partitioned import PARTITIONED
 
     checks = a.checks.split(",") if a.checks else list(PARTITIONED)
     Path(a.dir).mkdir(parents=True, exist_ok=True)
@@ -125,21 +143,9 @@ def main() -> None:
             else:
                 n_v, n_f = write_grid_store(store, n, a.chunk)
             t_write = time.perf_counter() - t0
-            client.restart()  # fresh workers: each size's peak is its own
-            t0, c0 = time.perf_counter(), _cpu_s()
-            parts = compute_partitions(client, str(store), scratch=a.scratch, thresholds=401)
-            rep = validate_store(client, str(store), "default", select=checks, parts=parts)
-            wall = time.perf_counter() - t0
-            peaks = sorted(client.run(_maxrss_mib).values())
-            cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - c0
-            row = {"faces": n_f, "vertices": n_v, "write_s": round(t_write, 1),
-                   "dask_s": round(wall, 1), "dask_faces_per_s": round(n_f / wall),
-                   "dask_cpu_s": round(cpu, 1),
-                   "worker_peak_mib": [round(p) for p in peaks],
-                   "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok,
-                   "ecc_sum": int(parts["ecc"][1].sum()),
-                   "load_avg": [round(x, 1) for x in os.getloadavg()]}
-            del parts
+            row: dict = {"faces": n_f, "vertices": n_v, "write_s": round(t_write, 1)}
+            if not a.memory_only:
+                row.update(_dask_run(client, store, n_f, checks, a.scratch))
             if n_f <= a.memory_max:
                 out = subprocess.run([sys.executable, "-c", IN_MEMORY, str(store),
                                       ",".join(checks)],
