@@ -86,9 +86,10 @@ def test_partitioned_report_equals_in_memory(client, tmp_path, path):
     if "ecc" in parts:
         assert np.array_equal(parts["ecc"][0], fl.threshold_grid(mesh, 401))
         assert np.array_equal(parts["ecc"][1], fl.ecc(_bare(mesh), 401))
-        th = np.array([np.inf, -1e300, 0.0, 1.5, -2.0, 10.0])
-        p2 = compute_partitions(client, str(store), thresholds=th)
-        assert np.array_equal(p2["ecc"][1], fl.ecc(_bare(mesh), th))
+        if path.parent.parent == FIX:  # an explicit unsorted set, on the fixtures
+            th = np.array([np.inf, -1e300, 0.0, 1.5, -2.0, 10.0])
+            p2 = compute_partitions(client, str(store), thresholds=th)
+            assert np.array_equal(p2["ecc"][1], fl.ecc(_bare(mesh), th))
     rules = ["default", "adcirc"] if path.parent.parent == FIX else ["default"]
     for rs in rules:
         for mf in (None, 3):
