@@ -17,8 +17,14 @@ import yaml
 pytest.importorskip("distributed")
 pytest.importorskip("zarr")
 
+from tinvalidate import filtration as fl
 from tinvalidate.cli import main
-from tinvalidate.dask_engine.partitioned import PARTITIONED, compute_partitions, validate_store
+from tinvalidate.dask_engine.partitioned import (
+    PARTITIONED,
+    compute_partitions,
+    load_trimesh,
+    validate_store,
+)
 from tinvalidate.dask_engine.store import convert, open_store
 from tinvalidate.engine import validate
 from tinvalidate.errors import InputError
@@ -47,10 +53,14 @@ def client():
 
 
 def _bare(mesh: TriMesh) -> TriMesh:
-    """The reader's mesh without what a store does not carry (boundary declarations)."""
+    """The reader's mesh without what a store does not carry (the file's line numbers, a
+    source raster, the reader's informational extras)."""
     return TriMesh(mesh.vertices, mesh.faces, mesh.vertex_labels, mesh.face_labels,
                    mesh.source, mesh.format, mesh.coordinates, mesh.crs,
-                   elevation=mesh.elevation)
+                   elevation=mesh.elevation, boundaries=mesh.boundaries,
+                   boundary_lines=mesh.boundary_lines, nodestrings=mesh.nodestrings,
+                   expected_topology=mesh.expected_topology, labels=mesh.labels,
+                   title=mesh.title)
 
 
 def _store(tmp_path: Path, path: Path, n_faces: int) -> tuple[Path, int]:
@@ -70,12 +80,23 @@ def test_partitioned_report_equals_in_memory(client, tmp_path, path):
     if mesh.vertex_labels is not None:
         assert np.array_equal(g["vertex_labels"][:], mesh.vertex_labels)
     assert g["faces"].chunks[0] == chunk and -(-mesh.n_faces // chunk) >= 9
+    # the lower-star ECC at 401 thresholds and at an unsorted explicit set, exactly
+    parts = compute_partitions(client, str(store), thresholds=401)
+    assert parts["index_valid"] == ("ecc" in parts)
+    if "ecc" in parts:
+        assert np.array_equal(parts["ecc"][0], fl.threshold_grid(mesh, 401))
+        assert np.array_equal(parts["ecc"][1], fl.ecc(_bare(mesh), 401))
+        if path.parent.parent == FIX:  # an explicit unsorted set, on the fixtures
+            th = np.array([np.inf, -1e300, 0.0, 1.5, -2.0, 10.0])
+            p2 = compute_partitions(client, str(store), thresholds=th)
+            assert np.array_equal(p2["ecc"][1], fl.ecc(_bare(mesh), th))
     rules = ["default", "adcirc"] if path.parent.parent == FIX else ["default"]
     for rs in rules:
         for mf in (None, 3):
             memory = validate(_bare(mesh), rs, select=list(PARTITIONED), max_findings=mf)
             dask = validate_store(client, str(store), rs, select=list(PARTITIONED),
-                                  max_findings=mf)
+                                  max_findings=mf, scratch=str(tmp_path) if mf else None,
+                                  parts=parts if (rs, mf) == ("default", None) else None)
             assert dask.to_json(timings=False) == memory.to_json(timings=False), (rs, mf)
 
 
@@ -95,19 +116,52 @@ def _brute(faces: np.ndarray, n_v: int) -> dict:
                   for i in range(3) if f[i] < f[(i + 1) % 3])
     same = sorted(e for e, c in edges.items() if c == 2 and fwd[e] != 1)
     used = {int(x) for f in faces for x in f}
-    return {"E": len(edges), "fins": sorted(e for e, c in edges.items() if c > 2),
+    # fans: faces around v glued across edges (v, w) with exactly two faces (a Python
+    # union-find per vertex); vertices on a fin edge are left to M201
+    fans = {}
+    for v in used:
+        around = [i for i, f in enumerate(faces) if v in f.tolist()]
+        root = {i: i for i in around}
+
+        def find(i, root=root):
+            while root[i] != i:
+                i = root[i]
+            return i
+        for w in {int(x) for i in around for x in faces[i]} - {v}:
+            e = tuple(sorted((v, w)))
+            on = [i for i in around if w in faces[i].tolist()]
+            if edges[e] == 2 and len(on) == 2:
+                root[find(on[0])] = find(on[1])
+        fans[v] = len({find(i) for i in around})
+    fin_v = {x for e, c in edges.items() if c > 2 for x in e}
+    pinched = sorted(v for v, k in fans.items() if k > 1 and v not in fin_v)
+    return {"fan_vertices": pinched, "fans": [fans[v] for v in pinched],
+            "max_fans": max(fans.values(), default=0), "E": len(edges),
+            "fins": sorted(e for e, c in edges.items() if c > 2),
             "dup": dup, "same": same, "orphans": [v for v in range(n_v) if v not in used]}
 
 
+def _chi_brute(z: np.ndarray, faces: np.ndarray, h: float) -> int:
+    """Oracle: chi of the sublevel complex z <= h (cells whose vertices are all at or
+    below h), counted in plain Python."""
+    verts = {i for i, zi in enumerate(z.tolist()) if zi <= h}
+    edges = {tuple(sorted((int(f[i]), int(f[(i + 1) % 3])))) for f in faces for i in range(3)}
+    n_e = sum(1 for e in edges if set(e) <= verts)
+    n_f = sum(1 for f in faces if {int(x) for x in f} <= verts)
+    return len(verts) - n_e + n_f
+
+
 def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
-    """A 4x4-vertex grid, a fin on edge (5, 6), face 0 repeated twice, face 9 flipped and two
-    orphans: the
-    merged counts equal brute force for chunk sizes 1..7 and 1..5 vertex partitions."""
+    """A 4x4-vertex grid, a fin on edge (5, 6), face 0 repeated twice, face 9 flipped, two
+    orphans and a bowtie at corner 15: the merged counts equal brute force for chunk sizes
+    1..7 and 1..5 vertex partitions."""
     from tests.conftest import grid_mesh
 
     base = grid_mesh(4, 4)
-    v = np.vstack([base.vertices, [[9.0, 9, 0], [5.0, 5, 1], [8.0, 8, 0]]])
-    f = np.vstack([base.faces, [[5, 6, 17]], base.faces[:1], base.faces[:1][:, ::-1]])
+    v = np.vstack([base.vertices, [[9.0, 9, 0], [5.0, 5, 1], [8.0, 8, 0], [4, 3, 0],
+                                   [3, 4, 0]]])
+    f = np.vstack([base.faces, [[5, 6, 17]], base.faces[:1], base.faces[:1][:, ::-1],
+                   [[15, 19, 20]]])
     f[9] = f[9, ::-1]  # one flipped interior face: its two-face edges run the same way
     mesh = TriMesh(v, f, source="hand")
     lines = ["hand-made", f"{len(f)} {len(v)}"]
@@ -115,7 +169,8 @@ def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
     lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in enumerate(f.tolist())]
     (tmp_path / "m.14").write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
     want = _brute(f, len(v))
-    assert want["dup"] == [len(f) - 2, len(f) - 1] and want["orphans"] == [16, 18]
+    assert want["dup"] == [len(f) - 3, len(f) - 2] and want["orphans"] == [16, 18]
+    assert want["fan_vertices"] == [15] and want["fans"] == [2]
     for chunk in (1, 3, 7):
         store = tmp_path / f"m{chunk}.zarr"
         convert(str(tmp_path / "m.14"), store, chunk)
@@ -129,6 +184,11 @@ def test_partitions_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
                 want["same"] and len(want["same"]) >= 2
             assert p["orphans"].tolist() == want["orphans"]
             assert p["sum_k"] == len(v) - want["E"] + len(f)  # Corollary 1
+            th = np.linspace(-0.5, 6.5, 15)
+            pe = compute_partitions(client, str(store), vertex_partitions=parts, thresholds=th)
+            assert pe["ecc"][1].tolist() == [_chi_brute(v[:, 2], f, h) for h in th]
+            assert p["fan_vertices"].tolist() == want["fan_vertices"]
+            assert p["fans"].tolist() == want["fans"] and p["max_fans"] == want["max_fans"]
     assert np.array_equal(read_mesh(str(tmp_path / "m.14")).faces, mesh.faces)
 
 
@@ -138,7 +198,7 @@ def test_unpartitioned_checks_fall_back_in_memory_with_the_reason(client, tmp_pa
     store, _ = _store(tmp_path, path, mesh.n_faces)
     with caplog.at_level(logging.WARNING, logger="tinvalidate.dask"):
         dask = validate_store(client, str(store), "default")
-    assert "M202" in caplog.text and "not partitioned" in caplog.text
+    assert "G401" in caplog.text and "not partitioned" in caplog.text
     assert dask.to_json(timings=False) == validate(_bare(mesh)).to_json(timings=False)
 
 
@@ -162,7 +222,7 @@ def test_convert_and_run_from_the_command_line(tmp_path, capsys):
     assert codes["memory-doc"] == codes["dask-doc"]
     fails = [c["code"] for lay in codes["dask-doc"]["layers"] for c in lay["checks"]
              if c["status"] == "fail"]
-    assert fails == ["M201"]
+    assert fails == ["M201", "M204", "T303", "T304"]  # as fixtures/manifest.yaml has it
 
 
 def test_stream_converter_refuses_bad_fort14(tmp_path):
@@ -175,6 +235,152 @@ def test_stream_converter_refuses_bad_fort14(tmp_path):
     with pytest.raises(InputError, match="node 9") as e:
         convert(str(p), tmp_path / "c.zarr", 2)
     assert e.value.line == 6
+    # a bad boundary section: the reader's own message at the file's line, as read_mesh
+    p.write_text("t\n1 3\n1 0 0 1\n2 1 0 1\n3 0 1 1\n1 3 1 2 3\n1 = NOPE\n2 = NETA\n"
+                 "2\n1\n7\n", encoding="utf-8")
+    with pytest.raises(InputError) as want:
+        read_mesh(str(p))
+    with pytest.raises(InputError) as e:
+        convert(str(p), tmp_path / "e.zarr", 2)
+    assert (e.value.message, e.value.line) == (want.value.message, want.value.line)
+    assert e.value.line is not None and e.value.line > 6
     p.write_text("t\n999999 999999\n1 0 0 1\n", encoding="utf-8")
     with pytest.raises(InputError, match="bytes"):
         convert(str(p), tmp_path / "d.zarr", 2)
+
+
+def _loops_brute(faces: list[tuple[int, int, int]]) -> tuple[int, list[set]]:
+    """Oracle: components by a Python union-find over face vertices; boundary loops as the
+    boundary edges (one face) grouped by a walk that leaves each vertex with exactly two
+    boundary edges along the other one (no pinched vertex in between here)."""
+    from collections import Counter
+
+    root: dict[int, int] = {}
+
+    def find(x):
+        root.setdefault(x, x)
+        while root[x] != x:
+            x = root[x]
+        return x
+    for a, b, c in faces:
+        root[find(a)] = find(b)
+        root[find(c)] = find(b)
+    n_comp = len({find(v) for f in faces for v in f})
+    count = Counter(tuple(sorted((f[i], f[(i + 1) % 3]))) for f in faces for i in range(3))
+    bnd = {e for e, c in count.items() if c == 1}
+    return n_comp, sorted(bnd)
+
+
+def test_components_and_loops_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
+    """A 4x4-vertex grid without its centre square (a hole), a triangle pinched onto
+    corner 15 (a second loop through it, one component) and a detached triangle: 2
+    components, 4 boundary loops (12 + 4 + 3 + 3 edges, all closed), corner 15 pinched with 4
+    boundary edges, 2 holes; for chunk sizes 1..7 and 1..5 vertex partitions."""
+    from tests.conftest import grid_mesh
+    from tinvalidate.dask_engine import merge
+
+    base = grid_mesh(4, 4)
+    centre = [i for i, f in enumerate(base.faces.tolist()) if set(f) <= {5, 6, 9, 10}]
+    assert len(centre) == 2
+    keep = np.delete(base.faces, centre, axis=0)
+    v = np.vstack([base.vertices, [[4, 3, 0], [3, 4, 0], [9, 9, 0], [10, 9, 0], [9, 10, 0]]])
+    f = np.vstack([keep, [[15, 16, 17], [18, 19, 20]]])
+    n_comp, bnd = _loops_brute([tuple(x) for x in f.tolist()])
+    assert n_comp == 2 and len(bnd) == 12 + 4 + 3 + 3
+    lines = ["hand-made", f"{len(f)} {len(v)}"]
+    lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in enumerate(v.tolist())]
+    lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in enumerate(f.tolist())]
+    (tmp_path / "h.14").write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+    want_loops = sorted([frozenset(e for e in bnd if set(e) <= {5, 6, 9, 10}),
+                         frozenset(e for e in bnd if set(e) <= {15, 16, 17}),
+                         frozenset(e for e in bnd if set(e) <= {18, 19, 20})], key=min)
+    outer = frozenset(bnd) - frozenset().union(*want_loops)
+    assert [len(x) for x in want_loops] == [4, 3, 3] and len(outer) == 12
+    for chunk in (1, 3, 7):
+        store = tmp_path / f"h{chunk}.zarr"
+        convert(str(tmp_path / "h.14"), store, chunk)
+        for parts in (1, 2, 5):
+            scratch = tmp_path / f"shuffle{chunk}-{parts}"  # odd runs shuffle through disk
+            scratch.mkdir()
+            p = compute_partitions(client, str(store), vertex_partitions=parts,
+                                   scratch=str(scratch) if parts != 2 else None)
+            assert list(scratch.iterdir()) == []  # the shuffle files are removed
+            n, vc, count, first = merge.components(p["res"], len(v))
+            assert n == 2 and count.tolist() == [len(keep) + 1, 1]
+            assert first.tolist() == [0, len(keep) + 1]
+            assert vc.tolist() == [0] * 18 + [1] * 3
+            b, lo, hi, *_ = merge.boundary(p["res"], p["edge_offsets"], len(v))
+            edges = list(zip(lo.tolist(), hi.tolist(), strict=True))
+            assert edges == bnd and b.n_loops == 4 and b.closed.all()
+            got = {frozenset(e for e, lp in zip(edges, b.loop_of_edge, strict=True) if lp == k)
+                   for k in range(4)}
+            assert got == {outer, *want_loops}
+            assert np.flatnonzero(b.vertex_boundary_degree > 2).tolist() == [15]
+            assert b.vertex_boundary_degree[15] == 4
+
+
+def _declaring() -> list[Path]:
+    out = []
+    for p in _meshes():
+        m = read_mesh(str(p))
+        if any(x is not None for x in (m.boundaries, m.boundary_lines, m.nodestrings,
+                                       m.expected_topology)):
+            out.append(p)
+    return out
+
+
+@pytest.mark.parametrize("path", _declaring(), ids=lambda p: p.name)
+def test_a_store_keeps_the_files_declarations(client, tmp_path, path):
+    """Boundary sections (a fort.14's streamed), line elements, nodestrings and expected
+    topology survive the store: every B7xx and T30x check (from-file expectations under the
+    adcirc rules) reports as on the file, on the store's engine."""
+    mesh = read_mesh(str(path))
+    store, _ = _store(tmp_path, path, mesh.n_faces)
+    g = open_store(store)
+    b, got = mesh.boundaries, load_trimesh(str(store))
+    if b is not None:
+        assert [(s.kind, s.number, s.ibtype, s.line, s.nodes.tolist(),
+                 None if s.paired is None else s.paired.tolist(),
+                 {k: v.tolist() for k, v in s.values.items()}) for s in b.segments] == \
+            [(s.kind, s.number, s.ibtype, s.line, s.nodes.tolist(),
+              None if s.paired is None else s.paired.tolist(),
+              {k: v.tolist() for k, v in s.values.items()}) for s in got.boundaries.segments]
+        assert (b.neta, b.nvel, b.neta_line, b.nvel_line, b.trailing_line) == (
+            got.boundaries.neta, got.boundaries.nvel, got.boundaries.neta_line,
+            got.boundaries.nvel_line, got.boundaries.trailing_line)
+    assert "boundaries" in g["declarations"].attrs or b is None
+    rules = ["default", "adcirc"] if path.suffix in (".14", ".gr3", ".grd") else ["default"]
+    for rs in rules:
+        memory = validate(_bare(mesh), rs, select=["B7", "T30"])
+        dask = validate_store(client, str(store), rs, select=["B7", "T30"])
+        assert dask.to_json(timings=False) == memory.to_json(timings=False), rs
+
+
+def test_orientation_counts_merge_when_chunks_disagree(client, tmp_path):
+    """A 6x6-vertex grid with its first 20 of 50 faces reversed (chunks of 3: the first
+    chunks are all clockwise, the mesh is counterclockwise): G405 lists exactly those 20
+    faces, as in memory, and G404 none; and with 30 reversed the dominant turns clockwise."""
+    from tests.conftest import grid_mesh
+
+    base = grid_mesh(6, 6)
+    for n_flip, dominant, want in ((20, "counterclockwise", list(range(20))),
+                                   (30, "clockwise", list(range(30, 50)))):
+        f = base.faces.copy()
+        f[:n_flip] = f[:n_flip, ::-1]
+        lines = ["flipped", f"{len(f)} {len(base.vertices)}"]
+        lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in
+                  enumerate(base.vertices.tolist())]
+        lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in
+                  enumerate(f.tolist())]
+        src = tmp_path / f"flip{n_flip}.14"
+        src.write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+        store = tmp_path / f"flip{n_flip}.zarr"
+        convert(str(src), store, 3)
+        sel = ["G404", "G405"]
+        dask = validate_store(client, str(store), select=sel)
+        memory = validate(_bare(read_mesh(str(src))), select=sel)
+        assert dask.to_json(timings=False) == memory.to_json(timings=False)
+        g405 = json.loads(dask.to_json(timings=False))["layers"][-1]["checks"][-1]
+        assert g405["code"] == "G405" and g405["measured"]["dominant"] == dominant
+        assert [x["index"] for x in g405["findings"]] == want[:len(g405["findings"])]
+        assert g405["finding_count"] == len(want)

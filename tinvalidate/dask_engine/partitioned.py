@@ -2,36 +2,48 @@
 engine's Engine (prerequisites, severities, targets' consequences, finding listings and
 the report), so the report is the in-memory engine's byte for byte (timings aside).
 
-Partitioned here (:data:`PARTITIONED`): S101, S102 and S106 per chunk; S103 (face keys),
-M201 (edge-face counts) and M203 (orientation twins) by lowest-vertex partition; S104 and
-T301 by vertex partition (t(v), d(v) and the integer sum of 6 k(v) add over partitions).
-The driver holds what is one entry per vertex (coordinates and labels: the coordinate-
-system decision and the findings' locations read them) and only the listed findings'
-faces; never the face table.
+Partitioned here (:data:`PARTITIONED`): S101, S102 and S106 per chunk; the rest by vertex
+partition, each partition given every face around its vertices (a face goes to the
+partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
+(orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
+(t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex;
+T302-T304 and M204 from components and boundary loops merged on the driver
+(``merge.py``), through the in-memory checks themselves; G404 and G405 per face chunk
+(``geometry.py``). The lower-star ECC
+(``thresholds=``) is counted in the same pass. The driver holds what is one entry per
+vertex (coordinates, labels, the merged component of each vertex) and the boundary edges,
+never the face table.
 
-Not partitioned yet: M202, M204, T302-T305, G4xx, F5xx, R8xx, B7xx and the cross-checks. A
-rule set selecting any of them is validated by the in-memory engine on one worker, from
-the whole mesh read out of the store, and the reason is logged (``tinvalidate.dask``).
+Not partitioned yet: G401-G403, G406, G407, F5xx, R8xx, B7xx, S105 and the cross-checks
+(and G404/G405 in the mean-latitude frame). A rule set
+selecting any of them is validated by the in-memory engine on one worker, from the whole
+mesh read out of the store (with the file's declarations), and the reason is logged
+(``tinvalidate.dask``).
 """
 
 from __future__ import annotations
 
 import logging
+import shutil
+import tempfile
 import time
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
-from ..checks.base import Check, FindingSet, Outcome
+from ..checks.base import Check, Outcome
 from ..context import MeshContext
 from ..mesh import TriMesh
-from ..report import MeshSummary, Report
-from . import kernels
+from ..report import Report
+from . import declarations, kernels, merge
+from .geometry import FacePass
 from .store import open_store
 
 log = logging.getLogger("tinvalidate.dask")
 
-PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M203", "T301")
+PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
+               "T302", "T303", "T304", "G404", "G405")
 
 
 class _Rows:
@@ -65,9 +77,12 @@ class StoreMesh:
         self.coordinates, self.crs = a.get("coordinates") or "unknown", a.get("crs")
         self.elevation: str | None = a.get("z") or None
         self.extras: dict[str, Any] = {}
-        # a store is the bare triangle list: no declarations, raster, labels note or lines
+        # the file's declarations (boundary sections, line elements, nodestrings, expected
+        # topology, labels note, title); a store keeps no source raster or file lines
         self.boundaries = self.boundary_lines = self.nodestrings = None
-        self.expected_topology = self.raster = self.labels = self.title = self.lines = None
+        self.expected_topology = self.labels = self.title = None
+        self.raster = self.lines = None
+        self.__dict__.update(declarations.read(group))
 
     @property
     def n_vertices(self) -> int:
@@ -88,17 +103,27 @@ def load_trimesh(path: str) -> Any:
     sm = StoreMesh(g)
     return TriMesh(sm.vertices, np.asarray(g["faces"][:]), sm.vertex_labels,
                    None if sm.face_labels is None else np.asarray(g["face_labels"][:]),
-                   sm.source, sm.format, sm.coordinates, sm.crs, elevation=sm.elevation)
+                   sm.source, sm.format, sm.coordinates, sm.crs, elevation=sm.elevation,
+                   **declarations.read(g))
 
 
 class _Edges:
-    """The unique edges a listed finding names: global edge index -> (lo, hi)."""
+    """The unique edges the checks and listings name (the listed findings', the boundary
+    edges): global edge index (an int or an array of them) -> (lo, hi)."""
 
     def __init__(self, index: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-        self.at = {int(i): np.array([a, b]) for i, a, b in zip(index, lo, hi, strict=True)}
+        o = np.argsort(index, kind="stable")
+        self.index, self.lohi = index[o], np.column_stack([lo[o], hi[o]])
 
-    def __getitem__(self, i: int) -> np.ndarray:
-        return self.at[int(i)]
+    def __getitem__(self, i: Any) -> np.ndarray:
+        at = np.searchsorted(self.index, i)
+        if not np.all(self.index[np.clip(at, 0, len(self.index) - 1)] == i):
+            raise KeyError(f"edge {i} is not held on the driver")
+        return self.lohi[at]
+
+
+# the checks whose in-memory run derives the edge table (the summary then shows E and chi)
+_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304"}
 
 
 class StoreContext(MeshContext):
@@ -108,42 +133,100 @@ class StoreContext(MeshContext):
         super().__init__(mesh, None, **settings)  # type: ignore[arg-type]
         self.parts = parts
         self.__dict__["index_valid"] = parts["index_valid"]
+        # S102 gates what reads this; the store has the degenerate faces' list, not a mask
+        self.__dict__["repeated_index"] = np.array([len(parts["degenerate"]) > 0])
         if "sum_k" in parts:  # the merged integer sum of 6 k(v), not a per-vertex array
             self.__dict__["sum_k"] = parts["sum_k"]
         self.ran: set[str] = set()
+        self._edge_lookup: tuple[bool, _Edges] | None = None
+
+    def computed(self, name: str) -> bool:
+        """As in memory: the edge table once a check that derives it ran, sum k once T301
+        ran; components and boundary once a check read them (they are merged lazily)."""
+        if name == "incidence":
+            return bool(self.ran & _EDGE_CHECKS)
+        if name == "six_k":
+            return "T301" in self.ran
+        return super().computed(name)
 
     @property
     def edges(self) -> Any:  # type: ignore[override]
+        key = "boundary" in self.__dict__
+        if self._edge_lookup is None or self._edge_lookup[0] != key:
+            self._edge_lookup = (key, self._held_edges())
+        return self._edge_lookup[1]
+
+    def _held_edges(self) -> _Edges:
         p = self.parts
-        return _Edges(np.concatenate([p["fin"], p["same_way"]]),
-                      np.concatenate([p["fin_lo"], p["same_lo"]]),
-                      np.concatenate([p["fin_hi"], p["same_hi"]]))
+        index = [p["fin"], p["same_way"]]
+        lo, hi = [p["fin_lo"], p["same_lo"]], [p["fin_hi"], p["same_hi"]]
+        if "boundary" in self.__dict__:
+            index.append(self.boundary.edges)
+            lo.append(self._boundary_ends[0])
+            hi.append(self._boundary_ends[1])
+        return _Edges(np.concatenate(index), np.concatenate(lo), np.concatenate(hi))
 
     @property
     def n_edges(self) -> int:  # type: ignore[override]
         return self.parts["n_edges"]
 
-    def summary(self) -> MeshSummary:
-        """The in-memory engine's summary: edges and chi once a check derived the edges,
-        sum k once T301 ran (no boundary or component counts: no check here derives them)."""
-        s = MeshSummary(vertices=self.n_vertices, faces=self.n_faces)
-        if not self.ran & {"M201", "M203", "T301"} or not self.index_valid:
-            return s
-        s.edges, s.chi = self.n_edges, self.n_vertices - self.n_edges + self.n_faces
-        if "T301" in self.ran:
-            k = self.parts["sum_k"]
-            s.sum_k = str(k.numerator) if k.denominator == 1 else f"{k.numerator}/{k.denominator}"
-        return s
+    @cached_property
+    def _components(self) -> tuple[int, np.ndarray]:  # type: ignore[override]
+        n, vc, *self._component_faces = merge.components(self.parts["res"], self.n_vertices)
+        return n, vc
+
+    @cached_property
+    def boundary(self) -> Any:  # type: ignore[override]
+        b, *self._boundary_ends = merge.boundary(self.parts["res"], self.parts["edge_offsets"],
+                                                 self.n_vertices)
+        return b
+
+    def cached(self, name: str, compute: Any) -> Any:
+        """The component and loop tables from the merged pieces, through the in-memory
+        functions (checks.topology); everything else as in memory."""
+        if name not in self._cache and name == "topology.components":
+            from ..checks.topology import component_table_from
+
+            _ = self.n_components
+            self._cache[name] = component_table_from(self, *self._component_faces)
+        elif name not in self._cache and name == "topology.loops":
+            from ..checks.topology import loop_table
+
+            b = self.boundary
+            self._cache[name] = loop_table(merge.loop_view(
+                b, *self._boundary_ends[2:], self.mesh.vertices, self.vertex_component))
+        return super().cached(name, compute)
 
 
 def _ranges(n: int, size: int) -> list[tuple[int, int]]:
     return [(lo, min(n, lo + size)) for lo in range(0, n, max(1, size))] or [(0, 0)]
 
 
+def _threshold_grid(vertices: Any, n: int, chunk: int) -> np.ndarray:
+    """``filtration.threshold_grid`` for ``n`` thresholds (linspace over the finite z
+    range), with z read a chunk at a time (the driver never holds the coordinates twice)."""
+    if n < 1:
+        raise ValueError("the number of thresholds must be >= 1")
+    lo, hi = np.inf, -np.inf
+    for a in range(0, vertices.shape[0], chunk):
+        z = np.asarray(vertices[a:a + chunk, 2], np.float64)
+        z = z[np.isfinite(z)]
+        if len(z):
+            lo, hi = min(lo, float(z.min())), max(hi, float(z.max()))
+    return np.zeros(0) if lo > hi else np.linspace(lo, hi, n)
+
+
 def compute_partitions(client: Any, path: str, chunk: int | None = None,
-                       vertex_partitions: int | None = None) -> dict[str, Any]:
+                       vertex_partitions: int | None = None,
+                       scratch: str | None = None,
+                       thresholds: int | np.ndarray | None = None) -> dict[str, Any]:
     """Every partitioned quantity of the store, merged; ``chunk`` rows per face/vertex task
-    (default: the store's chunk), ``vertex_partitions`` (default: V / chunk)."""
+    (default: the store's chunk), ``vertex_partitions`` (default: V / chunk); ``scratch``:
+    a directory every worker reads and writes, to shuffle the faces through disk (the
+    workers' memory then holds one task's faces at a time; removed afterwards);
+    ``thresholds`` (a count, as ``filtration.threshold_grid`` takes it, or an array): the
+    lower-star ECC there too, ``out["ecc"] = (thresholds, chi)``, equal to
+    ``filtration.ecc``."""
     from fractions import Fraction
 
     from dask import delayed
@@ -165,54 +248,69 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
     out["index_valid"] = len(out["out_of_range"]) == 0
     if not out["index_valid"]:
         return out  # every other check needs valid indices: the gates skip them
-    scat = [delayed(kernels.face_chunk_scatter, nout=len(bounds) - 1)(path, a, b, bounds)
-            for a, b in fr]
     n_p = len(bounds) - 1
-    edges = [delayed(kernels.edge_partition, nout=3)([s[q] for s in scat], q, n_v, bounds)
-             for q in range(n_p)]
-    his = [delayed(list, nout=n_p)(e[2]) for e in edges]
-    # each task's inputs are its own shares only (a vertex partition never gets all edges)
-    verts = [delayed(kernels.vertex_partition)([s[r] for s in scat], edges[r][1],
-                                               [h[r] for h in his], r, bounds)
+    if scratch is not None:
+        scratch = tempfile.mkdtemp(prefix="tinvalidate-shuffle-", dir=scratch)
+    scat = [delayed(kernels.face_chunk_scatter, nout=n_p)(path, a, b, bounds, scratch)
+            for a, b in fr]
+    # each task's inputs are its own shares only (a vertex partition never gets all faces)
+    ecc = None
+    if thresholds is not None:
+        from ..filtration import threshold_grid
+
+        grid = (_threshold_grid(g["vertices"], int(thresholds), chunk)
+                if np.isscalar(thresholds) else threshold_grid(None, thresholds))
+        th_order = np.argsort(grid, kind="stable")
+        ecc = (path, grid[th_order])
+    parts = [delayed(kernels.vertex_partition)([s[r] for s in scat], r, bounds, ecc)
              for r in range(n_p)]
-    e_res, v_res = client.compute([[e[0] for e in edges], verts], sync=True)
-    offsets = np.cumsum([0] + [e["n_edges"] for e in e_res])
+    try:
+        res = client.compute(parts, sync=True)
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    offsets = np.cumsum([0] + [e["n_edges"] for e in res])
     out.update({
         "n_edges": int(offsets[-1]),
-        "fin": cat([e["fin"] + off for e, off in zip(e_res, offsets, strict=False)]),
-        "fin_count": cat([e["fin_count"] for e in e_res]),
-        "fin_lo": cat([e["fin_lo"] for e in e_res]), "fin_hi": cat([e["fin_hi"] for e in e_res]),
-        "same_way": cat([e["same_way"] + off for e, off in zip(e_res, offsets, strict=False)]),
-        "same_lo": cat([e["same_lo"] for e in e_res]),
-        "same_hi": cat([e["same_hi"] for e in e_res]),
-        "max_count": max([e["max_count"] for e in e_res], default=0),
-        "duplicates": np.sort(cat([e["duplicates"] for e in e_res])),
-        "orphans": cat([v["orphans"] for v in v_res]),
-        "sum_k": Fraction(sum(v["six_k"] for v in v_res), 6)})
+        "fin": cat([e["fin"] + off for e, off in zip(res, offsets, strict=False)]),
+        "fin_count": cat([e["fin_count"] for e in res]),
+        "fin_lo": cat([e["fin_lo"] for e in res]), "fin_hi": cat([e["fin_hi"] for e in res]),
+        "same_way": cat([e["same_way"] + off for e, off in zip(res, offsets, strict=False)]),
+        "same_lo": cat([e["same_lo"] for e in res]),
+        "same_hi": cat([e["same_hi"] for e in res]),
+        "max_count": max([e["max_count"] for e in res], default=0),
+        "duplicates": np.sort(cat([e["duplicates"] for e in res])),
+        "orphans": cat([v["orphans"] for v in res]),
+        "sum_k": Fraction(sum(v["six_k"] for v in res), 6),
+        "fan_vertices": cat([v["fan_vertices"] for v in res]),
+        "fans": cat([v["fans"] for v in res]),
+        "max_fans": max([v["max_fans"] for v in res], default=0),
+        "res": res, "edge_offsets": offsets})  # the pieces merge.py joins when read
+    if ecc is not None:
+        chi = np.zeros(len(grid), np.int64)
+        chi[th_order] = np.cumsum(np.sum([v["ecc_hist"] for v in res], axis=0))[:len(grid)]
+        out["ecc"] = (grid, chi)
     return out
 
 
-def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]]) -> dict[str, Any]:
-    """The partitioned checks' outcomes (each the in-memory check's message and findings)."""
-    p, n_v = ctx.parts, ctx.n_vertices
-    count = Check.count_outcome
+def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
+              faces: Any) -> dict[str, Any]:
+    """The partitioned checks' outcomes, each from its check's own outcome builder (one
+    source for the messages) or, for T301, the in-memory check itself."""
+    p, c = ctx.parts, checks
     return {
-        "S101": lambda: count(FindingSet("face", p["out_of_range"], p["worst"] if len(
-            p["worst"]) else None), f"faces with an index out of range 0..{n_v - 1}",
-            vertices=n_v),
-        "S102": lambda: count(FindingSet("face", p["degenerate"]),
-                              "faces with a repeated vertex index"),
-        "S103": lambda: count(FindingSet("face", p["duplicates"]), "duplicate faces"),
-        "S104": lambda: count(FindingSet("vertex", p["orphans"]), "orphan vertices"),
-        "S106": lambda: count(FindingSet("vertex", p["non_finite"]),
-                              "vertices with a non-finite coordinate"),
-        "M201": lambda: count(FindingSet("edge", p["fin"], p["fin_count"]),
-                              "edges with more than two faces",
-                              max_faces_on_edge=p["max_count"]),
-        "M203": lambda: count(FindingSet("edge", p["same_way"]),
-                              "interior edges with both faces in the same direction"),
-        # T301 is the in-memory check itself: it reads sum_k, chi, V, E, F of the context
-        "T301": lambda: checks["T301"]().run(ctx, None),
+        "S101": lambda _p: c["S101"].outcome(p["out_of_range"], p["worst"] if len(p["worst"])
+                                          else None, ctx.n_vertices),
+        "S102": lambda _p: c["S102"].outcome(p["degenerate"]),
+        "S103": lambda _p: c["S103"].outcome(p["duplicates"]),
+        "S104": lambda _p: c["S104"].outcome(p["orphans"]),
+        "S106": lambda _p: c["S106"].outcome(p["non_finite"]),
+        "M201": lambda _p: c["M201"].outcome(p["fin"], p["fin_count"], p["max_count"]),
+        "M202": lambda _p: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
+        "M203": lambda _p: c["M203"].outcome(p["same_way"]),
+        "G404": faces.zero_area, "G405": faces.inverted,
+        # these are the in-memory checks themselves, on the merged quantities of the context
+        **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
 
 
@@ -221,8 +319,10 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
                    ignore: list[str] | None = None, max_findings: int | None = None,
                    geometry: dict[str, Any] | None = None,
                    dt: float | None = None, chunk: int | None = None,
-                   vertex_partitions: int | None = None) -> Report:
-    """Validate the store at ``path`` (see the module docstring for what is partitioned)."""
+                   vertex_partitions: int | None = None, scratch: str | None = None,
+                   parts: dict[str, Any] | None = None) -> Report:
+    """Validate the store at ``path`` (see the module docstring for what is partitioned);
+    ``parts``: :func:`compute_partitions` of it, when already computed."""
     from ..checks.registry import all_checks
     from ..coordinates import coordinates_of
     from ..engine import Engine, resolve_expectation, resolved_rules, validate
@@ -233,15 +333,19 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     engine = Engine(rs)
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
-    if rest or reference is not None:
+    mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
+        needed & {"G404", "G405"})  # its latitude is a mean over the used vertices
+    if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
-               "a reference mesh (T305) is not partitioned")
+               "a reference mesh (T305) is not partitioned" if reference is not None else
+               "G404/G405 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
                              select=select, ignore=ignore, max_findings=max_findings,
                              geometry=geometry, dt=dt, pure=False).result()
-    parts = compute_partitions(client, path, chunk, vertex_partitions)
+    if parts is None:
+        parts = compute_partitions(client, path, chunk, vertex_partitions, scratch)
     t1 = time.perf_counter()
     mesh = StoreMesh(open_store(path))
     if isinstance(expected, dict):
@@ -250,7 +354,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
                        expected=resolve_expectation(rs, mesh, expected))  # type: ignore[arg-type]
     coordinates_of(ctx)
     engine.checks = dict(engine.checks)  # the registry's dict is shared: replace in a copy
-    outcomes = _outcomes(ctx, all_checks())
+    n_f = mesh.n_faces
+    ranges = _ranges(n_f, chunk or int(open_store(path).attrs.get("chunk") or n_f or 1))
+    faces = FacePass(client, path, ctx, ranges,
+                     rs.params_for("G404").min_area if "G404" in needed else 0.0)
+    outcomes = _outcomes(ctx, all_checks(), faces)
     for code in PARTITIONED:
         engine.checks[code] = _partitioned(engine.checks[code], outcomes[code], ctx)
     timings = {"read": 0.0, "partitions": t1 - t0, "setup": time.perf_counter() - t1}
@@ -270,9 +378,10 @@ def _closure(codes: set[str], checks: dict[str, type[Check]]) -> set[str]:
 
 
 def _partitioned(cls: type[Check], outcome: Any, ctx: StoreContext) -> type[Check]:
-    """``cls`` with its ``run`` answered from the partitions."""
+    """``cls`` with its ``run`` answered from the partitions (``outcome``, or when None the
+    in-memory ``run`` on the store context)."""
     def run(self: Check, _ctx: MeshContext, params: Any) -> Outcome:
         ctx.ran.add(cls.code)
-        return outcome()
+        return cls.run(self, ctx, params) if outcome is None else outcome(params)
 
     return type(cls.__name__, (cls,), {"run": run})
