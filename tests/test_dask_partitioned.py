@@ -60,7 +60,7 @@ def _bare(mesh: TriMesh) -> TriMesh:
                    elevation=mesh.elevation, boundaries=mesh.boundaries,
                    boundary_lines=mesh.boundary_lines, nodestrings=mesh.nodestrings,
                    expected_topology=mesh.expected_topology, labels=mesh.labels,
-                   title=mesh.title)
+                   title=mesh.title, coordinate_evidence=mesh.coordinate_evidence)
 
 
 def _store(tmp_path: Path, path: Path, n_faces: int) -> tuple[Path, int]:
@@ -384,3 +384,24 @@ def test_orientation_counts_merge_when_chunks_disagree(client, tmp_path):
         assert g405["code"] == "G405" and g405["measured"]["dominant"] == dominant
         assert [x["index"] for x in g405["findings"]] == want[:len(g405["findings"])]
         assert g405["finding_count"] == len(want)
+
+
+def test_a_store_keeps_the_readers_coordinate_evidence(client, tmp_path):
+    """A UGRID file's own axes (CF standard_name longitude/latitude) decide its coordinates
+    on the store's engine as on the file: the report names the same evidence."""
+    from handmade import write_ugrid
+
+    xy = np.array([(10.0, 50.0), (10.1, 50.0), (10.1, 50.1), (10.0, 50.1)])
+    path = tmp_path / "lonlat.nc"
+    write_ugrid(path, xy, np.array([(0, 1, 2), (0, 2, 3)]),
+                x_attrs={"standard_name": "longitude", "units": "degrees_east"},
+                y_attrs={"standard_name": "latitude", "units": "degrees_north"})
+    mesh = read_mesh(str(path))
+    assert mesh.coordinate_evidence is not None
+    store = tmp_path / "lonlat.zarr"
+    convert(str(path), store, 1)
+    assert load_trimesh(str(store)).coordinate_evidence == mesh.coordinate_evidence
+    memory = validate(_bare(mesh), "default", select=list(PARTITIONED))
+    dask = validate_store(client, str(store), "default", select=list(PARTITIONED))
+    assert dask.to_json(timings=False) == memory.to_json(timings=False)
+    assert "standard_name" in memory.to_json(timings=False)

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..checks.base import Check, Outcome
 from ..context import MeshContext
-from ..mesh import TriMesh
+from ..mesh import CoordinateEvidence, TriMesh
 from ..report import Report
 from . import declarations, kernels, merge
 from .geometry import FacePass
@@ -76,6 +76,8 @@ class StoreMesh:
         self.source, self.format = a.get("source"), a.get("format")
         self.coordinates, self.crs = a.get("coordinates") or "unknown", a.get("crs")
         self.elevation: str | None = a.get("z") or None
+        ev = a.get("coordinate_evidence")  # what the file's reader found (units, CRS)
+        self.coordinate_evidence = None if not ev else CoordinateEvidence(**ev)
         self.extras: dict[str, Any] = {}
         # the file's declarations (boundary sections, line elements, nodestrings, expected
         # topology, labels note, title); a store keeps no source raster or file lines
@@ -104,6 +106,7 @@ def load_trimesh(path: str) -> Any:
     return TriMesh(sm.vertices, np.asarray(g["faces"][:]), sm.vertex_labels,
                    None if sm.face_labels is None else np.asarray(g["face_labels"][:]),
                    sm.source, sm.format, sm.coordinates, sm.crs, elevation=sm.elevation,
+                   coordinate_evidence=sm.coordinate_evidence,
                    **declarations.read(g))
 
 

@@ -16,6 +16,7 @@ and sha256.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from pathlib import Path
 from typing import Any
@@ -72,8 +73,10 @@ def convert(src: str, out: str | Path, chunk: int = DEFAULT_CHUNK) -> dict[str, 
     else:
         mesh = read_mesh(src)
         attrs = {"declarations": declarations.write(g, mesh)}
+        ev = mesh.coordinate_evidence
         attrs.update({"format": mesh.format, "coordinates": mesh.coordinates,
-                      "crs": mesh.crs, "z": mesh.elevation})
+                      "crs": mesh.crs, "z": mesh.elevation,
+                      "coordinate_evidence": None if ev is None else dataclasses.asdict(ev)})
         for name, arr in (("vertices", mesh.vertices), ("faces", mesh.faces),
                           ("vertex_labels", mesh.vertex_labels),
                           ("face_labels", mesh.face_labels)):
