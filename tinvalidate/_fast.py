@@ -284,7 +284,9 @@ def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
 
 
 @njit(cache=True, nogil=True)
-def _duplicate_faces(faces, n_vertices):  # pragma: no cover - compiled
+def _duplicate_faces(faces, ids, n_vertices):  # pragma: no cover - compiled
+    """Mask over ``ids`` (each row's face number) of the copies: every face whose vertex set
+    equals one with a smaller number (rows may come in any order)."""
     n = faces.shape[0]
     lo = np.empty(n, np.int64)
     mid = np.empty(n, np.int64)
@@ -310,30 +312,41 @@ def _duplicate_faces(faces, n_vertices):  # pragma: no cover - compiled
     dup = np.zeros(n, np.bool_)
     for v in range(n_vertices):
         s, e = cnt[v], cnt[v + 1]
-        if e - s > 64:  # a big fan: sort the bucket by (mid, hi), compare neighbours
-            ids = fid[s:e]
-            key = mid[ids] * n_vertices + hi[ids]
+        if e - s > 64:  # a big fan: sort the bucket by (mid, hi); in each run keep the least id
+            rows = fid[s:e]
+            key = mid[rows] * n_vertices + hi[rows]
             o = np.argsort(key, kind="mergesort")
-            for k in range(1, e - s):
-                if key[o[k]] == key[o[k - 1]]:
-                    dup[max(ids[o[k]], ids[o[k - 1]])] = True
-                    # keep the earliest copy unmarked
-                    if ids[o[k]] < ids[o[k - 1]]:
-                        dup[ids[o[k]]] = False
+            k = 0
+            while k < e - s:
+                m = k
+                least = ids[rows[o[k]]]
+                while m + 1 < e - s and key[o[m + 1]] == key[o[k]]:
+                    m += 1
+                    least = min(least, ids[rows[o[m]]])
+                for j in range(k, m + 1):
+                    if ids[rows[o[j]]] != least:
+                        dup[ids[rows[o[j]]]] = True
+                k = m + 1
             continue
         for i in range(s + 1, e):  # buckets are tiny: compare pairwise within
             fi = fid[i]
             for j in range(s, i):
                 fj = fid[j]
-                if mid[fi] == mid[fj] and hi[fi] == hi[fj] and not dup[fj]:
-                    dup[max(fi, fj)] = True
+                if mid[fi] == mid[fj] and hi[fi] == hi[fj] and not dup[ids[fj]]:
+                    # the one face of the set not yet marked is its least id so far
+                    dup[max(ids[fi], ids[fj])] = True
                     break
     return np.flatnonzero(dup)
 
 
-def duplicate_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
-    """Positions of faces whose vertex set equals an earlier face's."""
-    return _duplicate_faces(frozen(faces, index_dtype(n_vertices)), n_vertices)
+def duplicate_faces(faces: np.ndarray, n_vertices: int,
+                    ids: np.ndarray | None = None) -> np.ndarray:
+    """Positions of faces whose vertex set equals an earlier face's; ``ids`` numbers the rows
+    when they are a reordering of the file's faces (the renumbered path)."""
+    it = index_dtype(max(n_vertices, len(faces)))
+    if ids is None:
+        ids = np.arange(len(faces), dtype=it)
+    return _duplicate_faces(frozen(faces, it), frozen(ids, it), n_vertices)
 
 
 @njit(cache=True, nogil=True)

@@ -9,10 +9,12 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
+from . import _fast
 from . import topology as topo
 from .mesh import TriMesh
 
 if TYPE_CHECKING:
+    from ._renumber import Renumbering
     from .expected import ResolvedExpectation
     from .rules import GeometryOptions, ReadinessOptions
 
@@ -83,9 +85,27 @@ class MeshContext:
         """Mask of the faces with a repeated vertex index (S102)."""
         return topo.repeated_index(self.faces)
 
+    @cached_property
+    def renumbering(self) -> Renumbering | None:
+        """The faces in a spatial vertex order the compiled kernels run on, when the file's
+        numbering is scattered (``_renumber``); their results come back in the file's
+        numbering, so nothing else sees it. None: the kernels run on the faces as read."""
+        f = self.faces
+        if (not self.index_valid or not _fast.use_fast(len(f))
+                or max(self.n_vertices, 3 * len(f)) >= 2**31 - 1):
+            return None
+        from . import _renumber
+
+        if not _renumber.wanted(f, self.n_vertices):
+            return None
+        return _renumber.Renumbering(self.mesh.vertices, f, self.n_vertices)
+
     # --- edges -------------------------------------------------------------------------
     @cached_property
     def incidence(self) -> topo.EdgeIncidence:
+        r = self.renumbering
+        if r is not None:
+            return topo.EdgeIncidence(*r.incidence())
         return topo.edge_incidence(self.faces, self.n_vertices)
 
     @property
@@ -103,11 +123,17 @@ class MeshContext:
     @cached_property
     def degree(self) -> np.ndarray:
         """d(v): incident unique edges."""
+        r = self.renumbering
+        if r is not None:
+            return r.degrees()
         return topo.vertex_degrees(self.edges, self.n_vertices)
 
     @cached_property
     def face_count(self) -> np.ndarray:
         """t(v): incident faces."""
+        r = self.renumbering
+        if r is not None:
+            return r.face_counts()
         return topo.vertex_face_counts(self.faces, self.n_vertices)
 
     # --- Euler accounting (exact) -------------------------------------------------------
@@ -127,6 +153,9 @@ class MeshContext:
     # --- fans, boundary, components ----------------------------------------------------
     @cached_property
     def fans(self) -> topo.Fans:
+        r = self.renumbering
+        if r is not None and self.n_faces:
+            return topo.Fans(*r.fans(), self.n_vertices)
         return topo.vertex_fans(self.faces, self.incidence, self.n_vertices, self.face_count)
 
     @property
@@ -152,6 +181,9 @@ class MeshContext:
 
     @cached_property
     def _components(self) -> tuple[int, np.ndarray]:
+        r = self.renumbering
+        if r is not None and self.n_faces:
+            return r.components()
         return topo.face_components(self.edges, self.faces, self.n_vertices)
 
     @property

@@ -167,7 +167,9 @@ class DuplicateFace(Check):
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
         if _fast.use_fast(len(f)):
-            bad = _fast.duplicate_faces(f, ctx.n_vertices)
+            r = ctx.renumbering
+            bad = (_fast.duplicate_faces(f, ctx.n_vertices) if r is None else
+                   _fast.duplicate_faces(r.faces, ctx.n_vertices, r.fperm))
             return self.count_outcome(FindingSet("face", bad), "duplicate faces")
         lo = np.minimum(np.minimum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         hi = np.maximum(np.maximum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
