@@ -1,0 +1,182 @@
+"""The renumbered path (``_renumber``: numba kernels on a Z-order copy of a scattered mesh)
+gives exactly what the plain path gives, in the file's numbering: on hand-made meshes with
+every core defect (against brute-force Python), on randomly permuted copies (the same
+findings mapped through the permutation), and on every fixture's stored report digest."""
+
+from __future__ import annotations
+
+import importlib.util
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tinvalidate import TriMesh, _fast, validate
+from tinvalidate._renumber import locality, wanted
+from tinvalidate.context import MeshContext
+
+pytestmark = pytest.mark.skipif(not _fast.HAVE_NUMBA, reason="numba not installed")
+
+
+def _defect_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A 7 x 7 grid TIN (72 faces) plus: face 3 again rotated, face 7 reversed and face 3 a
+    third time (3 duplicates); a fin on interior edge (22, 23) (vertex 49); a bowtie at
+    corner vertex 0 (vertices 50, 51); orphan vertex 52; face 20 flipped."""
+    n = 7
+    xx, yy = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
+    v = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(n * n)])
+    q = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
+    f = np.concatenate([np.column_stack([q, q + 1, q + n + 1]),
+                        np.column_stack([q, q + n + 1, q + n])])
+    f[20] = f[20][[0, 2, 1]]
+    extra_v = [(1.5, 1.5, 3.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (50.0, 50.0, 0.0)]
+    extra_f = [f[3][[1, 2, 0]], f[7][[0, 2, 1]], f[3], (22, 23, 49), (0, 50, 51)]
+    return np.concatenate([v, extra_v]), np.concatenate([f, extra_f]).astype(np.int64)
+
+
+def _brute(f: np.ndarray, n_v: int) -> dict:
+    """Edge face counts, fans per vertex, duplicate copies and orphans by plain Python."""
+    edge_faces: dict[tuple[int, int], list[int]] = defaultdict(list)
+    for i, (a, b, c) in enumerate(f.tolist()):
+        for x, y in ((a, b), (b, c), (c, a)):
+            edge_faces[(min(x, y), max(x, y))].append(i)
+    parent = {}  # union-find over corners (face, vertex) glued across two-face edges
+
+    def find(x):
+        while parent.setdefault(x, x) != x:
+            x = parent[x]
+        return x
+
+    for (a, b), fs in edge_faces.items():
+        if len(fs) == 2:
+            for w in (a, b):
+                parent[find((fs[0], w))] = find((fs[1], w))
+    fans = [0] * n_v
+    for i, row in enumerate(f.tolist()):
+        for w in row:
+            if find((i, w)) == (i, w):
+                fans[w] += 1
+    seen, dups = set(), []
+    for i, row in enumerate(f.tolist()):
+        key = tuple(sorted(row))
+        if key in seen:
+            dups.append(i)
+        seen.add(key)
+    used = set(f.reshape(-1).tolist())
+    return {"edges": {k: len(x) for k, x in edge_faces.items()}, "fans": fans, "dups": dups,
+            "orphans": [i for i in range(n_v) if i not in used]}
+
+
+def _products(v, f, monkeypatch, renumber: str) -> dict:
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", renumber)
+    ctx = MeshContext(TriMesh(v, f))
+    inc, fans, b = ctx.incidence, ctx.fans, ctx.boundary
+    r = ctx.renumbering
+    dups = (_fast.duplicate_faces(ctx.faces, ctx.n_vertices) if r is None else
+            _fast.duplicate_faces(r.faces, ctx.n_vertices, r.fperm))
+    return {"renumbered": r is not None, "edges": inc.edges, "count": inc.face_count,
+            "order": inc.order, "first": inc.first, "t": ctx.face_count, "d": ctx.degree,
+            "fans": fans.per_vertex, "special": fans.special_corners,
+            "loops": b.loop_of_edge, "n_loops": b.n_loops, "closed": b.closed,
+            "components": ctx.n_components, "vertex_component": ctx.vertex_component,
+            "dups": dups}
+
+
+def test_renumbered_products_equal_plain_and_brute_force(monkeypatch):
+    v, f = _defect_mesh()
+    plain = _products(v, f, monkeypatch, "0")
+    ren = _products(v, f, monkeypatch, "1")
+    assert not plain["renumbered"] and ren["renumbered"]
+    for key, value in plain.items():
+        if key == "renumbered":
+            continue
+        other = ren[key]
+        assert np.asarray(value).dtype == np.asarray(other).dtype, key
+        assert np.array_equal(value, other), key
+    brute = _brute(f, len(v))
+    assert {tuple(e): int(c) for e, c in zip(ren["edges"].tolist(), ren["count"],
+                                             strict=True)} == brute["edges"]
+    assert ren["fans"].tolist() == brute["fans"]
+    assert ren["dups"].tolist() == brute["dups"] == [72, 73, 74]
+    assert np.flatnonzero(ren["t"] == 0).tolist() == brute["orphans"] == [52]
+    assert ren["fans"][0] == 2 and brute["edges"][(22, 23)] == 3
+
+
+def test_permuted_copy_gives_the_same_findings_through_the_permutation(monkeypatch):
+    v, f = _defect_mesh()
+    rng = np.random.default_rng(7)
+    vp = rng.permutation(len(v))  # new position -> old vertex
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    fp = rng.permutation(len(f))  # new face row -> old face row
+    v2, f2 = v[vp], inv[f][fp]
+    base = _products(v, f, monkeypatch, "0")
+    perm = _products(v2, f2, monkeypatch, "1")
+    assert perm["renumbered"]
+    assert np.array_equal(perm["fans"], base["fans"][vp])
+    assert np.array_equal(perm["t"], base["t"][vp])
+    assert np.array_equal(perm["d"], base["d"][vp])
+    pairs = {tuple(sorted(vp[e].tolist())): c for e, c in zip(perm["edges"], perm["count"],
+                                                              strict=True)}
+    assert pairs == {tuple(e): c for e, c in zip(base["edges"].tolist(), base["count"],
+                                                 strict=True)}
+    assert perm["n_loops"] == base["n_loops"] and perm["components"] == base["components"]
+    # the copies found are copies of the same vertex sets (which copy is "later" follows
+    # the face order, which the permutation changed)
+    assert len(perm["dups"]) == len(base["dups"]) == 3
+    assert ({tuple(sorted(vp[f2[i]].tolist())) for i in perm["dups"]}
+            == {tuple(sorted(f[i].tolist())) for i in base["dups"]})
+    # the reports agree once mapped: M202's bowtie vertex and S104's orphan, by position
+    rep = validate(TriMesh(v2, f2), rules={"select": ["S", "M", "T"]})
+    assert [int(vp[x.index]) for x in rep.findings("S104")] == [52]
+    assert [int(vp[x.index]) for x in rep.findings("M202")] == [0]
+    fins = sorted(sorted(vp[perm["edges"][x.index]].tolist()) for x in rep.findings("M201"))
+    base_rep = validate(TriMesh(v, f), rules={"select": ["S", "M", "T"]})
+    assert fins == sorted(base["edges"][x.index].tolist() for x in base_rep.findings("M201"))
+    assert [22, 23] in fins and len(fins) == 7
+
+
+def test_invalid_indices_never_renumber_and_report_as_plain(monkeypatch):
+    v, f = _defect_mesh()
+    f = f.copy()
+    f[5, 1] = len(v) + 3
+    out = []
+    for ren in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        assert MeshContext(TriMesh(v, f)).renumbering is None
+        out.append(validate(TriMesh(v, f), rules={"select": ["S", "M", "T"]})
+                   .to_json(timings=False))
+    assert out[0] == out[1]
+
+
+def test_locality_test_tells_scattered_from_spatial_order(monkeypatch):
+    monkeypatch.delenv("TINVALIDATE_RENUMBER", raising=False)
+    rng = np.random.default_rng(3)
+    n = 20_000
+    inv = rng.permutation(n)
+    grid = np.arange(n - 201)
+    g = np.column_stack([grid, grid + 1, grid + 200])
+    assert locality(g, n) == pytest.approx(1 / n) and not wanted(g, n)
+    assert locality(inv[g], n) > 0.2 and wanted(inv[g], n)
+
+
+def _reports_module():
+    path = Path(__file__).with_name("test_reports_unchanged.py")
+    spec = importlib.util.spec_from_file_location("_reports_unchanged", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("rules", ["default", "schism"])
+def test_every_fixture_report_is_the_stored_one_on_the_renumbered_path(monkeypatch, rules):
+    mod = _reports_module()
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", "1")
+    names = mod._fixture_files()
+    assert len(names) > 20
+    for name in names:
+        assert mod.report_digest(name, rules) == mod.STORED[f"{name} {rules}"], name
