@@ -1,8 +1,12 @@
-"""Structure + manifold + topology layers on a 10-million-face grid TIN, beside pymeshlab
-and trimesh on the same arrays, in one run (issue: core gate, performance).
+"""Structure + manifold + topology layers at 10 million faces on a grid TIN and on the
+coastal-like unstructured mesh of meshgen.py (random vertex order), beside pymeshlab and
+trimesh on the same arrays, in one run, with the ratios (issue 16: core gate at real size).
 
-Each tool runs in its own subprocess (so peak memory is its own): one warm-up, then the
-median of ``--repeat`` runs. Run:  MALLOC_MMAP_MAX_=0 python benchmarks/bench_core.py
+The parent builds each mesh once and hands it to the children as ``.npy`` files (``--cache``
+keeps them between runs: the unstructured one takes minutes to triangulate). Each tool runs
+in its own subprocess (so peak memory is its own): one warm-up, then the median of
+``--repeat`` runs, wall and CPU seconds. Run:
+``MALLOC_MMAP_MAX_=0 python benchmarks/bench_core.py [--meshes grid,unstructured]``
 (the malloc setting is printed; see ../shared/PERFORMANCE.md for why it matters here:
 freed memory that glibc trims goes back to the host and costs 1.2-2.6 s per GiB when touched
 again, so ``MALLOC_TRIM_THRESHOLD_=68719476736`` keeps it for the next run).
@@ -17,12 +21,13 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from meshgen import grid
+from meshgen import grid, unstructured
 
 
 def ours(v, f):
@@ -61,18 +66,31 @@ TOOLS = {"tinvalidate": ours, "tinvalidate-numpy": ours_numpy, "pymeshlab": pyme
          "trimesh": trimesh_run}
 
 
-def child(tool: str, nr: int, nc: int, repeat: int) -> None:
-    v, f = grid(nr, nc)
+def mesh_files(kind: str, rows: int, cols: int, cache: str) -> tuple[str, str]:
+    """Paths of the (vertices, faces) ``.npy`` files of mesh ``kind``, built if missing."""
+    tag = f"{kind}-{rows}x{cols}"
+    vp, fp = os.path.join(cache, f"{tag}-v.npy"), os.path.join(cache, f"{tag}-f.npy")
+    if not (os.path.exists(vp) and os.path.exists(fp)):
+        v, f = grid(rows, cols) if kind == "grid" else unstructured(rows * cols)
+        np.save(vp, v)
+        np.save(fp, f)
+    return vp, fp
+
+
+def child(tool: str, vp: str, fp: str, repeat: int) -> None:
+    v, f = np.load(vp), np.load(fp)
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     fn = TOOLS[tool]
     fn(v, f)  # warm-up
-    times, info = [], {}
+    times, cpu, info = [], [], {}
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         info = fn(v, f)
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(json.dumps({"tool": tool, "median_s": statistics.median(times), "times": times,
+                      "median_cpu_s": statistics.median(cpu), "cpu": cpu,
                       "peak_extra_gib": (peak - base) / 2**20, "peak_gib": peak / 2**20,
                       "faces": len(f), "info": info}))
 
@@ -83,34 +101,45 @@ def main() -> None:
     ap.add_argument("--cols", type=int, default=2500)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--tools", default=",".join(TOOLS))
-    ap.add_argument("--child")
+    ap.add_argument("--meshes", default="grid,unstructured")
+    ap.add_argument("--cache", help="folder keeping the meshes' .npy files between runs")
+    ap.add_argument("--child", nargs=3, metavar=("TOOL", "VERTICES", "FACES"))
     a = ap.parse_args()
     if a.child:
-        child(a.child, a.rows, a.cols, a.repeat)
+        child(a.child[0], a.child[1], a.child[2], a.repeat)
         return
-    print(f"grid {a.rows} x {a.cols} vertices, {2 * (a.rows - 1) * (a.cols - 1):,} faces; "
+    print(f"{a.rows} x {a.cols} vertices; "
           f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', 'unset')}, "
           f"MALLOC_TRIM_THRESHOLD_={os.environ.get('MALLOC_TRIM_THRESHOLD_', 'unset')}; "
-          f"{os.cpu_count()} cores")
+          f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for kind in a.meshes.split(","):
+            vp, fp = mesh_files(kind, a.rows, a.cols, a.cache or tmp)
+            run_mesh(kind, vp, fp, a)
+
+
+def run_mesh(kind: str, vp: str, fp: str, a: argparse.Namespace) -> None:
     res = {}
     for tool in a.tools.split(","):
-        p = subprocess.run([sys.executable, __file__, "--child", tool, "--rows", str(a.rows),
-                            "--cols", str(a.cols), "--repeat", str(a.repeat)],
-                           capture_output=True, text=True)
+        p = subprocess.run([sys.executable, __file__, "--child", tool, vp, fp,
+                            "--repeat", str(a.repeat)], capture_output=True, text=True)
         if p.returncode:
-            print(f"{tool}: failed: {p.stderr.strip().splitlines()[-1:]}")
+            print(f"{kind} {tool}: failed: {p.stderr.strip().splitlines()[-1:]}")
             continue
         res[tool] = json.loads(p.stdout.strip().splitlines()[-1])
         r = res[tool]
-        print(f"{tool:<12} median {r['median_s']:7.2f} s   peak +{r['peak_extra_gib']:.2f} GiB "
+        print(f"{kind:<12} {tool:<17} {r['faces']:,} faces: median {r['median_s']:7.2f} s "
+              f"wall, {r['median_cpu_s']:7.2f} s CPU; peak +{r['peak_extra_gib']:.2f} GiB "
               f"(process {r['peak_gib']:.2f} GiB)")
     if "tinvalidate" in res:
         t = res["tinvalidate"]
         per = {k: round(v, 3) for k, v in t["info"]["timings"].items()}
-        print(f"tinvalidate per check (last run): {per}")
+        print(f"{kind} tinvalidate per check (last run, wall): {per}")
         for peer in ("pymeshlab", "trimesh"):
             if peer in res:
-                print(f"ratio {peer} / tinvalidate: {res[peer]['median_s'] / t['median_s']:.1f}x")
+                print(f"{kind} ratio {peer} / tinvalidate: "
+                      f"{res[peer]['median_s'] / t['median_s']:.1f}x wall, "
+                      f"{res[peer]['median_cpu_s'] / t['median_cpu_s']:.1f}x CPU")
 
 
 if __name__ == "__main__":
