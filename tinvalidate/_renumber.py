@@ -96,32 +96,35 @@ def _morton_order(x, y, n_bits):  # pragma: no cover - compiled
 def _renumber_faces(faces, inv):  # pragma: no cover - compiled
     """(new faces, fperm): faces in new vertex numbers, rows kept in their corner order,
     sorted stably by lowest new vertex; fperm[new row] = old row. One gather pass through
-    ``inv`` (the random one), then a scatter of whole rows."""
+    ``inv`` (the random one) makes a record per face (key ``lowest << 32 | old row``; the
+    three new vertices), two cache-sized radix passes order them."""
     n_f = faces.shape[0]
     n_v = inv.shape[0]
-    cnt = np.zeros(n_v + 1, np.int64)
-    tmp = np.empty((n_f, 3), faces.dtype)
+    rec = np.empty((n_f, 3), np.int64)
     for i in range(n_f):
         a, b, c = inv[faces[i, 0]], inv[faces[i, 1]], inv[faces[i, 2]]
-        tmp[i, 0], tmp[i, 1], tmp[i, 2] = a, b, c
-        cnt[min(a, b, c) + 1] += 1
-    for v in range(n_v):
-        cnt[v + 1] += cnt[v]
+        rec[i, 0] = (np.int64(min(a, b, c)) << 32) | i
+        rec[i, 1] = (np.int64(a) << 32) | b
+        rec[i, 2] = c
+    vbits = 1
+    while (1 << vbits) < n_v:
+        vbits += 1
+    d1 = vbits // 2
+    tmp = np.empty_like(rec)
+    _radix_pass(rec, tmp, 32, d1)
+    _radix_pass(tmp, rec, 32 + d1, vbits - d1)
     out = np.empty((n_f, 3), faces.dtype)
     fperm = np.empty(n_f, faces.dtype)
-    for i in range(n_f):
-        a, b, c = tmp[i, 0], tmp[i, 1], tmp[i, 2]
-        m = min(a, b, c)
-        p = cnt[m]
-        cnt[m] = p + 1
-        out[p, 0], out[p, 1], out[p, 2] = a, b, c
-        fperm[p] = i
+    low = np.int64((1 << 32) - 1)
+    for p in range(n_f):
+        fperm[p] = rec[p, 0] & low
+        out[p, 0], out[p, 1], out[p, 2] = rec[p, 1] >> 32, rec[p, 1] & low, rec[p, 2]
     return out, fperm
 
 
 @njit(cache=True, nogil=True)
 def _radix_pass(src, dst, shift, bits):  # pragma: no cover - compiled
-    """One stable counting-sort pass of (key, value) rows by ``(key >> shift) & mask``:
+    """One stable counting-sort pass of rows (key first) by ``(key >> shift) & mask``:
     2^bits buckets stay in cache, so the scatter streams instead of missing per row."""
     n_b = 1 << bits
     mask = n_b - 1
@@ -134,8 +137,8 @@ def _radix_pass(src, dst, shift, bits):  # pragma: no cover - compiled
         d = (src[i, 0] >> shift) & mask
         p = cnt[d]
         cnt[d] = p + 1
-        dst[p, 0] = src[i, 0]
-        dst[p, 1] = src[i, 1]
+        for j in range(src.shape[1]):
+            dst[p, j] = src[i, j]
 
 
 @njit(cache=True, nogil=True)
