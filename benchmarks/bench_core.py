@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from meshgen import grid, unstructured
+from meshgen import mesh_files
 
 
 def ours(v, f):
@@ -64,17 +64,6 @@ def ours_numpy(v, f):
 
 TOOLS = {"tinvalidate": ours, "tinvalidate-numpy": ours_numpy, "pymeshlab": pymeshlab_run,
          "trimesh": trimesh_run}
-
-
-def mesh_files(kind: str, rows: int, cols: int, cache: str) -> tuple[str, str]:
-    """Paths of the (vertices, faces) ``.npy`` files of mesh ``kind``, built if missing."""
-    tag = f"{kind}-{rows}x{cols}"
-    vp, fp = os.path.join(cache, f"{tag}-v.npy"), os.path.join(cache, f"{tag}-f.npy")
-    if not (os.path.exists(vp) and os.path.exists(fp)):
-        v, f = grid(rows, cols) if kind == "grid" else unstructured(rows * cols)
-        np.save(vp, v)
-        np.save(fp, f)
-    return vp, fp
 
 
 def child(tool: str, vp: str, fp: str, repeat: int) -> None:

@@ -1,7 +1,10 @@
-"""Benchmark: all G4xx checks on the 10-million-face grid TIN beside pymeshlab's
+"""Benchmark: all G4xx checks on the 10-million-face grid TIN and on the coastal-like
+unstructured mesh of meshgen.py (random vertex order, 5M vertices) beside pymeshlab's
 ``compute_scalar_by_aspect_ratio_per_face`` in the same run.
 
-Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_geometry.py [--rows 2000 --cols 2500]``
+Usage: ``MALLOC_MMAP_MAX_=0 python benchmarks/bench_geometry.py [--rows 2000 --cols 2500]
+[--meshes grid,unstructured] [--cache DIR]`` (``--cache`` keeps the unstructured mesh's
+``.npy`` files between runs: it takes minutes to triangulate)
 (the malloc setting keeps freed pages with the process; see PERFORMANCE.md). The mesh is a
 main-diagonal grid TIN of 2000 x 2500 vertices (9,990,002 faces) in projected metres; the
 geographic variant maps the same grid to lon/lat and runs the per-face frame.
@@ -20,6 +23,8 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -32,6 +37,9 @@ from tinvalidate.expected import ResolvedExpectation
 from tinvalidate.rules import load_rules
 from tinvalidate.topology import twin_pairs
 from tinvalidate.triangulate import grid_tin
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from meshgen import mesh_files
 
 
 def build(rows: int, cols: int, geographic: bool) -> TriMesh:
@@ -97,15 +105,25 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-pymeshlab", action="store_true")
     ap.add_argument("--geographic", action="store_true", help="also run the lon/lat variant")
+    ap.add_argument("--meshes", default="grid,unstructured")
+    ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     a = ap.parse_args()
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')} "
           f"MALLOC_TRIM_THRESHOLD_={os.environ.get('MALLOC_TRIM_THRESHOLD_', '(unset)')}; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     rules = load_rules({"extends": "default", "select": ["G"]})
-    for geographic in (False, True) if a.geographic else (False,):
-        mesh = build(a.rows, a.cols, geographic)
-        kind = "geographic, per-face frame" if geographic else "projected"
-        print(f"mesh: {a.rows} x {a.cols} vertices, {mesh.n_faces:,} faces ({kind})")
+    variants = [("grid", False)] * ("grid" in a.meshes) + [("grid", True)] * a.geographic \
+        + [("unstructured", False)] * ("unstructured" in a.meshes)
+    tmp = tempfile.TemporaryDirectory()
+    for shape, geographic in variants:
+        if shape == "grid":
+            mesh = build(a.rows, a.cols, geographic)
+            kind = "grid, " + ("geographic, per-face frame" if geographic else "projected")
+        else:
+            vp, fp = mesh_files("unstructured", a.rows, a.cols, a.cache or tmp.name)
+            mesh = TriMesh(np.load(vp), np.load(fp), coordinates="projected")
+            kind = "unstructured, random vertex order, projected"
+        print(f"mesh: {mesh.n_vertices:,} vertices, {mesh.n_faces:,} faces ({kind})")
         warm = MeshContext(mesh)
         t0 = time.perf_counter()
         warm.incidence  # noqa: B018 - built by the M/T layers in a normal run

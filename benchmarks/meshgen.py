@@ -90,6 +90,21 @@ def unstructured(n_vertices: int, seed: int = 0, order: str = "random") -> tuple
     return v, tri
 
 
+def mesh_files(kind: str, rows: int, cols: int, folder: str) -> tuple[str, str]:
+    """Paths of ``.npy`` files (vertices, faces) of ``grid(rows, cols)`` or, for ``kind``
+    ``"unstructured"``, of ``unstructured(rows * cols)`` in ``folder``, built if missing (the
+    unstructured mesh takes minutes to triangulate at 5M vertices)."""
+    import os
+
+    tag = f"{kind}-{rows}x{cols}"
+    vp, fp = os.path.join(folder, f"{tag}-v.npy"), os.path.join(folder, f"{tag}-f.npy")
+    if not (os.path.exists(vp) and os.path.exists(fp)):
+        v, f = grid(rows, cols) if kind == "grid" else unstructured(rows * cols)
+        np.save(vp, v)
+        np.save(fp, f)
+    return vp, fp
+
+
 def write_fort14(path: str, v: np.ndarray, f: np.ndarray, title: str = "benchmark") -> int:
     """Write (v, f) as a fort.14 (no boundary section); returns the file size in bytes."""
     from tinvalidate.io.writers import fort14_text
