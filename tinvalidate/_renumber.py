@@ -23,9 +23,10 @@ import numpy as np
 from ._fast import _components, _edge_table, _fans, frozen, index_dtype, njit
 
 # Median |f[:, 0] - f[:, 1]| / V above which renumbering pays: 0.29 on a random-order mesh,
-# ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured
-# (benchmarks/bench_order.py) on the 10M-face unstructured mesh, partly shuffled.
-SCATTERED = 0.05
+# ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured on the
+# 10M-face unstructured mesh in Z-order with vertices shuffled within blocks (S+M+T kernels,
+# CPU, paired): at 0.029 renumbered 6.4 s vs plain 7.7 s; at 0.003 5.7 s vs 5.3 s.
+SCATTERED = 0.01
 _SAMPLE = 65_536
 
 
