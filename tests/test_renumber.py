@@ -64,8 +64,14 @@ def _brute(f: np.ndarray, n_v: int) -> dict:
             dups.append(i)
         seen.add(key)
     used = set(f.reshape(-1).tolist())
-    return {"edges": {k: len(x) for k, x in edge_faces.items()}, "fans": fans, "dups": dups,
-            "orphans": [i for i in range(n_v) if i not in used]}
+    directed = defaultdict(int)
+    for a, b, c in f.tolist():
+        for x, y in ((a, b), (b, c), (c, a)):
+            directed[(x, y)] += 1
+    same_way = sorted(e for e, fs in edge_faces.items()
+                      if len(fs) == 2 and 2 in (directed[e], directed[e[::-1]]))
+    return {"same_way": same_way, "edges": {k: len(x) for k, x in edge_faces.items()},
+            "fans": fans, "dups": dups, "orphans": [i for i in range(n_v) if i not in used]}
 
 
 def _products(v, f, monkeypatch, renumber: str) -> dict:
@@ -81,7 +87,8 @@ def _products(v, f, monkeypatch, renumber: str) -> dict:
             "fans": fans.per_vertex, "special": fans.special_corners,
             "loops": b.loop_of_edge, "n_loops": b.n_loops, "closed": b.closed,
             "components": ctx.n_components, "vertex_component": ctx.vertex_component,
-            "dups": dups}
+            "dups": dups, "inconsistent": (r.inconsistent if r is not None else
+                                           _fast.inconsistent_edges(ctx.faces, inc, len(v)))}
 
 
 def test_renumbered_products_equal_plain_and_brute_force(monkeypatch):
@@ -101,6 +108,8 @@ def test_renumbered_products_equal_plain_and_brute_force(monkeypatch):
     assert ren["fans"].tolist() == brute["fans"]
     assert ren["dups"].tolist() == brute["dups"] == [72, 73, 74]
     assert np.flatnonzero(ren["t"] == 0).tolist() == brute["orphans"] == [52]
+    assert sorted(map(tuple, ren["edges"][ren["inconsistent"]].tolist())) == brute["same_way"]
+    assert len(brute["same_way"]) >= 3
     assert ren["fans"][0] == 2 and brute["edges"][(22, 23)] == 3
 
 

@@ -143,9 +143,11 @@ def _radix_pass(src, dst, shift, bits):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _edges_back(edges_n, counts_n, hid_n, first_n, perm, fperm, n_vertices):  # pragma: no cover
+def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
+                n_vertices):  # pragma: no cover - compiled
     """The edge table of the new numbering in the file's: edges sorted by (lo, hi) of old
-    numbers, half-edges as old ids ascending within each edge.
+    numbers, half-edges as old ids ascending within each edge; and M203's edges (two faces
+    that traverse it the same way), ascending old edge ids.
 
     One sequential pass over the new table makes a 16-byte record per edge (key
     ``lo << 32 | hi`` in old numbers; its two old half-edge ids, or a pointer back for a
@@ -162,11 +164,13 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, perm, fperm, n_vertices):  # 
             f = h // 3
             h1 = 3 * np.int64(fperm[f]) + (h - 3 * f)
             h2 = h1
+            same = 0
             if c == 2:
                 h = hid_n[s0 + 1]
                 f = h // 3
                 h2 = 3 * np.int64(fperm[f]) + (h - 3 * f)
-            hh = (min(h1, h2) << 32) | max(h1, h2)
+                same = flat_n[hid_n[s0]] == flat_n[h]
+            hh = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
         else:
             hh = -1 - k
         rec[k, 0] = (np.int64(min(a, b)) << 32) | max(a, b)
@@ -202,14 +206,19 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, perm, fperm, n_vertices):  # 
     first = np.empty(n_e, np.int64)
     order = np.empty(hid_n.shape[0], hid_n.dtype)
     run = 0
+    n_bad = 0
     low = np.int64((1 << 32) - 1)
+    low31 = np.int64((1 << 31) - 1)
     for i in range(n_e):
         edges[i, 0] = rec[i, 0] >> 32
         edges[i, 1] = rec[i, 0] & low
         hh = rec[i, 1]
         first[i] = run
         if hh >= 0:
-            h1, h2 = hh >> 32, hh & low
+            if (hh >> 31) & 1:
+                rec[n_bad, 0] = i  # rec's rows before i are done with: reuse them
+                n_bad += 1
+            h1, h2 = hh >> 32, hh & low31
             order[run] = h1
             if h1 == h2:
                 counts[i] = 1
@@ -233,7 +242,7 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, perm, fperm, n_vertices):  # 
                 m -= 1
             order[m + 1] = h1
         run += c
-    return edges, counts, order, first
+    return edges, counts, order, first, rec[:n_bad, 0].copy()
 
 
 @njit(cache=True, nogil=True)
@@ -327,12 +336,13 @@ class Renumbering:
 
     def incidence(self):
         """(edges, face_count, order, first) in the file's numbering, as ``_fast.edge_table``
-        gives them for the original faces."""
+        gives them for the original faces; sets ``inconsistent`` (M203's edge ids)."""
         t = self.table
-        return _edges_back(frozen(t.edges, np.int64), frozen(t.counts, np.int64),
-                           frozen(t.order, self.itype), frozen(t.first, np.int64),
-                           frozen(self.perm, np.int32), frozen(self.fperm, self.itype),
-                           self.n_vertices)
+        edges, counts, order, first, self.inconsistent = _edges_back(
+            frozen(t.edges, np.int64), frozen(t.counts, np.int64), frozen(t.order, self.itype),
+            frozen(t.first, np.int64), self.flat, frozen(self.perm, np.int32),
+            frozen(self.fperm, self.itype), self.n_vertices)
+        return edges, counts, order, first
 
     def fans(self):
         """(fans per vertex, special corners, their labels) in the file's numbering."""

@@ -129,7 +129,10 @@ class InconsistentOrientation(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        if _fast.use_fast(ctx.n_faces):
+        if ctx.renumbering is not None:
+            ctx.incidence  # noqa: B018 - mapping the edges back finds them
+            bad = ctx.renumbering.inconsistent
+        elif _fast.use_fast(ctx.n_faces):
             bad = _fast.inconsistent_edges(ctx.faces, ctx.incidence, ctx.n_vertices)
         else:
             e2, h1, h2 = twin_pairs(ctx.incidence)
