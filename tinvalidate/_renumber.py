@@ -179,9 +179,9 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
     while (1 << vbits) < n_vertices:
         vbits += 1
     d1 = vbits // 2
-    tmp = np.empty_like(rec)
-    _radix_pass(rec, tmp, 32, d1)
-    _radix_pass(tmp, rec, 32 + d1, vbits - d1)
+    edges = np.empty((n_e, 2), np.int64)  # the radix passes' buffer first (memory peak)
+    _radix_pass(rec, edges, 32, d1)
+    _radix_pass(edges, rec, 32 + d1, vbits - d1)
     s = 0
     while s < n_e:  # runs of one lo: insertion sort by hi
         lo = rec[s, 0] >> 32
@@ -201,7 +201,6 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
                     j -= 1
                 rec[j + 1, 0], rec[j + 1, 1] = r0, r1
         s = e
-    edges = np.empty((n_e, 2), np.int64)
     counts = np.empty(n_e, np.int64)
     first = np.empty(n_e, np.int64)
     order = np.empty(hid_n.shape[0], hid_n.dtype)
@@ -328,6 +327,13 @@ class Renumbering:
         self.perm, self.inv = _morton_order(x, y, n_bits)
         self.faces, self.fperm = _renumber_faces(frozen(faces, it), frozen(self.inv, np.int32))
         self.flat = frozen(self.faces.reshape(-1), it)
+        self._pending = {"incidence", "fans", "components", "degrees"}
+
+    def _done(self, name: str) -> None:
+        """Drop the renumbered edge table once every result made from it is out."""
+        self._pending.discard(name)
+        if not self._pending:
+            self.__dict__.pop("table", None)
 
     @cached_property
     def table(self) -> _NewTable:
@@ -342,6 +348,7 @@ class Renumbering:
             frozen(t.edges, np.int64), frozen(t.counts, np.int64), frozen(t.order, self.itype),
             frozen(t.first, np.int64), self.flat, frozen(self.perm, np.int32),
             frozen(self.fperm, self.itype), self.n_vertices)
+        self._done("incidence")
         return edges, counts, order, first
 
     def fans(self):
@@ -350,6 +357,7 @@ class Renumbering:
         fans_n, label_n = _fans(self.flat, frozen(t.edges, np.int64), frozen(t.counts, np.int64),
                                 frozen(t.order, self.itype), frozen(t.first, np.int64),
                                 self.n_vertices)
+        self._done("fans")
         return _fans_back(fans_n, label_n, self.flat, frozen(self.inv, np.int32),
                           frozen(self.fperm, self.itype))
 
@@ -358,6 +366,7 @@ class Renumbering:
         used[self.flat] = True
         n, comp_n = _components(frozen(self.table.edges, np.int64), frozen(used, np.bool_),
                                 self.n_vertices)
+        self._done("components")
         return int(n), _components_back(comp_n, frozen(self.inv, np.int32))
 
     def face_counts(self) -> np.ndarray:
@@ -366,5 +375,7 @@ class Renumbering:
 
     def degrees(self) -> np.ndarray:
         """d(v) in the file's numbering."""
-        return _counts_back(frozen(self.table.edges.reshape(-1), np.int64),
-                            frozen(self.inv, np.int32))
+        out = _counts_back(frozen(self.table.edges.reshape(-1), np.int64),
+                           frozen(self.inv, np.int32))
+        self._done("degrees")
+        return out
