@@ -3,8 +3,10 @@ meshgen.py in random vertex order beside the same mesh renumbered along a Z-orde
 curve, in one process, the two alternating (issue 16/22: "unstructured as fast as grids").
 
 Prints the cheap locality measure (median |f[:,0] - f[:,1]| / V: 0.29 for random order),
-the cost of the renumbering itself, and median CPU seconds of ``validate`` for each order,
-with the numpy kernels and with the numba ones. Run:
+the cost of a numpy renumbering, and median CPU seconds of ``validate`` for each order,
+with the numpy kernels and with the numba ones; with numba, the random order also without
+the internal renumbering (``TINVALIDATE_RENUMBER=0``; tinvalidate._renumber), which is what
+the numba kernels cost before it. Run:
 ``python benchmarks/bench_order.py [--vertices 500000] [--repeat 3]``
 """
 
@@ -48,7 +50,7 @@ def main() -> None:
     ap.add_argument("--vertices", type=int, default=500_000)
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
-    from tinvalidate import TriMesh, validate
+    from tinvalidate import TriMesh
 
     v, f = unstructured(a.vertices)
     c = time.process_time()
@@ -64,16 +66,28 @@ def main() -> None:
     meshes = {"random": TriMesh(v, f), "z-order": TriMesh(v[perm], f2)}
     for env, kernels in (("0", "numpy"), ("1", "numba")):
         os.environ["TINVALIDATE_NUMBA"] = env
-        res: dict[str, list[float]] = {k: [] for k in meshes}
-        for m in meshes.values():  # warm-up (numba compiles or loads its cache here)
-            validate(m, rules={"select": ["S", "M", "T", "G"]})
+        runs = [(k, m, None) for k, m in meshes.items()]
+        if env == "1":
+            runs.insert(1, ("random, not renumbered", meshes["random"], "0"))
+        res: dict[str, list[float]] = {k: [] for k, _, _ in runs}
+        for _, m, ren in runs:  # warm-up (numba compiles or loads its cache here)
+            _validate(m, ren)
         for _ in range(a.repeat):
-            for k, m in meshes.items():
+            for k, m, ren in runs:
                 c = time.process_time()
-                validate(m, rules={"select": ["S", "M", "T", "G"]})
+                _validate(m, ren)
                 res[k].append(time.process_time() - c)
         print(f"{kernels}: " + ", ".join(f"{k} {statistics.median(t):.2f} s CPU"
                                          for k, t in res.items()) + f" (median of {a.repeat})")
+
+
+def _validate(mesh, renumber: str | None) -> None:
+    from tinvalidate import validate
+
+    os.environ.pop("TINVALIDATE_RENUMBER", None)
+    if renumber is not None:
+        os.environ["TINVALIDATE_RENUMBER"] = renumber
+    validate(mesh, rules={"select": ["S", "M", "T", "G"]})
 
 
 if __name__ == "__main__":
