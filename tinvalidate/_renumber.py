@@ -375,7 +375,8 @@ class Renumbering:
 
     def degrees(self) -> np.ndarray:
         """d(v) in the file's numbering."""
-        out = _counts_back(frozen(self.table.edges.reshape(-1), np.int64),
+        # the faces' index type, as for t(v): one compiled variant of the kernel
+        out = _counts_back(frozen(self.table.edges.reshape(-1), self.itype),
                            frozen(self.inv, np.int32))
         self._done("degrees")
         return out
