@@ -129,13 +129,12 @@ class InconsistentOrientation(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        if ctx.renumbering is not None:
-            ctx.incidence  # noqa: B018 - mapping the edges back finds them
-            bad = ctx.renumbering.inconsistent
-        elif _fast.use_fast(ctx.n_faces):
-            bad = _fast.inconsistent_edges(ctx.faces, ctx.incidence, ctx.n_vertices)
-        else:
-            e2, h1, h2 = twin_pairs(ctx.incidence)
+        inc = ctx.incidence  # on the renumbered path, mapping its edges back finds them
+        bad = getattr(ctx.renumbering, "inconsistent", None)
+        if bad is None and _fast.use_fast(ctx.n_faces):
+            bad = _fast.inconsistent_edges(ctx.faces, inc, ctx.n_vertices)
+        elif bad is None:
+            e2, h1, h2 = twin_pairs(inc)
             flat = ctx.faces.reshape(-1)
             bad = np.sort(e2[flat[h1] == flat[h2]])
         return self.count_outcome(FindingSet("edge", bad), "interior edges with both faces "
