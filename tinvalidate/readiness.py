@@ -335,31 +335,47 @@ def face_field(vertices: np.ndarray, faces: np.ndarray, geographic: bool,
         np.add(h0, (du + dw) / 3.0, out=out.depth[sl])
         det = ux * wy
         det -= uy * wx
-        gx = du * wy
-        gx -= dw * uy
-        gy = dw * ux
-        gy -= du * wx
-        gx *= gx
-        gy *= gy
-        gx += gy
-        np.sqrt(gx, out=gx)
         np.abs(det, out=det)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            np.divide(gx, det, out=out.gradient[sl])
-        out.gradient[sl][det == 0] = np.nan
+        _slope_into(out.gradient[sl], du, dw, ux, uy, wx, wy, det)
         lu = ux * ux
         lu += uy * uy
         lw = wx * wx
         lw += wy * wy
-        wx -= ux
-        wy -= uy
-        wx *= wx
-        wy *= wy
-        wx += wy
-        np.maximum(lu, lw, out=lu)
-        np.maximum(lu, wx, out=lu)
-        np.sqrt(lu, out=out.longest[sl])
+        _longest_into(out.longest[sl], lu, lw, ux, uy, wx, wy)
     return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slack_of(e0, e1, e2, span, mag, errbound, eps4):  # pragma: no cover - compiled
+    """``_slack`` for one face whose corners moved by e0, e1, e2 (their np.maximum)."""
+    e = e0 if e0 >= e1 else e1
+    if e0 != e0 or e1 != e1:
+        e = np.nan
+    if e2 > e or e2 != e2:
+        e = e2
+    slack = e * (2.0 * span + 8.0 * e)
+    slack += errbound * mag
+    slack += eps4 * (mag + slack)
+    return slack
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slope_sides(ux, uy, wx, wy, du, dw, det):  # pragma: no cover - compiled
+    """One face's ``|grad h|`` (NaN without area; ``det = |2 area|``), its longest side and
+    the squares of its sides u and w, in numpy's order of operations."""
+    gx = du * wy - dw * uy
+    gy = dw * ux - du * wx
+    g = math.sqrt(gx * gx + gy * gy)
+    lu = ux * ux + uy * uy
+    lw = wx * wx + wy * wy
+    vx, vy = wx - ux, wy - uy
+    lv = vx * vx + vy * vy
+    lm = lu if lu >= lw else lw
+    if lu != lu or lw != lw:
+        lm = np.nan
+    if lv > lm or lv != lv:  # np.maximum: NaN wins
+        lm = lv
+    return (np.nan if det == 0 else g / det), math.sqrt(lm), lu, lw
 
 
 @njit(cache=True, nogil=True)
@@ -380,20 +396,7 @@ def _face_field_kernel(x, y, h, faces, gx0, gy0, fx_scale, fy_scale, bins, depth
         du, dw = h[i1] - h0, h[i2] - h0
         depth[j] = h0 + (du + dw) / 3.0
         det = abs(ux * wy - uy * wx)
-        gx = du * wy - dw * uy
-        gy = dw * ux - du * wx
-        g = math.sqrt(gx * gx + gy * gy)
-        gradient[j] = np.nan if det == 0 else g / det
-        lu = ux * ux + uy * uy
-        lw = wx * wx + wy * wy
-        vx, vy = wx - ux, wy - uy
-        lv = vx * vx + vy * vy
-        lm = lu if lu >= lw else lw
-        if lu != lu or lw != lw:
-            lm = np.nan
-        if lv > lm or lv != lv:  # np.maximum: NaN wins
-            lm = lv
-        longest[j] = math.sqrt(lm)
+        gradient[j], longest[j], _, _ = _slope_sides(ux, uy, wx, wy, du, dw, det)
 
 
 @dataclass
@@ -463,6 +466,37 @@ def float32_error_bound(vertices: np.ndarray) -> float:
     return max(math.ldexp(1.0, math.frexp(big)[1] - 25), math.ldexp(1.0, -150)) if big else 0.0
 
 
+def _slope_into(gradient: np.ndarray, du: np.ndarray, dw: np.ndarray, ux: np.ndarray,
+                uy: np.ndarray, wx: np.ndarray, wy: np.ndarray, det: np.ndarray) -> None:
+    """``|grad h|`` of faces with sides (ux, uy), (wx, wy), depth changes du, dw along them
+    and ``det = |2 area|`` into ``gradient`` (NaN where the face has no area)."""
+    gx = du * wy
+    gx -= dw * uy
+    gy = dw * ux
+    gy -= du * wx
+    gx *= gx
+    gy *= gy
+    gx += gy
+    np.sqrt(gx, out=gx)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(gx, det, out=gradient)
+    gradient[det == 0] = np.nan
+
+
+def _longest_into(longest: np.ndarray, lu: np.ndarray, lw: np.ndarray, ux: np.ndarray,
+                  uy: np.ndarray, wx: np.ndarray, wy: np.ndarray) -> None:
+    """The longest side of faces with squared sides ``lu``, ``lw`` and sides (ux, uy),
+    (wx, wy) into ``longest`` (``lu``, ``wx``, ``wy`` are overwritten)."""
+    wx -= ux
+    wy -= uy
+    wx *= wx
+    wy *= wy
+    wx += wy
+    np.maximum(lu, lw, out=lu)
+    np.maximum(lu, wx, out=lu)
+    np.sqrt(lu, out=longest)
+
+
 def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
                 grid: MapGrid, emax: float, out: FaceField, sl: slice,
                 dx2: np.ndarray) -> np.ndarray:
@@ -485,17 +519,7 @@ def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
     dr = uy * wx
     det = dl - dr
     np.abs(det, out=det)
-    gx = du * wy
-    gx -= dw * uy
-    gy = dw * ux
-    gy -= du * wx
-    gx *= gx
-    gy *= gy
-    gx += gy
-    np.sqrt(gx, out=gx)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(gx, det, out=out.gradient[sl])
-    out.gradient[sl][det == 0] = np.nan
+    _slope_into(out.gradient[sl], du, dw, ux, uy, wx, wy, det)
     lu = ux * ux
     lu += uy * uy
     lw = wx * wx
@@ -526,14 +550,7 @@ def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
             ec = np.maximum(d[:, 0], d[:, 1])
             e = ec if e is None else np.maximum(e, ec, out=e)
         doubt = doubt[det[doubt] <= _slack(e, span[doubt], dl[doubt])]
-    wx -= ux
-    wy -= uy
-    wx *= wx
-    wy *= wy
-    wx += wy
-    np.maximum(lu, lw, out=lu)
-    np.maximum(lu, wx, out=lu)
-    np.sqrt(lu, out=out.longest[sl])
+    _longest_into(out.longest[sl], lu, lw, ux, uy, wx, wy)
     return doubt
 
 
@@ -602,20 +619,7 @@ def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, ep
             depth[j] = h0 + (du + dw) / 3.0
             dl, dr = ux * wy, uy * wx
             det = abs(dl - dr)
-            gx = du * wy - dw * uy
-            gy = dw * ux - du * wx
-            g = math.sqrt(gx * gx + gy * gy)
-            gradient[j] = np.nan if det == 0 else g / det
-            lu = ux * ux + uy * uy
-            lw = wx * wx + wy * wy
-            vx, vy = wx - ux, wy - uy
-            lv = vx * vx + vy * vy
-            lm = lu if lu >= lw else lw
-            if lu != lu or lw != lw:
-                lm = np.nan
-            if lv > lm or lv != lv:  # np.maximum: NaN wins
-                lm = lv
-            longest[j] = math.sqrt(lm)
+            gradient[j], longest[j], lu, lw = _slope_sides(ux, uy, wx, wy, du, dw, det)
             ax, ay = x2 - x1, y2 - y1  # the third side itself, as the edge list has it
             sq[t, 0], sq[t, 1], sq[t, 2] = lu, lw, ax * ax + ay * ay
             mag = abs(dl) + abs(dr)
@@ -625,14 +629,7 @@ def _face_pass_kernel(v, faces, gx0, gy0, fx_scale, fy_scale, bins, errbound, ep
             slack += eps4 * (mag + slack)
             if det <= slack:
                 e0, e1, e2 = _f32_error(x0, y0), _f32_error(x1, y1), _f32_error(x2, y2)
-                e = e0 if e0 >= e1 else e1
-                if e0 != e0 or e1 != e1:
-                    e = np.nan
-                if e2 > e or e2 != e2:
-                    e = e2
-                slack = e * (2.0 * span + 8.0 * e)
-                slack += errbound * mag
-                slack += eps4 * (mag + slack)
+                slack = _slack_of(e0, e1, e2, span, mag, errbound, eps4)
             cand[j] = det <= slack
         for t in range(n):  # sides 01, 02, 12: corner 0 has 01 and 02, and so on
             _lower(dx2, faces[start + t, 0], _min2(sq[t, 0], sq[t, 1]))
@@ -947,14 +944,7 @@ def _candidates_kernel(xy, faces, codes, geographic, errbound, eps4,
             e0 = _corner_error(xy, i0, codes[k])
             e1 = _corner_error(xy, i1, codes[k])
             e2 = _corner_error(xy, i2, codes[k])
-            e = e0 if e0 >= e1 else e1
-            if e0 != e0 or e1 != e1:
-                e = np.nan
-            if e2 > e or e2 != e2:
-                e = e2
-            slack = e * (2.0 * span + 8.0 * e)
-            slack += errbound * mag
-            slack += eps4 * (mag + slack)
+            slack = _slack_of(e0, e1, e2, span, mag, errbound, eps4)
             mask[k, j] = det <= slack
 
 

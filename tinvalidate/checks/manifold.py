@@ -52,11 +52,9 @@ class NonManifoldEdge(Check):
 
     @classmethod
     def outcome(cls, bad: np.ndarray, counts: np.ndarray, max_count: int) -> Outcome:
-        """The outcome of edges ``bad`` with ``counts`` faces (the most on any edge:
-        ``max_count``)."""
-        fs = FindingSet("edge", bad, counts)
-        return cls.count_outcome(fs, "edges with more than two faces",
-                                 max_faces_on_edge=max_count)
+        """Edges ``bad`` with ``counts`` faces; ``max_count`` the most on any edge."""
+        return cls.count_outcome(FindingSet("edge", bad, counts),
+                                 "edges with more than two faces", max_faces_on_edge=max_count)
 
 
 class NonManifoldVertex(Check):
@@ -104,11 +102,9 @@ class NonManifoldVertex(Check):
 
     @classmethod
     def outcome(cls, bad: np.ndarray, fans: np.ndarray, max_fans: int) -> Outcome:
-        """The outcome of vertices ``bad`` with ``fans`` fans (the most at any vertex:
-        ``max_fans``)."""
-        fs = FindingSet("vertex", bad, fans)
-        return cls.count_outcome(fs, "vertices where several fans meet",
-                                 max_fans=max_fans)
+        """Vertices ``bad`` with ``fans`` fans; ``max_fans`` the most at any vertex."""
+        return cls.count_outcome(FindingSet("vertex", bad, fans),
+                                 "vertices where several fans meet", max_fans=max_fans)
 
 
 class InconsistentOrientation(Check):
