@@ -67,7 +67,7 @@ from tinvalidate.rules import load_rules
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _setup import grid_mesh, run_layer, warm_context
-from meshgen import unstructured
+from meshgen import mesh_files, unstructured
 
 
 def grid(rows: int, cols: int, geographic: bool) -> TriMesh:
@@ -77,9 +77,15 @@ def grid(rows: int, cols: int, geographic: bool) -> TriMesh:
     return grid_mesh(rows, cols, geographic, -depth)
 
 
-def coastal(n_vertices: int) -> TriMesh:
-    """meshgen's coastal-like unstructured TIN (random vertex and face order, metres)."""
-    v, f = unstructured(n_vertices)
+def coastal(n_vertices: int, cache: str | None = None) -> TriMesh:
+    """meshgen's coastal-like unstructured TIN (random vertex and face order, metres); with
+    ``cache`` kept in that folder as bench_core and bench_geometry keep it."""
+    if cache is None:
+        v, f = unstructured(n_vertices)
+    else:
+        rows, cols = (2000, n_vertices // 2000) if n_vertices % 2000 == 0 else (1, n_vertices)
+        vp, fp = mesh_files("unstructured", rows, cols, cache)
+        v, f = np.load(vp), np.load(fp)
     return TriMesh(v, f, coordinates="projected")
 
 
@@ -115,6 +121,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--geographic", action="store_true", help="the grid in lon/lat")
     ap.add_argument("--only", choices=["grid", "unstructured"], help="one mesh only")
+    ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     a = ap.parse_args()
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}; "
           f"TINVALIDATE_NUMBA={os.environ.get('TINVALIDATE_NUMBA', '(unset)')}; "
@@ -127,8 +134,8 @@ def main() -> None:
         ratios["grid"] = compare(f"grid {a.rows} x {a.cols} ({kind})",
                                  grid(a.rows, a.cols, a.geographic), rules, a.repeat)
     if a.only != "grid":
-        ratios["unstructured"] = compare("unstructured (random order)", coastal(a.vertices),
-                                         rules, a.repeat)
+        ratios["unstructured"] = compare("unstructured (random order)",
+                                         coastal(a.vertices, a.cache), rules, a.repeat)
     print("R8xx / G4xx CPU: " + ", ".join(f"{k} {v:.2f}" for k, v in ratios.items())
           + f" (load average {os.getloadavg()[0]:.2f})")
 
