@@ -337,10 +337,7 @@ def face_field(vertices: np.ndarray, faces: np.ndarray, geographic: bool,
         det -= uy * wx
         np.abs(det, out=det)
         _slope_into(out.gradient[sl], du, dw, ux, uy, wx, wy, det)
-        lu = ux * ux
-        lu += uy * uy
-        lw = wx * wx
-        lw += wy * wy
+        lu, lw = _side_squares(ux, uy, wx, wy)
         _longest_into(out.longest[sl], lu, lw, ux, uy, wx, wy)
     return out
 
@@ -483,6 +480,16 @@ def _slope_into(gradient: np.ndarray, du: np.ndarray, dw: np.ndarray, ux: np.nda
     gradient[det == 0] = np.nan
 
 
+def _side_squares(ux: np.ndarray, uy: np.ndarray, wx: np.ndarray,
+                  wy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The squared lengths of the sides (ux, uy) and (wx, wy) of a block of faces."""
+    lu = ux * ux
+    lu += uy * uy
+    lw = wx * wx
+    lw += wy * wy
+    return lu, lw
+
+
 def _longest_into(longest: np.ndarray, lu: np.ndarray, lw: np.ndarray, ux: np.ndarray,
                   uy: np.ndarray, wx: np.ndarray, wy: np.ndarray) -> None:
     """The longest side of faces with squared sides ``lu``, ``lw`` and sides (ux, uy),
@@ -520,10 +527,7 @@ def _pass_block(c0: np.ndarray, c1: np.ndarray, c2: np.ndarray, f: np.ndarray,
     det = dl - dr
     np.abs(det, out=det)
     _slope_into(out.gradient[sl], du, dw, ux, uy, wx, wy, det)
-    lu = ux * ux
-    lu += uy * uy
-    lw = wx * wx
-    lw += wy * wy
+    lu, lw = _side_squares(ux, uy, wx, wy)
     np.subtract(c2[:, 0], c1[:, 0], out=cx)  # the third side itself
     np.subtract(c2[:, 1], c1[:, 1], out=cy)
     cx *= cx

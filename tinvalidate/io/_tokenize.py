@@ -230,11 +230,34 @@ def _decimal(w, q, neg, pow5, pow10):  # pragma: no cover - compiled
     return np.nan
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _long_digits(buf, p, e, w, nd, drop, exp10, frac):  # pragma: no cover - compiled
+    """``_long_number``'s digit run from ``buf[p]``: the first 19 significant digits into
+    ``w`` (``nd`` of them), the rest counted in ``drop``; ``exp10`` follows the digits after
+    the point (``frac``) and the dropped ones before it. Returns (end, w, nd, drop, exp10)."""
+    ten = np.uint64(10)
+    while p < e and 48 <= buf[p] <= 57:
+        d = np.uint64(buf[p] - 48)
+        if nd > 0 or d != 0:
+            if nd < 19:
+                w = w * ten + d
+                nd += 1
+                if frac:
+                    exp10 -= 1
+            else:
+                drop += 1
+                if not frac:
+                    exp10 += 1
+        elif frac:
+            exp10 -= 1
+        p += 1
+    return p, w, nd, drop, exp10
+
+
 @njit(cache=True, nogil=True)
 def _long_number(buf, p, e, pow5, pow10):  # pragma: no cover - compiled
     """``_number`` for a field of more than 19 digits (leading zeros count): the first 19
     significant digits are kept and the field goes to Python's float when any is dropped."""
-    ten = np.uint64(10)
     neg = False
     if buf[p] == 45 or buf[p] == 43:
         neg = buf[p] == 45
@@ -244,31 +267,10 @@ def _long_number(buf, p, e, pow5, pow10):  # pragma: no cover - compiled
     drop = 0  # significant digits beyond those
     exp10 = 0
     is_int = True
-    while p < e and 48 <= buf[p] <= 57:
-        d = np.uint64(buf[p] - 48)
-        if nd > 0 or d != 0:
-            if nd < 19:
-                w = w * ten + d
-                nd += 1
-            else:
-                drop += 1
-                exp10 += 1
-        p += 1
+    p, w, nd, drop, exp10 = _long_digits(buf, p, e, w, nd, drop, exp10, False)
     if p < e and buf[p] == 46:
         is_int = False
-        p += 1
-        while p < e and 48 <= buf[p] <= 57:
-            d = np.uint64(buf[p] - 48)
-            if nd > 0 or d != 0:
-                if nd < 19:
-                    w = w * ten + d
-                    nd += 1
-                    exp10 -= 1
-                else:
-                    drop += 1
-            else:
-                exp10 -= 1
-            p += 1
+        p, w, nd, drop, exp10 = _long_digits(buf, p + 1, e, w, nd, drop, exp10, True)
     if p < e and (buf[p] == 101 or buf[p] == 69 or buf[p] == 100 or buf[p] == 68):
         is_int = False
         p += 1
