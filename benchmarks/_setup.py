@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from tinvalidate import TriMesh
+from tinvalidate.checks.base import SkipCheck
 from tinvalidate.checks.registry import all_checks
 from tinvalidate.context import MeshContext
 from tinvalidate.expected import ResolvedExpectation
@@ -56,13 +57,22 @@ def run_layer(prefix: str, mesh: TriMesh, rules, warm: MeshContext | None
               ) -> tuple[float, float, dict]:
     """Wall and CPU seconds of every check whose code starts with ``prefix`` (``run``
     only, in code order, on a fresh context), and (wall, CPU, passed) per check."""
-    ctx = fresh_context(mesh, rules, warm)
+    return time_checks(prefix, fresh_context(mesh, rules, warm), rules)
+
+
+def time_checks(prefix: str, ctx: MeshContext, rules) -> tuple[float, float, dict]:
+    """``run_layer`` on a given context (e.g. one the previous layers built on, as in the
+    engine): wall and CPU seconds of the ``prefix`` checks, and (wall, CPU, passed) each
+    (passed None: the check skipped itself)."""
     per: dict[str, tuple[float, float, bool]] = {}
     w0, c0 = time.perf_counter(), time.process_time()
     for code, cls in all_checks().items():
         if not code.startswith(prefix):
             continue
         w, c = time.perf_counter(), time.process_time()
-        out = cls().run(ctx, rules.params_for(code))
-        per[code] = (time.perf_counter() - w, time.process_time() - c, out.passed)
+        try:
+            passed = cls().run(ctx, rules.params_for(code)).passed
+        except SkipCheck:  # e.g. T305 without a reference mesh: skipped, as the engine does
+            passed = None
+        per[code] = (time.perf_counter() - w, time.process_time() - c, passed)
     return time.perf_counter() - w0, time.process_time() - c0, per
