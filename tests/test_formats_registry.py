@@ -41,6 +41,23 @@ def test_precommit_pattern_is_the_registry_and_the_folder_search():
         assert not rx.search(name), name
 
 
+def test_precommit_pattern_folds_case_as_the_folder_search_does(tmp_path):
+    """pre-commit passes the hook only the names its ``files:`` regex matches (Python ``re``
+    search, pre_commit/commands/run.py), so it must take what a folder search takes."""
+    from tinvalidate.cli import _is_mesh_file
+
+    rx = re.compile(yaml.safe_load((ROOT / ".pre-commit-hooks.yaml").read_text(
+        encoding="utf-8"))[0]["files"])
+    names = ["MESH.14", "Grid.GR3", "FORT.14", "Fort.14.orig", "coast.2DM", "m.MSH", "a.Ply",
+             "mesh.14", "DEM.TIF", "Notes.TXT", "Grid.ELE", "HGRID.LL"]
+    for n in names:
+        (tmp_path / n).write_text("x")
+    picked = {n for n in names if _is_mesh_file(tmp_path / n, reg.folder_suffixes())}
+    assert picked == {"MESH.14", "Grid.GR3", "FORT.14", "Fort.14.orig", "coast.2DM", "m.MSH",
+                      "a.Ply", "mesh.14"}
+    assert {n for n in names if rx.search(f"meshes/{n}")} == picked
+
+
 def test_folder_search_takes_exactly_the_registry_names(tmp_path):
     names = ["a.14", "b.gr3", "c.2dm", "d.node", "d.ele", "e.nc", "f.ply", "g.msh", "fort.14",
              "h.tif", "i.asc", "j.npz", "hgrid.ll", "k.txt"]

@@ -227,10 +227,13 @@ def folder_prefixes() -> tuple[str, ...]:
 
 
 def precommit_pattern() -> str:
-    """The pre-commit hook's ``files:`` regex: the folder search's names and suffixes."""
+    """The pre-commit hook's ``files:`` regex: the folder search's names and suffixes, case
+    folded as the folder search folds them (``MESH.14``, ``Grid.GR3``); pre-commit compiles it
+    with Python's ``re`` (pre_commit/commands/run.py: filter_by_include_exclude), where a
+    leading ``(?i)`` is the whole pattern's flag."""
     pre = "|".join(re.escape(p) for p in folder_prefixes())
     suf = "|".join(sorted(re.escape(s[1:]) for s in folder_suffixes()))
-    return f"(^|/)(({pre})[^/]*|[^/]+\\.({suf}))$"
+    return f"(?i)(^|/)(({pre})[^/]*|[^/]+\\.({suf}))$"
 
 
 def formats_markdown() -> str:
