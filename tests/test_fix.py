@@ -316,6 +316,96 @@ def test_refuses_to_overwrite_the_input_by_any_name(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["hard.14", "link.14", "m.14"]
 
 
+#: a 3 x 3-node grid (nodes 1-9, 8 elements) with orphan node 10, an open boundary along
+#: the bottom row and a land boundary round the rest, as ADCIRC's fort.14 lays them out
+GRID_14 = "\n".join([
+    "hand-made grid", "8 10",
+    *(f"{k + 1} {k % 3}.0 {k // 3}.0 5.0" for k in range(9)), "10 9.0 9.0 5.0",
+    "1 3 1 2 5", "2 3 1 5 4", "3 3 2 3 6", "4 3 2 6 5",
+    "5 3 4 5 8", "6 3 4 8 7", "7 3 5 6 9", "8 3 5 9 8",
+    "1 = Number of open boundaries", "3 = Total number of open boundary nodes",
+    "3 = Number of nodes for open boundary 1", "1", "2", "3",
+    "1 = Number of land boundaries", "7 = Total number of land boundary nodes",
+    "7 0 = Number of nodes for land boundary 1", "3", "6", "9", "8", "7", "4", "1", ""])
+
+
+def test_fort14_output_stays_fort14_with_its_boundary_sections(tmp_path):
+    src = tmp_path / "fort.14"
+    src.write_text(GRID_14)
+    out = tmp_path / "out.14"
+    rep = fix_file(str(src), str(out))
+    assert [r.code for r in rep.repairs if r.applied] == ["S104"] and rep.format == "adcirc"
+    lines = out.read_text().splitlines()
+    assert lines[1].split() == ["8", "9"] and len(lines) == 2 + 9 + 8 + 16
+    assert [ln.split("=")[0].split() for ln in lines[19:]] == [
+        ["1"], ["3"], ["3"], ["1"], ["2"], ["3"], ["1"], ["7"], ["7", "0"],
+        ["3"], ["6"], ["9"], ["8"], ["7"], ["4"], ["1"]]
+    back = read_mesh(str(out))
+    assert back.format == "adcirc" and back.n_vertices == 9
+    assert [s.nodes.tolist() for s in back.boundaries.open] == [[0, 1, 2]]
+    assert [(s.ibtype, s.nodes.tolist()) for s in back.boundaries.land] == [
+        (0, [2, 5, 8, 7, 6, 3, 0])]
+
+
+@pytest.mark.parametrize(("src_name", "out_name", "says"), [
+    ("fort.14", "out.ply", "fix writes the input's format (ADCIRC fort.14 / .grd) with its "
+     "labels and boundary sections; name the output .14, .grd, .gr3"),
+    ("fort.14", "out.2dm", "fix writes the input's format (ADCIRC fort.14"),
+    ("corrupt/duplicated-facets-k10.2dm", "o.14", "fix writes the input's format (SMS .2dm)"),
+    ("corrupt/reversed-face.ply", "fort.14", "fix writes a ply input in a meshio format "
+     "(vertices and triangles), not ADCIRC fort.14 / .grd; name the output .ply"),
+    ("corrupt/reversed-face.ply", "o.2dm", "fix writes a ply input in a meshio format "
+     "(vertices and triangles), not SMS .2dm")])
+def test_an_output_name_of_another_format_is_refused(tmp_path, src_name, out_name, says):
+    """fix writes the input's format where it has a writer for it (its labels and boundary
+    sections exist only there), so an output named for another format would be a file whose
+    name lies about its content; refused before any work, nothing written."""
+    src = tmp_path / "fort.14"
+    if src_name == "fort.14":
+        src.write_text(GRID_14)
+    else:
+        src = FIX / src_name
+    code, _, err = run_cli("fix", str(src), "-o", str(tmp_path / out_name))
+    assert code == 2 and f"{out_name}: {says}" in err, err
+    assert not (tmp_path / out_name).exists()
+
+
+def test_names_of_the_same_or_no_format_are_written_in_the_inputs(tmp_path):
+    src = tmp_path / "fort.14"
+    src.write_text(GRID_14)
+    for name in ("hgrid.gr3", "fixed", "fort.14.fixed"):  # gr3 is the same text layout
+        assert fix_file(str(src), str(tmp_path / name)).written
+        assert (tmp_path / name).read_text().splitlines()[1].split() == ["8", "9"]
+    assert fix_file(str(FIX / "corrupt/reversed-face.ply"), str(tmp_path / "m")).written
+    assert (tmp_path / "m").read_bytes().startswith(b"ply\n")
+
+
+def test_a_meshio_input_goes_to_the_meshio_format_its_name_says(tmp_path):
+    src = FIX / "corrupt/reversed-face.ply"
+    rep = fix_file(str(src), str(tmp_path / "o.vtk"))
+    assert rep.after.verdict == "PASS" and not rep.byte_copy
+    back = read_mesh(str(tmp_path / "o.vtk"))
+    fix_file(str(src), str(tmp_path / "o.ply"))
+    ply = read_mesh(str(tmp_path / "o.ply"))
+    assert (tmp_path / "o.vtk").read_bytes()[:30].startswith(b"# vtk DataFile")
+    assert back.faces.tolist() == ply.faces.tolist() and back.n_faces == ply.n_faces > 0
+    assert np.array_equal(back.vertices, ply.vertices)
+
+
+def test_an_input_without_a_writer_is_written_as_ply_even_unchanged(tmp_path):
+    """A Triangle .node/.ele pair with nothing to repair: the output is a PLY of it, not a
+    byte copy of the .node file (which would lose the elements)."""
+    (tmp_path / "m.node").write_text("4 2 1 0\n1 0 0 1\n2 1 0 2\n3 1 1 3\n4 0 1 4\n")
+    (tmp_path / "m.ele").write_text("2 3 0\n1 1 2 3\n2 1 3 4\n")
+    rep = fix_file(str(tmp_path / "m.node"), str(tmp_path / "o.ply"))
+    assert not any(r.applied for r in rep.repairs) and not rep.byte_copy
+    back = read_mesh(str(tmp_path / "o.ply"))
+    assert back.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+    assert back.vertices[:, 2].tolist() == [1.0, 2.0, 3.0, 4.0]
+    code, _, err = run_cli("fix", str(tmp_path / "m.node"), "-o", str(tmp_path / "o.14"))
+    assert code == 2 and "o.14: fix writes a Triangle .node + .ele input in a meshio" in err
+
+
 def test_bad_outputs_are_usage_errors(tmp_path):
     src = str(FIX / "corrupt/orphan-vertices-k10.14")
     with pytest.raises(InputError, match="-o FIXED is required"):

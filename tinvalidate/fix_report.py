@@ -68,7 +68,8 @@ class FixReport(BaseModel):
     format: str | None
     written: bool
     dry_run: bool
-    byte_copy: bool = Field(description="nothing needed changing: the output is a byte copy")
+    byte_copy: bool = Field(description="nothing needed changing and the output is in the "
+                                        "input's format: it is a byte copy of the input")
     label_map: str | None = None
     rules: RulesInfo
     selected: list[str]

@@ -6,9 +6,11 @@ check that passed fails, or a failing one has more findings) they are tried one 
 time and only those that make nothing worse are kept. The output goes to a new path,
 never over the input (same inode, also through a symlink or hard link), written
 atomically (a temporary file in the same folder, then ``os.replace``), in the input's
-format with its node and element labels; a label map ``FIXED.labels.csv`` is written
-beside it when labels vanish, merge or are added. When nothing needs changing the output
-is a byte copy of the input (the writers do not reproduce every file's own formatting,
+format with its node and element labels (``output_format``: inputs without a writer of
+their own go to the meshio format the output's name says; a name claiming another format
+is refused); a label map ``FIXED.labels.csv`` is written beside it when labels vanish,
+merge or are added. When nothing needs changing and the output is in the input's format,
+it is a byte copy of the input (the writers do not reproduce every file's own formatting,
 so "changes nothing" means exactly that).
 """
 
@@ -113,19 +115,42 @@ def _reason(code: str, selected: list[str], min_piece: int) -> str:
     return NO_REPAIR.get(code) or NO_REPAIR.get(code[:1], "no repair for this check")
 
 
-def _bytes_for(mesh: TriMesh, fmt: str | None, out: Path) -> bytes:
-    """The fixed mesh in the input's format (its registry writer); any input as ``.ply``."""
-    from ..io.formats import BY_NAME, MESHIO_SUFFIXES
+def output_format(fmt: str | None, out: Path) -> str:
+    """The format fix writes ``out`` in for an input of format ``fmt``: the input's own where
+    tinvalidate has a writer for it (fort.14/.grd and gr3 as fort.14 text, 2dm: only these
+    carry the input's labels and boundary sections); from any other input the meshio format
+    ``out``'s suffix names (vertices and triangles; PLY by tinvalidate's writer), or with a
+    name of no format the input's own meshio format, else PLY. An ``out`` named for a format
+    that is not written (a fort.14 to ``out.ply``) is refused."""
+    from ..io.formats import BY_NAME, FORMATS, MESHIO_SUFFIXES, SUFFIX_FORMAT, name_format
 
     suffix = out.suffix.lower()
+    claimed = name_format(out.name.lower()) or SUFFIX_FORMAT.get(suffix)
     own = BY_NAME.get(fmt or "")
     if own is not None and own.writer is not None and own.name != "meshio":
-        return own.writer(mesh, suffix)
-    meshio_writer = BY_NAME["meshio"].writer
-    if meshio_writer and (suffix == ".ply" or (fmt == "meshio" and suffix in MESHIO_SUFFIXES)):
-        return meshio_writer(mesh, suffix)
-    raise InputError(f"fix writes fort.14, gr3, 2dm and meshio formats; no writer for "
-                     f"{fmt} (output {out.name})", mesh.source)
+        if claimed is None or BY_NAME[claimed].writer is own.writer:
+            return own.name
+        same = ", ".join(s for f in FORMATS if f.writer is own.writer for s in f.suffixes)
+        raise InputError(f"{out.name}: fix writes the input's format ({own.title}) with its "
+                         f"labels and boundary sections; name the output {same}")
+    if claimed == "meshio":
+        return suffix[1:]
+    if claimed is None:
+        return fmt if f".{fmt}" in MESHIO_SUFFIXES else "ply"
+    what = own.title if own is not None else fmt
+    raise InputError(f"{out.name}: fix writes a {what} input in a meshio format (vertices "
+                     f"and triangles), not {BY_NAME[claimed].title}; name the output .ply "
+                     "or another meshio suffix")
+
+
+def _bytes_for(mesh: TriMesh, written: str) -> bytes:
+    """The fixed mesh in the format ``output_format`` chose (its registry writer)."""
+    from ..io.formats import BY_NAME
+
+    own = BY_NAME.get(written)
+    if own is not None and own.writer is not None:
+        return own.writer(mesh, "")
+    return BY_NAME["meshio"].writer(mesh, f".{written}")  # type: ignore[misc]
 
 
 def fix_file(spec: str, output: str | None, rules: str = "default",
@@ -147,6 +172,8 @@ def fix_file(spec: str, output: str | None, rules: str = "default",
         check_outputs([out, out.with_name(out.name + ".labels.csv")], [src])
     codes = resolve_codes(only)
     mesh = read_mesh(spec, format_in)
+    # the output's name checked against what is written before any validation
+    written_as = None if output is None else output_format(mesh.format, Path(output))
     rs = load_rules(rules, select=select, ignore=ignore)
     geometry = rs.geometry
     before = validate(mesh, rs)
@@ -172,10 +199,11 @@ def fix_file(spec: str, output: str | None, rules: str = "default",
     label_map_path = None
     written = False
     fmt = mesh.format
+    copy = not changed and written_as in (None, fmt)  # a byte copy only in the input's format
     if not dry_run:
         out = Path(output)  # type: ignore[arg-type]
-        if changed:
-            data = _bytes_for(fixed, fmt, out)
+        if not copy:
+            data = _bytes_for(fixed, written_as)  # type: ignore[arg-type]
             lm = res.label_map(mesh)
         else:
             data, lm = src.read_bytes(), None
@@ -188,7 +216,7 @@ def fix_file(spec: str, output: str | None, rules: str = "default",
     return FixReport(
         tool=ToolInfo(version=__version__), input=spec, input_sha256=file_sha256(src),
         output=output, format=fmt, written=written, dry_run=dry_run,
-        byte_copy=not changed, label_map=label_map_path,
+        byte_copy=copy, label_map=label_map_path,
         rules=RulesInfo(name=rs.name, path=rs.path, sha256=rs.sha256, select=rs.select,
                         ignore=rs.ignore),
         selected=codes, min_piece_faces=min_piece_faces, before=_verdict(before),
@@ -266,7 +294,8 @@ def render_text(r: FixReport) -> str:
 @click.command("fix")
 @click.argument("mesh")
 @click.option("-o", "--output", default=None, help="The repaired mesh (a new path; never "
-              "the input). Written in the input's format.")
+              "the input). Written in the input's format; a name claiming another "
+              "format is refused (see README, fix).")
 @click.option("-r", "--rules", default="default", show_default=True,
               help="Rules to validate with before and after (name or YAML path).")
 @click.option("--only", multiple=True, help="Repairs to run, by the check code they "

@@ -244,8 +244,12 @@ def formats_markdown() -> str:
            "The format comes from `--format-in NAME`, else the file's magic bytes, its name "
            "(`fort.14`, `hgrid.gr3`), its suffix, and last its first lines. A folder given "
            "to `tinvalidate run` (and the pre-commit hook) takes every name and suffix here "
-           "except those marked *not folder*. `tinvalidate fix` writes the formats marked in "
-           "the last column (and `.ply` from any input).", "",
+           "except those marked *not folder*. `tinvalidate fix` writes its output in the "
+           "input's format where the last column says yes (fort.14 text for fort.14/.grd/gr3 "
+           "inputs, with their labels and boundary sections); from any other input the "
+           "meshio format the output's suffix names (vertices and triangles; a name of no "
+           "format: the input's own meshio format, else PLY). An output named for another "
+           "format is refused.", "",
            "| `--format-in` | format | names | labels | boundaries | elevations | fix writes |",
            "| --- | --- | --- | --- | --- | --- | --- |"]
     for f in FORMATS:
