@@ -103,28 +103,44 @@ def double_cone() -> TriMesh:
 
 
 def write_ugrid(path, xy: np.ndarray, tris: np.ndarray, bnd: list[tuple[int, int]] | None = None,
-                x_attrs: dict | None = None, y_attrs: dict | None = None) -> None:
+                x_attrs: dict | None = None, y_attrs: dict | None = None, *, start: int = 1,
+                fill: int | None = None, z: np.ndarray | None = None,
+                z_attrs: dict | None = None, face_dimension: bool = False) -> None:
     """A UGRID NetCDF file (scipy's netcdf3 writer): a ``mesh2d`` topology with node
-    coordinates ``x``, ``y`` (with ``x_attrs``/``y_attrs`` as their attributes), 1-based
-    ``faces`` from the 0-based ``tris`` and, with ``bnd``, 1-based boundary edges ``bnd``
-    as its ``boundary_node_connectivity``."""
+    coordinates ``x``, ``y`` (with ``x_attrs``/``y_attrs`` as their attributes), faces from
+    the 0-based rows of ``tris`` counted from ``start_index`` ``start`` (rows wider than 3
+    are quads or padded: a negative entry is written as the ``_FillValue`` ``fill``), with
+    ``z`` a node variable ``node_z`` (attributes ``z_attrs``), with ``face_dimension`` that
+    attribute, and, with ``bnd``, 1-based boundary edges ``bnd`` as its
+    ``boundary_node_connectivity``."""
     from scipy.io import netcdf_file
 
+    tris = np.asarray(tris)
     with netcdf_file(str(path), "w") as f:
         f.createDimension("nNodes", len(xy))
         f.createDimension("nFaces", len(tris))
-        f.createDimension("Three", 3)
+        width = "Three" if tris.shape[1] == 3 else "nMax"
+        f.createDimension(width, tris.shape[1])
         m = f.createVariable("mesh2d", "i", ())
         m.cf_role, m.topology_dimension = "mesh_topology", 2
         m.node_coordinates, m.face_node_connectivity = "x y", "faces"
+        if face_dimension:
+            m.face_dimension = "nFaces"
         for name, col, attrs in (("x", 0, x_attrs), ("y", 1, y_attrs)):
             v = f.createVariable(name, "d", ("nNodes",))
             v[:] = xy[:, col]
             for key, value in (attrs or {}).items():
                 setattr(v, key, value)
-        c = f.createVariable("faces", "i", ("nFaces", "Three"))
-        c.start_index = 1
-        c[:] = np.asarray(tris) + 1
+        if z is not None:
+            v = f.createVariable("node_z", "d", ("nNodes",))
+            v[:] = z
+            for key, value in (z_attrs or {}).items():
+                setattr(v, key, value)
+        c = f.createVariable("faces", "i", ("nFaces", width))
+        if fill is not None:
+            c._FillValue = fill
+        c.start_index = start
+        c[:] = np.where(tris >= 0, tris + start, fill if fill is not None else -1)
         if bnd is not None:
             f.createDimension("nBnd", len(bnd))
             f.createDimension("Two", 2)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from handmade import write_ugrid
 
 from tinvalidate import read_mesh, validate
 
@@ -134,31 +135,10 @@ def test_unreadable_tags_fall_back_to_positions_and_say_so(tmp_path):
 
 
 def _ugrid(path: Path, start: int) -> Path:
-    from scipy.io import netcdf_file
-
     # the same square and its repeated face, and an unused node (the fifth)
-    x = np.array([0.0, 1, 1, 0, 5])
-    y = np.array([0.0, 0, 1, 1, 5])
-    conn = np.array([[0, 1, 2], [0, 2, 3], [2, 3, 0]]) + start
-    with netcdf_file(str(path), "w") as f:
-        f.createDimension("nNodes", len(x))
-        f.createDimension("nFaces", len(conn))
-        f.createDimension("three", 3)
-        m = f.createVariable("mesh", "i", ())
-        m.cf_role = "mesh_topology"
-        m.topology_dimension = 2
-        m.node_coordinates = "node_x node_y"
-        m.face_node_connectivity = "face_nodes"
-        m.face_dimension = "nFaces"
-        vx = f.createVariable("node_x", "d", ("nNodes",))
-        vx[:] = x
-        vx.units = "m"
-        vy = f.createVariable("node_y", "d", ("nNodes",))
-        vy[:] = y
-        vy.units = "m"
-        c = f.createVariable("face_nodes", "i", ("nFaces", "three"))
-        c.start_index = start
-        c[:] = conn
+    xy = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [5, 5]])
+    write_ugrid(path, xy, np.array([[0, 1, 2], [0, 2, 3], [2, 3, 0]]), x_attrs={"units": "m"},
+                y_attrs={"units": "m"}, start=start, face_dimension=True)
     return path
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import run_cli
+from handmade import write_ugrid
 
 from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
 from tinvalidate.engine import validate
@@ -194,31 +195,12 @@ def test_npz_named_arrays_rule_and_stride(tmp_path: Path) -> None:
 
 
 def _ugrid_classic(path: Path, conn: np.ndarray, start: int, fill: int) -> None:
-    from scipy.io import netcdf_file
-
-    x = np.array([0.0, 1, 1, 0, 2])
-    y = np.array([0.0, 0, 1, 1, 0.5])
-    with netcdf_file(str(path), "w") as f:
-        f.createDimension("nNodes", 5)
-        f.createDimension("nFaces", len(conn))
-        f.createDimension("nMax", conn.shape[1])
-        m = f.createVariable("mesh2d", "i", ())
-        m.cf_role = "mesh_topology"
-        m.topology_dimension = 2
-        m.node_coordinates = "mesh2d_node_x mesh2d_node_y"
-        m.face_node_connectivity = "mesh2d_face_nodes"
-        m.face_dimension = "nFaces"
-        vx = f.createVariable("mesh2d_node_x", "d", ("nNodes",))
-        vx[:] = x
-        vy = f.createVariable("mesh2d_node_y", "d", ("nNodes",))
-        vy[:] = y
-        vz = f.createVariable("mesh2d_node_z", "d", ("nNodes",))
-        vz[:] = [1, 2, 3, 4, 5]
-        vz.standard_name = "altitude"
-        c = f.createVariable("mesh2d_face_nodes", "i", ("nFaces", "nMax"))
-        c._FillValue = fill
-        c.start_index = start
-        c[:] = conn
+    """Five nodes with altitudes 1..5 and the file's connectivity ``conn`` as written (counted
+    from ``start``, padded with ``fill``)."""
+    xy = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [2, 0.5]])
+    write_ugrid(path, xy, np.where(conn == fill, -1, conn - start), start=start, fill=fill,
+                z=np.array([1.0, 2, 3, 4, 5]), z_attrs={"standard_name": "altitude"},
+                face_dimension=True)
 
 
 def test_ugrid_classic_netcdf_start_index_fill_value(tmp_path: Path) -> None:
