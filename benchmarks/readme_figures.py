@@ -179,6 +179,8 @@ def main(argv: list[str] | None = None) -> int:
         for r in same:
             figures = " || ".join(v for h, v in r.cells.items() if h != "command")
             print(f"README line {r.line}: {figures}")
+            if r.spans[1:]:
+                print(f"  (not run: the remark's {', '.join(r.spans[1:])})")
         print("load average at start: " + "|".join(f"{x['load']:.1f}" for x in res)
               + "; exit " + "|".join(str(x["exit"]) for x in res) + "; process wall s "
               + "|".join(f"{x['wall']:.1f}" for x in res))
