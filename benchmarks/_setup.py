@@ -15,7 +15,7 @@ from tinvalidate.topology import twin_pairs
 from tinvalidate.triangulate import grid_tin
 
 # derived data the S/M/T layers leave on the context before G and R run
-SHARED = ("faces", "incidence", "boundary", "face_count", "fans")
+SHARED = ("faces", "renumbering", "incidence", "boundary", "face_count", "fans")
 
 
 def grid_mesh(rows: int, cols: int, geographic: bool, z: np.ndarray) -> TriMesh:

@@ -359,8 +359,11 @@ def test_default_and_strict_severities():
 
 def test_numba_kernels_equal_numpy(monkeypatch):
     """The numba and numpy geometry kernels give identical values (issue 15: one result
-    whichever kernel runs), also across the kernel's chunk boundary."""
+    whichever kernel runs), also across the kernel's chunk boundary and on the Z-order
+    renumbered copy (``local``: results scattered back to the file's face order)."""
     from tinvalidate._fast import HAVE_NUMBA
+    from tinvalidate._renumber import Renumbering
+    from tinvalidate.geometry.measures import LocalOrder
 
     if not HAVE_NUMBA:
         pytest.skip("numba not installed")
@@ -370,16 +373,22 @@ def test_numba_kernels_equal_numpy(monkeypatch):
     f = rng.integers(0, n, size=(6000, 3))
     f[:50, 1] = f[:50, 0]  # repeated indices
     v[f[50:80, 2], :2] = v[f[50:80, 0], :2] * 0.5 + v[f[50:80, 1], :2] * 0.5  # collinear
+    r = Renumbering(v, f, n)
+    local = LocalOrder(r.perm, r.faces, r.fperm)
+    assert (r.fperm != np.arange(len(f))).mean() > 0.9  # the copy's rows are reordered
     for frame in (Frame("projected"), Frame("geographic", "per-face"),
                   Frame("geographic", "mean-latitude", 12.5)):
         a = face_geometry(v, f, frame, fast=False)
-        b = face_geometry(v, f, frame, fast=True)
-        # one result whichever kernel runs: every measure bit for bit, angles included
-        for k in ("min_angle", "max_angle", "q", "radius_ratio", "area", "orient"):
-            np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
-        assert a.wrapped_faces == b.wrapped_faces
+        for b in (face_geometry(v, f, frame, fast=True),
+                  face_geometry(v, f, frame, fast=True, local=local)):
+            # one result whichever kernel runs: every measure bit for bit, angles included
+            for k in ("min_angle", "max_angle", "q", "radius_ratio", "area", "orient"):
+                np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
+                assert getattr(a, k).dtype == getattr(b, k).dtype
+            assert a.wrapped_faces == b.wrapped_faces
+            assert a.exact_evaluations == b.exact_evaluations
         assert (a.wrapped_faces > 0) == (frame.system == "geographic")
-        assert a.exact_evaluations == b.exact_evaluations
+        assert a.exact_evaluations > 0
     monkeypatch.setattr(measures, "_CHUNK", 1000)  # several kernel chunks, a short last one
     c = face_geometry(v, f, Frame("projected"), fast=True)
     a = face_geometry(v, f, Frame("projected"), fast=False)

@@ -21,6 +21,7 @@ from ..geometry.embedding import (
     certify_embedding,
     faces_near,
     overlapping_face_pairs,
+    reoriented_suspects,
 )
 from ..geometry.frames import (
     CoordinateSystem,
@@ -29,7 +30,7 @@ from ..geometry.frames import (
     longitude_cut,
     mean_latitude,
 )
-from ..geometry.measures import FaceGeometry, sphere_face_geometry
+from ..geometry.measures import FaceGeometry, LocalOrder, sphere_face_geometry
 from ..geometry.measures import face_geometry as face_measures
 from ..geometry.neighbours import interior_consistent, neighbour_area_ratio, twin_chunks
 from ..geometry.summary import summarize, worst_first
@@ -87,7 +88,10 @@ def face_geometry(ctx: MeshContext) -> FaceGeometry:
         s = setup(ctx)
         if on_sphere(ctx):
             return sphere_face_geometry(ctx.mesh.vertices, ctx.faces, unit_vectors(ctx))
-        return face_measures(ctx.mesh.vertices, ctx.faces, s.frame, s.mode)  # type: ignore[arg-type]
+        r = ctx.renumbering if s.mode == "plan" else None  # the S/M/T layers' local copy
+        local = None if r is None else LocalOrder(r.perm, r.faces, r.fperm)
+        return face_measures(ctx.mesh.vertices, ctx.faces, s.frame, s.mode,  # type: ignore[arg-type]
+                             local=local)
     return ctx.cached("geometry.faces", compute)
 
 
@@ -456,7 +460,12 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
     fold, crossing boundaries, non-manifold input), every pair of faces with intersecting
     bounding boxes (a shapely STRtree) is tested with an exact-zero separating-line test
     and the overlapping faces are reported, each with one face it overlaps. That search is
-    skipped, and the check fails uncertified, above ``max_pairwise_faces``.
+    skipped, and the check fails uncertified, above ``max_pairwise_faces``. Reversed faces
+    (corner order swapped), duplicates and fins break the consistent orientation but need
+    not void the argument: on the faces all turned counter-clockwise it proves that every
+    overlap lies inside a face on a fin, a duplicated or a folded edge, so the search runs
+    over the faces near those (none when faces are only reversed) and finds the same pairs
+    as a search over every face (``geometry.embedding.reoriented_suspects``).
 
     Geographic meshes are tested on the sphere (no plan view is valid round a pole). The
     certificate: with consistently oriented faces of one orientation and simple, pairwise
@@ -507,6 +516,7 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
             cut = longitude_cut(mesh.vertices[:, 0], faces, g.wrapped_faces)
             if cut is not None:
                 xy = np.column_stack([np.mod(xy[:, 0] - cut, 360.0), xy[:, 1]])
+        suspects = None  # faces every overlap lies in (``reoriented_suspects``), if proven
         if rep is not None:
             cert = EmbeddingCertificate(False, "faces with a repeated vertex index")
         elif s.system == "geographic" and cut is None:
@@ -514,12 +524,20 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
         else:
             hs, he, interior_ok = self._boundary_half_edges(ctx)
             cert = certify_embedding(xy, g.orient, hs, he, interior_ok)
+            if not interior_ok:  # reversed faces, fins, duplicates: turned around
+                inc = ctx.incidence
+                suspects = reoriented_suspects(xy, g.orient, faces, inc.face_count,
+                                               inc.first, inc.order)
         self._record_certificate(cert, measured)
         if cert.certified:
             return Outcome(True, f"plan view is an embedding: {cert.reason}",
                            {"count": 0, **measured}, {"max_count": 0})
         keep = self._searchable(g, rep)
-        if cert.localizable:
+        if suspects is not None:  # the same pairs as a search over every face (proof there)
+            targets = suspects[keep[suspects]]
+            near = faces_near(xy, faces, targets)
+            candidates = near[keep[near]]
+        elif cert.localizable:
             dominant = 1 if np.count_nonzero(g.orient > 0) >= np.count_nonzero(g.orient < 0) \
                 else -1
             minority = np.flatnonzero(g.orient == -dominant)

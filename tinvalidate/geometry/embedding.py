@@ -96,6 +96,77 @@ def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
                                 localizable=True)
 
 
+def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
+                        edge_face_count: np.ndarray, first: np.ndarray, order: np.ndarray,
+                        max_rounds: int = 8) -> np.ndarray | None:
+    """The faces an overlap must lie in, proven on the faces all turned counter-clockwise,
+    or None when the proof does not go through. For meshes that ``certify_embedding``
+    cannot certify because faces are reversed (corner order swapped), duplicated or
+    standing on fins: instead of a pairwise search over every face, the search runs over
+    the faces near the returned ones (none: no two faces overlap).
+
+    Argument. Reorder the corners of every clockwise face, so every face is
+    counter-clockwise. For a plan point ``y`` on no edge, the winding number of a
+    counter-clockwise triangle's boundary around ``y`` is 1 inside it, 0 outside; so the
+    number ``n_R(y)`` of faces of a set ``R`` whose interior holds ``y`` is the winding
+    number around ``y`` of the sum of their half-edges. Let the suspects ``S`` be the
+    zero-area faces, the faces on an edge with three or more faces (fins, duplicates) or on
+    a two-face edge that both traverse the same way after the reordering (a fold, or a
+    duplicate), and ``R`` the rest. In ``R`` every edge with two faces cancels, so the sum
+    is ``R``'s boundary; where a vertex has two outgoing boundary half-edges (loops that
+    touch), the faces round it join ``S`` (a few rounds, at most ``max_rounds``). If the
+    loops are then simple, disjoint rings with winding 0 or 1 just inside each
+    (``_certify_rings``), ``n_R(y) <= 1`` everywhere. Two faces whose interiors meet share
+    an open set, which holds a point ``y`` on no edge with ``n(y) >= 2``; so
+    ``n_S(y) >= 1``: ``y`` lies inside a suspect face, and both faces meet it, so both
+    bounding boxes meet that suspect's box. A search over the faces near ``S``
+    (``faces_near``) therefore finds exactly the pairs a search over every face finds.
+
+    Non-manifold input: fins and duplicates are suspects by their edges; a non-manifold
+    vertex (two fans) shows as touching boundary loops and its faces join ``S``; faces
+    with a repeated vertex index are not handled here (the caller does not ask).
+    ``faces`` (M, 3); ``edge_face_count``, ``first``, ``order``: the edge incidence
+    (half-edges ``3 f + side`` of edge ``e`` at ``order[first[e]:first[e] + count]``).
+    """
+    m = len(orient)
+    if m == 0:
+        return None
+    flat = faces.reshape(-1)
+    flip = orient < 0
+    suspect = orient == 0
+    cnt = edge_face_count
+    e2 = np.flatnonzero(cnt == 2)
+    h1, h2 = order[first[e2]], order[first[e2] + 1]
+    del e2
+    f1, f2 = h1 // 3, h2 // 3
+    bad = (flat[h1] == flat[h2]) != (flip[f1] != flip[f2])  # same way after the reordering
+    suspect[f1[bad]] = True
+    suspect[f2[bad]] = True
+    ek = np.flatnonzero(cnt > 2)
+    if len(ek):
+        k = cnt[ek]
+        pos = np.repeat(first[ek] - np.cumsum(k) + k, k) + np.arange(int(k.sum()))
+        suspect[order[pos] // 3] = True
+    e1 = order[first[np.flatnonzero(cnt == 1)]]
+    n_vertices = len(xy)
+    for _ in range(max_rounds):
+        r1, r2 = ~suspect[f1], ~suspect[f2]
+        h = np.concatenate([e1[~suspect[e1 // 3]], h1[r1 & ~r2], h2[r2 & ~r1]])
+        nxt = h - h % 3 + (h % 3 + 1) % 3
+        turned = flip[h // 3]
+        start = np.where(turned, flat[nxt], flat[h]).astype(np.int64)
+        pinch = np.bincount(start, minlength=n_vertices) > 1
+        if not pinch.any():
+            break
+        suspect |= pinch[faces].any(axis=1)
+    else:
+        return None
+    if suspect.all():
+        return np.arange(m)
+    end = np.where(turned, flat[h], flat[nxt]).astype(np.int64)
+    return np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified else None
+
+
 def _certify_rings(xy: np.ndarray, sign: int, he_start: np.ndarray,
                    he_end: np.ndarray) -> EmbeddingCertificate:
     """The boundary part of ``certify_embedding`` for faces of orientation ``sign``."""
@@ -162,31 +233,31 @@ def simple_loops(n: int) -> str:
 
 def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """Faces whose bounding box meets the bounding box of one of the faces ``targets``
-    (sorted positions, the targets included), in the vertex plan map ``xy``."""
+    (sorted positions, the targets included), in the vertex plan map ``xy``: a shapely
+    STRtree of the targets' boxes, queried a chunk of faces at a time (closed boxes, as
+    the pairwise search's candidate test)."""
+    import shapely
+
+    if len(targets) == 0:
+        return np.zeros(0, np.int64)
     t = xy[faces[targets]]
     tl, th = t.min(axis=1), t.max(axis=1)
+    tree = shapely.STRtree(shapely.box(tl[:, 0], tl[:, 1], th[:, 0], th[:, 1]))
     union_lo, union_hi = tl.min(axis=0), th.max(axis=0)
     x, y = xy[:, 0], xy[:, 1]
-    # vertices inside the targets' overall box: a face can only meet a target box if its
-    # own box meets the overall box, so the exact test runs on those faces only
     out = []
     for c in range(0, len(faces), _CHUNK):
         i0, i1, i2 = faces[c:c + _CHUNK].T.astype(np.intp)
         lo_x, hi_x = _min3(x[i0], x[i1], x[i2])
         lo_y, hi_y = _min3(y[i0], y[i1], y[i2])
+        # a face can only meet a target box if its own box meets the targets' overall box
         cand = np.flatnonzero((lo_x <= union_hi[0]) & (hi_x >= union_lo[0]) &
                               (lo_y <= union_hi[1]) & (hi_y >= union_lo[1]))
         if len(cand) == 0:
             continue
-        bl = np.column_stack([lo_x[cand], lo_y[cand]])
-        bh = np.column_stack([hi_x[cand], hi_y[cand]])
-        near = np.zeros(len(cand), bool)
-        for k0 in range(0, len(targets), 256):
-            ttl, tth = tl[k0:k0 + 256], th[k0:k0 + 256]
-            hit = ((bl[:, None, 0] <= tth[None, :, 0]) & (bh[:, None, 0] >= ttl[None, :, 0]) &
-                   (bl[:, None, 1] <= tth[None, :, 1]) & (bh[:, None, 1] >= ttl[None, :, 1]))
-            near |= hit.any(axis=1)
-        out.append(c + cand[near])
+        boxes = shapely.box(lo_x[cand], lo_y[cand], hi_x[cand], hi_y[cand])
+        hit, _ = tree.query(boxes)
+        out.append(c + cand[np.unique(hit)])
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 

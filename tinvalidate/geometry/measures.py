@@ -114,7 +114,8 @@ def _shape_measures(lu: np.ndarray, lw: np.ndarray, lv: np.ndarray, cross_abs: n
 
 def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(),
                   mode: Literal["plan", "3d"] = "plan", block: int = BLOCK,
-                  dtype: type = np.float32, fast: bool | None = None) -> FaceGeometry:
+                  dtype: type = np.float32, fast: bool | None = None,
+                  local: LocalOrder | None = None) -> FaceGeometry:
     """Per-face minimum/maximum angle, q, radius ratio, signed plan area and exact
     orientation of a triangle list.
 
@@ -128,6 +129,13 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
     Plan mode on large meshes runs one fused numba loop when numba is installed
     (``tinvalidate[fast]``; ``fast``/``TINVALIDATE_NUMBA`` as for the topology kernels);
     otherwise numpy in blocks of ``block`` faces. Both give the same answers (tested).
+
+    ``local`` (the compiled plan path only): the same faces in a spatially ordered vertex
+    numbering (``_renumber.Renumbering``). The loop then runs on that copy, whose corner
+    gathers hit the cache (on a mesh in random vertex order they miss it: 2.1 s against
+    0.3 s at 10M faces), and the results are scattered back to the file's face order. Every
+    face's arithmetic reads the same three coordinates in the same corner order, so the
+    arrays are bit for bit those of the plain path (tested).
     """
     from .._fast import HAVE_NUMBA, use_fast
 
@@ -138,7 +146,9 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray, frame: Frame = Frame(
     if fast is None:
         fast = use_fast(len(faces))
     if fast and HAVE_NUMBA and mode == "plan" and len(faces):
-        return _face_geometry_numba(vertices, faces, frame, dtype)
+        if local is not None:
+            return _face_geometry_local(vertices, local, frame, dtype)
+        return _face_geometry_numba(vertices[:, 0], vertices[:, 1], faces, frame, dtype)
     return _face_geometry_numpy(vertices, faces, frame, mode, block, dtype)
 
 
@@ -215,17 +225,95 @@ def _exact_fixup(lon: np.ndarray, lat: np.ndarray, faces: np.ndarray, idx: np.nd
         out.area[j] = 0.5 * det * scale
 
 
-def _face_geometry_numba(vertices: np.ndarray, faces: np.ndarray, frame: Frame,
+@dataclass(frozen=True)
+class LocalOrder:
+    """A mesh's faces in a spatially ordered vertex numbering: ``perm[new] = old`` vertex,
+    ``faces`` the rows in new numbers (each row's corner order kept), ``fperm[new row] =
+    old row``."""
+
+    perm: np.ndarray
+    faces: np.ndarray
+    fperm: np.ndarray
+
+
+def _face_geometry_local(vertices: np.ndarray, local: LocalOrder, frame: Frame,
+                         dtype: type) -> FaceGeometry:
+    """The compiled pass on the locally numbered copy, its arrays scattered back."""
+    n = len(local.perm)
+    lon, lat = np.empty(n), np.empty(n)
+    _gather_xy(frozen(vertices[:, 0], np.float64), frozen(vertices[:, 1], np.float64),
+               frozen(local.perm, local.perm.dtype), lon, lat)
+    g = _face_geometry_numba(lon, lat, local.faces, frame, dtype)
+    m = len(local.fperm)
+    out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8),
+                       g.wrapped_faces, g.exact_evaluations, g.mode, g.solid_angle_sum)
+    _scatter_rows(frozen(local.fperm, local.fperm.dtype), g.min_angle, g.max_angle, g.q,
+                  g.radius_ratio, g.area, g.orient, out.min_angle, out.max_angle, out.q,
+                  out.radius_ratio, out.area, out.orient)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _gather_xy(x, y, perm, x_out, y_out):  # pragma: no cover - compiled
+    for i in range(perm.shape[0]):
+        p = perm[i]
+        x_out[i] = x[p]
+        y_out[i] = y[p]
+
+
+@njit(cache=True, nogil=True)
+def _scatter_rows(fperm, a, b, c, d, e, o, a2, b2, c2, d2, e2, o2
+                  ):  # pragma: no cover - compiled
+    """Row ``j`` of the local arrays to row ``fperm[j]`` of the file-order ones. A direct
+    scatter in random order misses the cache once per row and array (1.1-1.3 s at 10M
+    faces, this 0.5 s): one pass deals the rows, with their destinations, into 1024 buckets
+    of destination ranges (1024 sequential streams), a second scatters each bucket within
+    its own cache-sized range."""
+    m = fperm.shape[0]
+    bits = 1
+    while (1 << bits) < m:
+        bits += 1
+    shift = max(0, bits - 10)
+    n_b = (m >> shift) + 1
+    cnt = np.zeros(n_b + 1, np.int64)
+    for j in range(m):
+        cnt[(fperm[j] >> shift) + 1] += 1
+    for k in range(n_b):
+        cnt[k + 1] += cnt[k]
+    vals = np.empty((m, 6), a.dtype)
+    dst = np.empty(m, fperm.dtype)
+    for j in range(m):
+        r = fperm[j]
+        p = cnt[r >> shift]
+        cnt[r >> shift] = p + 1
+        dst[p] = r
+        vals[p, 0] = a[j]
+        vals[p, 1] = b[j]
+        vals[p, 2] = c[j]
+        vals[p, 3] = d[j]
+        vals[p, 4] = e[j]
+        vals[p, 5] = o[j]
+    for p in range(m):
+        r = dst[p]
+        a2[r] = vals[p, 0]
+        b2[r] = vals[p, 1]
+        c2[r] = vals[p, 2]
+        d2[r] = vals[p, 3]
+        e2[r] = vals[p, 4]
+        o2[r] = np.int8(vals[p, 5])
+
+
+def _face_geometry_numba(lon: np.ndarray, lat: np.ndarray, faces: np.ndarray, frame: Frame,
                          dtype: type) -> FaceGeometry:
     m = len(faces)
     out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8))
-    lon = np.ascontiguousarray(vertices[:, 0])
-    lat = np.ascontiguousarray(vertices[:, 1])
+    lon = np.ascontiguousarray(lon)
+    lat = np.ascontiguousarray(lat)
     geo = frame.system == "geographic"
     k_mean = _K * math.cos(frame.lat0 * _DEG) if geo and frame.kind == "mean-latitude" \
         else 0.0
     unsure = np.zeros(m, np.bool_)
-    faces = frozen(faces, index_dtype(len(vertices)))
+    faces = frozen(faces, index_dtype(len(lon)))
     lon, lat = frozen(lon, np.float64), frozen(lat, np.float64)
     # the kernel leaves 4A and the two angle denominators in float64 chunk buffers; the
     # angles come from them through the numpy path's own function (identical values)
