@@ -576,8 +576,11 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
     def _boundary_half_edges(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, bool]:
         inc = ctx.incidence
         flat = ctx.faces.reshape(-1)
-        interior_ok = bool((ctx.edge_face_count <= 2).all()) and interior_consistent(
-            flat, _twins(ctx))
+        # the renumbered path found M203's same-direction edges while mapping its edge
+        # table back: the same test as ``interior_consistent``, without its random gathers
+        same_way = getattr(ctx.renumbering, "inconsistent", None)
+        interior_ok = bool((ctx.edge_face_count <= 2).all()) and (
+            interior_consistent(flat, _twins(ctx)) if same_way is None else not len(same_way))
         bedges = np.flatnonzero(inc.face_count == 1)
         h = inc.order[inc.first[bedges]]
         nxt = h - h % 3 + (h % 3 + 1) % 3
@@ -672,7 +675,7 @@ class AreaRatio(Check["AreaRatio.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         g = face_geometry(ctx)
-        ratio = neighbour_area_ratio(g.area, _twins(ctx))
+        ratio = neighbour_area_ratio(g.area, _twins(ctx), ctx.renumbering is not None)
         rep = repeated_index(ctx)
         if rep is not None:
             ratio[rep] = 1.0

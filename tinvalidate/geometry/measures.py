@@ -266,14 +266,14 @@ def _scatter_rows(fperm, a, b, c, d, e, o, a2, b2, c2, d2, e2, o2
                   ):  # pragma: no cover - compiled
     """Row ``j`` of the local arrays to row ``fperm[j]`` of the file-order ones. A direct
     scatter in random order misses the cache once per row and array (1.1-1.3 s at 10M
-    faces, this 0.5 s): one pass deals the rows, with their destinations, into 1024 buckets
-    of destination ranges (1024 sequential streams), a second scatters each bucket within
+    faces, this 0.5 s): one pass deals the rows, with their destinations, into 256 buckets
+    of destination ranges (256 sequential streams), a second scatters each bucket within
     its own cache-sized range."""
     m = fperm.shape[0]
     bits = 1
     while (1 << bits) < m:
         bits += 1
-    shift = max(0, bits - 10)
+    shift = max(0, bits - 8)
     n_b = (m >> shift) + 1
     cnt = np.zeros(n_b + 1, np.int64)
     for j in range(m):
