@@ -32,7 +32,7 @@ from ..geometry.frames import (
 from ..geometry.measures import FaceGeometry, sphere_face_geometry
 from ..geometry.measures import face_geometry as face_measures
 from ..geometry.neighbours import interior_consistent, neighbour_area_ratio, twin_chunks
-from ..geometry.summary import summarize, worst_first
+from ..geometry.summary import smallest, summarize, worst_first
 from ..topology import cached_twin_pairs
 from .base import (
     CannotRun,
@@ -137,20 +137,19 @@ def _worst(ctx: MeshContext, measure: np.ndarray, largest: bool,
         if n <= len(cand) <= 200_000:
             idx = cand
     if idx is None:
-        key = -m if largest else m
-        idx = np.argpartition(key, n - 1)[:n] if len(m) > n else np.arange(len(m))
-        kth = key[idx].max()
-        if len(m) > n and not np.isnan(kth):
-            # argpartition picks among ties at the cut arbitrarily (and differently across
-            # numpy versions): take every face beyond the cut, then the first tied ones
-            beyond = np.flatnonzero(key < kth)
-            idx = np.concatenate([beyond, np.flatnonzero(key == kth)[:n - len(beyond)]])
+        idx = smallest(-m if largest else m, n)
     vals = m[idx]
     idx = idx[np.lexsort((idx, -vals if largest else vals))][:n]
+    return worst_entries(ctx, idx, m[idx])
+
+
+def worst_entries(ctx: MeshContext, idx: np.ndarray, values: np.ndarray) -> list[dict]:
+    """The report's ``worst`` list: faces ``idx`` (worst first) with their labels and
+    ``values``, non-finite ones left out."""
     labels = ctx.mesh.face_label(idx)
     return [{"face": int(i), "label": lab.item() if hasattr(lab, "item") else lab,
-             "value": float(m[i])} for i, lab in zip(idx.tolist(), labels, strict=True)
-            if np.isfinite(m[i])]
+             "value": float(v)} for i, lab, v in zip(idx.tolist(), labels, values, strict=True)
+            if np.isfinite(v)]
 
 
 class _ShapeCheck(Check[P]):
@@ -168,29 +167,44 @@ class _ShapeCheck(Check[P]):
     def threshold(self, p: P) -> tuple[str, float]:
         return self.limit_param, getattr(p, self.limit_param)
 
-    def extra_measured(self, g: FaceGeometry, keep: np.ndarray | None) -> dict:
+    #: further per-face measures summarised in ``measured`` (their statistics only)
+    also: tuple[str, ...] = ()
+
+    def extra_measured(self, also: dict[str, dict]) -> dict:
         return {}
 
     def run(self, ctx: MeshContext, params: P) -> Outcome:
         g = face_geometry(ctx)
-        s = setup(ctx)
         values = getattr(g, self.measure)
         rep = repeated_index(ctx)
         vals = values if rep is None else values[~rep]
         stats, hist = summarize(vals, hist_range=self.hist_range)
-        name, limit = self.threshold(params)
+        also = {m: summarize(getattr(g, m) if rep is None else getattr(g, m)[~rep],
+                             hist_range=(0.0, 1.0))[0] for m in self.also}
+        _, limit = self.threshold(params)
         bad_mask = values > limit if self.largest_is_worse else values < limit
         if rep is not None:
             bad_mask &= ~rep
         bad = worst_first(np.flatnonzero(bad_mask), values, self.largest_is_worse)
-        measured = {**stats, **self.extra_measured(g, None if rep is None else ~rep),
+        worst = _worst(ctx, values, self.largest_is_worse, rep,
+                       stats.get("p99" if self.largest_is_worse else "p1"))
+        return self.outcome(params, stats, hist, also, bad, values[bad], worst,
+                            None if rep is None else int(rep.sum()), setup(ctx).measured())
+
+    def outcome(self, params: P, stats: dict, hist: dict, also: dict[str, dict],
+                bad: np.ndarray, bad_values: np.ndarray, worst: list[dict],
+                n_repeated: int | None, frame: dict) -> Outcome:
+        """The outcome from the summaries (``summarize``'s statistics and histogram, those
+        of the ``also`` measures), the failing faces worst first with their values, the
+        ``worst`` list and the number of repeated-index faces left out (None: none)."""
+        name, limit = self.threshold(params)
+        measured = {**stats, **self.extra_measured(also),
                     "faces_below" if not self.largest_is_worse else "faces_above": len(bad),
-                    **s.measured()}
-        if rep is not None:
-            measured["excluded_repeated_index_faces"] = int(rep.sum())
+                    **frame}
+        if n_repeated is not None:
+            measured["excluded_repeated_index_faces"] = n_repeated
         data = {"histogram": {**hist, "measure": self.measure, "unit": self.unit},
-                "worst": _worst(ctx, values, self.largest_is_worse, rep,
-                                stats.get("p99" if self.largest_is_worse else "p1"))}
+                "worst": worst}
         word = "above" if self.largest_is_worse else "below"
         extreme = stats.get("max" if self.largest_is_worse else "min")
         angle = self.unit.strip() == "deg"
@@ -201,7 +215,7 @@ class _ShapeCheck(Check[P]):
                f"({'max' if self.largest_is_worse else 'min'} {ext})" if len(bad) else
                f"{'max' if self.largest_is_worse else 'min'} {self.label} {ext}, "
                f"none {word} {lim}")
-        fs = FindingSet("face", bad, values[bad])
+        fs = FindingSet("face", bad, bad_values)
         return Outcome(len(bad) == 0, msg, measured, {name: limit}, [fs] if len(bad) else [],
                        data)
 
@@ -269,11 +283,11 @@ class ShapeQuality(_ShapeCheck["ShapeQuality.Params"]):
     class Params(CheckParams):
         q_min: float = Field(0.3, ge=0, le=1, description="fail below this q")
 
-    def extra_measured(self, g: FaceGeometry, keep: np.ndarray | None) -> dict:
-        rr = g.radius_ratio if keep is None else g.radius_ratio[keep]
-        st, _ = summarize(rr, hist_range=(0.0, 1.0))
+    also = ("radius_ratio",)
+
+    def extra_measured(self, also: dict[str, dict]) -> dict:
         return {"formula": "q = 4*sqrt(3)*A/(a^2+b^2+c^2)",
-                "radius_ratio": {"formula": "2r/R", **st}}
+                "radius_ratio": {"formula": "2r/R", **also["radius_ratio"]}}
 
 
 class MaxAngle(_ShapeCheck["MaxAngle.Params"]):
@@ -660,10 +674,19 @@ class AreaRatio(Check["AreaRatio.Params"]):
             ratio[rep] = 1.0
         stats, hist = summarize(ratio)
         bad = worst_first(np.flatnonzero(ratio > p.max_ratio), ratio, largest=True)
-        measured = {**stats, "faces_above": len(bad),
-                    "infinite_ratio_faces": int(np.count_nonzero(np.isinf(ratio))),
-                    **setup(ctx).measured()}
-        fs = FindingSet("face", bad, ratio[bad])
+        return self.outcome(p, stats, hist, bad, ratio[bad],
+                            int(np.count_nonzero(np.isinf(ratio))),
+                            _worst(ctx, ratio, True, None, stats.get("p99")),
+                            setup(ctx).measured())
+
+    @staticmethod
+    def outcome(p: Params, stats: dict, hist: dict, bad: np.ndarray, bad_ratio: np.ndarray,
+                n_infinite: int, worst: list[dict], frame: dict) -> Outcome:
+        """The outcome from the ratios' summary, the faces above ``max_ratio`` worst first
+        with their ratios, the count of infinite ratios and the ``worst`` list."""
+        measured = {**stats, "faces_above": len(bad), "infinite_ratio_faces": n_infinite,
+                    **frame}
+        fs = FindingSet("face", bad, bad_ratio)
         top = units.times(stats.get("max", 1.0))
         msg = (f"{units.count(len(bad), 'face differs', 'faces differ')} from a neighbour by "
                f"more than {units.limit(p.max_ratio, '×')} in area (max {top})" if len(bad)
@@ -671,7 +694,7 @@ class AreaRatio(Check["AreaRatio.Params"]):
         return Outcome(len(bad) == 0, msg, measured, {"max_ratio": p.max_ratio},
                        [fs] if len(bad) else [],
                        {"histogram": {**hist, "measure": "neighbour_area_ratio", "unit": ""},
-                        "worst": _worst(ctx, ratio, True, None, stats.get("p99"))})
+                        "worst": worst})
 
 
 CHECKS = [MinAngle, ShapeQuality, MaxAngle, ZeroArea, InvertedFace, PlanViewOverlap,

@@ -1,10 +1,18 @@
-"""Summaries of per-face measures: exact percentiles and histograms without sorting, and
-worst-first orderings of findings."""
+"""Summaries of per-face measures: exact percentiles and histograms without sorting, the
+correctly rounded mean, and worst-first orderings of findings.
+
+Every statistic is a function of the multiset of values only, never of their order or of
+how they are split: the partitioned engine (``dask_engine``) adds per-partition partials
+(counts, exact sums, histograms of sort-key digits) and gets the in-memory engine's bits.
+"""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from .._fast import njit
 from . import CHUNK as _CHUNK
 
 PERCENTILES = (1, 5, 50, 95, 99)
@@ -58,11 +66,161 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
     return out
 
 
+# sums are kept as integers in units of the smallest subnormal, 2**-1074
+_UNIT_EXP = 1074
+
+
+def exact_sum(v: np.ndarray) -> int:
+    """The exact sum of the finite float32/float64 values ``v`` as an integer ``N`` (the
+    sum is ``N * 2**-1074``): each value is its integer mantissa times a power of two, the
+    mantissas are added per exponent (``np.bincount``, exact: each block's partial sums stay
+    below 2**53) and the per-exponent totals joined in Python integers. Additive: the sum
+    over parts is the sum of the parts' ``N``."""
+    f32 = v.dtype == np.float32
+    if f32:  # 24-bit mantissas, 8-bit exponents: one bincount per block
+        n_exp, frac, unit = 256, 23, 149
+    else:
+        n_exp, frac, unit = 2048, 52, _UNIT_EXP
+    acc_hi = np.zeros(n_exp, np.int64)
+    acc_lo = np.zeros(n_exp, np.int64)
+    from .._fast import use_fast
+
+    if use_fast(len(v)):  # the same integer arithmetic, one compiled loop
+        _exp_sums(np.ascontiguousarray(v).view(np.int32 if f32 else np.int64), frac, n_exp,
+                  acc_hi, acc_lo)
+    else:
+        _exp_sums_numpy(v, f32, frac, n_exp, acc_hi, acc_lo)
+    total = 0
+    for ex in np.flatnonzero(acc_hi | acc_lo).tolist():
+        # a value is mantissa * 2**(max(ex, 1) - 1 - unit)
+        total += ((int(acc_hi[ex]) << 26) + int(acc_lo[ex])) << (max(ex, 1) - 1)
+    return total << (_UNIT_EXP - unit)
+
+
+def _exp_sums_numpy(v: np.ndarray, f32: bool, frac: int, n_exp: int, acc_hi: np.ndarray,
+                    acc_lo: np.ndarray) -> None:
+    for c in range(0, len(v), _CHUNK):
+        bits = np.ascontiguousarray(v[c:c + _CHUNK]).view(np.int32 if f32 else np.int64
+                                                           ).astype(np.int64)
+        e = (bits >> frac) & (n_exp - 1)
+        mant = (bits & ((1 << frac) - 1)) | ((e != 0).astype(np.int64) << frac)
+        mant = np.where(bits < 0, -mant, mant)
+        # halves below 2**27 (floor shift, so hi * 2**26 + lo == mant): block sums exact
+        hi, lo = mant >> 26, mant & ((1 << 26) - 1)
+        acc_hi += np.bincount(e, hi.astype(np.float64), n_exp).astype(np.int64)
+        acc_lo += np.bincount(e, lo.astype(np.float64), n_exp).astype(np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _exp_sums(bits, frac, n_exp, acc_hi, acc_lo):  # pragma: no cover - compiled; tested
+    mask = (np.int64(1) << frac) - 1
+    for i in range(bits.shape[0]):
+        b = np.int64(bits[i])
+        e = (b >> frac) & (n_exp - 1)
+        m = b & mask
+        if e != 0:
+            m |= np.int64(1) << frac
+        if b < 0:
+            m = -m
+        acc_hi[e] += m >> 26
+        acc_lo[e] += m & 0x3FFFFFF
+
+
+def exact_mean(total: int, n: int) -> float:
+    """The correctly rounded mean of ``n`` values whose :func:`exact_sum` is ``total``
+    (one rounding: Python's integer true division is correctly rounded)."""
+    return total / (n << _UNIT_EXP)
+
+
+def sort_keys(v: np.ndarray) -> np.ndarray:
+    """uint64 keys ordered as the float values ``v`` (finite; -0.0 just below 0.0)."""
+    b = np.asarray(v, np.float64).view(np.uint64)
+    return np.where(b >> np.uint64(63), ~b, b | np.uint64(1 << 63))
+
+
+def _key_value(key: int) -> float:
+    b = key & ~(1 << 63) if key >> 63 else ~key & ((1 << 64) - 1)
+    return float(np.array(b, np.uint64).view(np.float64))
+
+
+DIGIT_BITS = 8  # radix of the partitioned rank selection: 8 rounds of 256-bin histograms
+
+
+def digit_counts(keys: np.ndarray, groups: list[tuple[int, int]]) -> list[np.ndarray]:
+    """For each group ``(prefix, level)``: the histogram of the ``level``-th digit of the
+    keys whose digits above it are ``prefix``. Counts add over partitions."""
+    nb = 1 << DIGIT_BITS
+    out = []
+    for prefix, level in groups:
+        k = keys
+        if level:
+            k = k[(k >> np.uint64(64 - DIGIT_BITS * level)) == np.uint64(prefix)]
+        d = (k >> np.uint64(64 - DIGIT_BITS * (level + 1))) & np.uint64(nb - 1)
+        out.append(np.bincount(d.astype(np.int64), minlength=nb))
+    return out
+
+
+def select_ranks(count: Any, ks: list[int]) -> dict[int, float]:
+    """Exact order statistics ``sorted(v)[k]`` of values spread over partitions, by radix
+    selection on their :func:`sort_keys`: ``count(groups)`` returns :func:`digit_counts`
+    summed over the partitions. 64 / DIGIT_BITS rounds, each a histogram per distinct
+    prefix; the values found are those ``_order_stats`` finds in memory."""
+    state = {k: (0, k) for k in ks}  # rank -> (prefix so far, rank within the prefix)
+    for level in range(64 // DIGIT_BITS):
+        groups = sorted({(p, level) for p, _ in state.values()})
+        hists = dict(zip(groups, count(groups), strict=True))
+        for k, (p, r) in state.items():
+            cum = np.cumsum(hists[(p, level)])
+            d = int(np.searchsorted(cum, r, side="right"))
+            state[k] = ((p << DIGIT_BITS) | d, r - (int(cum[d - 1]) if d else 0))
+    return {k: _key_value(p) for k, (p, _) in state.items()}
+
+
+def needed_ranks(n: int, percentiles: tuple[int, ...] = PERCENTILES) -> list[int]:
+    """The order statistics the linear-interpolation percentiles of ``n`` values read."""
+    ranks = [p / 100.0 * (n - 1) for p in percentiles]
+    return sorted({int(np.floor(r)) for r in ranks} | {min(int(np.floor(r)) + 1, n - 1)
+                                                        for r in ranks})
+
+
+def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.ndarray:
+    """Counts of ``v`` in ``bins`` equal bins over ``lo..hi`` (outside: the end bins);
+    additive over partitions. ``hi <= lo`` is widened to ``lo + 1`` as in :func:`summarize`."""
+    if hi <= lo:
+        hi = lo + 1.0
+    counts = np.zeros(bins, np.int64)
+    for c in range(0, len(v), _CHUNK):
+        counts += np.bincount(_bins(v[c:c + _CHUNK], lo, bins / (hi - lo), bins),
+                              minlength=bins)
+    return counts
+
+
+def statistics(n: int, lo: float, hi: float, total: int, order_stat: dict[int, float],
+               counts: np.ndarray, hist_range: tuple[float, float],
+               percentiles: tuple[int, ...] = PERCENTILES) -> tuple[dict, dict]:
+    """:func:`summarize`'s (statistics, histogram) from its parts: count, min, max, the
+    exact sum, the order statistics :func:`needed_ranks` names and the histogram counts
+    over ``hist_range``."""
+    stats = {"count": n, "min": lo, "max": hi, "mean": exact_mean(total, n)}
+    for p in percentiles:
+        r = p / 100.0 * (n - 1)
+        k = int(np.floor(r))
+        frac = r - k
+        a, b_ = order_stat[k], order_stat[min(k + 1, n - 1)]
+        stats[f"p{p}"] = float(a + (b_ - a) * frac) if frac else float(a)
+    hlo, hhi = hist_range
+    if hhi <= hlo:
+        hhi = hlo + 1.0
+    edges = np.linspace(hlo, hhi, len(counts) + 1)
+    return stats, {"counts": counts.tolist(), "edges": edges.tolist()}
+
+
 def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] = PERCENTILES,
               hist_range: tuple[float, float] | None = None) -> tuple[dict, dict]:
     """(statistics, histogram) of ``values`` (non-finite values ignored).
 
-    Statistics: count, min, max, mean and the percentiles, equal to ``np.percentile``
+    Statistics: count, min, max, the correctly rounded mean (:func:`exact_sum`: the same
+    bits in any order and any partition) and the percentiles, equal to ``np.percentile``
     (linear interpolation) of the values, found by ``_order_stats`` instead of sorting
     10 M values. Histogram: ``bins`` counts and ``bins + 1`` edges over ``hist_range``
     (default min..max); values outside the range are counted in the end bins.
@@ -74,25 +232,10 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
     if n == 0:
         return {"count": 0}, {"counts": [], "edges": []}
     lo, hi = float(v.min()), float(v.max())
-    stats = {"count": n, "min": lo, "max": hi, "mean": float(v.mean(dtype=np.float64))}
-    hlo, hhi = hist_range if hist_range is not None else (lo, hi)
-    if hhi <= hlo:
-        hhi = hlo + 1.0
-    ranks = [p / 100.0 * (n - 1) for p in percentiles]
-    need = sorted({int(np.floor(r)) for r in ranks} | {min(int(np.floor(r)) + 1, n - 1)
-                                                         for r in ranks})
-    order_stat = _order_stats(v, need, lo, hi)
-    counts = np.zeros(bins, np.int64)
-    for c in range(0, n, _CHUNK):
-        counts += np.bincount(_bins(v[c:c + _CHUNK], hlo, bins / (hhi - hlo), bins),
-                              minlength=bins)
-    for p, r in zip(percentiles, ranks, strict=True):
-        k = int(np.floor(r))
-        frac = r - k
-        a, b_ = order_stat[k], order_stat[min(k + 1, n - 1)]
-        stats[f"p{p}"] = float(a + (b_ - a) * frac) if frac else float(a)
-    edges = np.linspace(hlo, hhi, bins + 1)
-    return stats, {"counts": counts.tolist(), "edges": edges.tolist()}
+    hr = hist_range if hist_range is not None else (lo, hi)
+    return statistics(n, lo, hi, exact_sum(v), _order_stats(v, needed_ranks(n, percentiles),
+                                                              lo, hi),
+                      histogram_counts(v, hr[0], hr[1], bins), hr, percentiles)
 
 
 def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,
@@ -101,7 +244,14 @@ def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = Fal
     when there are few, else the ``head`` worst sorted, then the rest in index order."""
     if len(candidates) == 0:
         return candidates
-    key = measure[candidates]
+    return worst_first_of(candidates, measure[candidates], largest, head)
+
+
+def worst_first_of(candidates: np.ndarray, key: np.ndarray, largest: bool = False,
+                   head: int = 1000) -> np.ndarray:
+    """:func:`worst_first` given the candidates' own measures ``key``."""
+    if len(candidates) == 0:
+        return candidates
     if largest:
         key = -key
     if len(candidates) <= max(head, 200_000):
@@ -111,3 +261,20 @@ def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = Fal
     rest = np.ones(len(candidates), bool)
     rest[part] = False
     return np.concatenate([candidates[part], candidates[rest]])
+
+
+def smallest(key: np.ndarray, n: int) -> np.ndarray:
+    """Positions of the ``n`` smallest ``key`` values, ties by position (NaN last; among
+    NaNs the choice is arbitrary), sorted by (key, position). Per-partition results merge:
+    the smallest of the partitions' smallest are the whole's."""
+    n = min(n, len(key))
+    if n == 0:
+        return np.zeros(0, np.int64)
+    idx = np.argpartition(key, n - 1)[:n] if len(key) > n else np.arange(len(key))
+    kth = key[idx].max()
+    if len(key) > n and not np.isnan(kth):
+        # argpartition picks among ties at the cut arbitrarily (and differently across
+        # numpy versions): take every face beyond the cut, then the first tied ones
+        beyond = np.flatnonzero(key < kth)
+        idx = np.concatenate([beyond, np.flatnonzero(key == kth)[:n - len(beyond)]])
+    return idx[np.lexsort((idx, key[idx]))]

@@ -1,0 +1,109 @@
+"""The statistics of geometry.summary depend on the multiset of values only: the mean is
+the correctly rounded mean (oracle: the exact rational sum in Python integers, divided
+once), the rank selection of the partitioned engine finds np.sort's order statistics,
+and per-partition partials merge to the whole's."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from tinvalidate.geometry import summary as sm
+
+
+def _exact_total(values: list[float]) -> int:
+    """Oracle: the sum in units of 2**-1074, from float.as_integer_ratio (plain Python)."""
+    total = 0
+    for x in values:
+        num, den = float(x).as_integer_ratio()
+        total += num * ((1 << 1074) // den)
+    return total
+
+
+def _mean_oracle(values: list[float]) -> float:
+    return float(Fraction(_exact_total(values), len(values) << 1074))
+
+
+_RNG = np.random.default_rng(20)
+CASES = {
+    "single": np.array([0.1]),
+    "subnormals": np.array([5e-324, 1e-310, 3e-320, 2.5e-308]),
+    "mixed-magnitudes": np.array([1e300, 1.0, 1e-300, 3.0, 1e16, 7e-5]),
+    "cancellation": np.array([1e300, 1.0, -1e300, 1e-300]),
+    "positives": _RNG.random(5000) * 10.0 ** _RNG.integers(-300, 300, 5000),
+    "signed": _RNG.standard_normal(5000) * 10.0 ** _RNG.integers(-30, 30, 5000),
+    "float32": (_RNG.random(20000) * 180).astype(np.float32),
+    "float32-extremes": np.array([1e-45, 1.2e-38, 3.4e38, 1.0, -2.5], np.float32),
+}
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+@pytest.mark.parametrize("name", list(CASES))
+def test_exact_sum_and_mean_equal_the_rational_oracle(monkeypatch, name, numba):
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    v = CASES[name]
+    total = sm.exact_sum(v)
+    assert total == _exact_total(v.tolist())
+    assert sm.exact_mean(total, len(v)) == _mean_oracle(v.tolist())
+    # math.fsum is the correctly rounded sum; divided by n it is rounded twice, so it can
+    # only differ from the exact mean by the second rounding
+    if np.all(np.isfinite(v)) and abs(math.fsum(v.tolist())) < 1e308:
+        assert abs(sm.exact_mean(total, len(v)) - math.fsum(v.tolist()) / len(v)) <= \
+            math.ulp(sm.exact_mean(total, len(v)))
+
+
+def test_the_mean_of_a_million_values_is_the_same_in_any_order_and_split():
+    rng = np.random.default_rng(5)
+    v = rng.random(1_000_000) * 10.0 ** rng.integers(-8, 8, 1_000_000)
+    want = _mean_oracle(v.tolist())
+    means = set()
+    for seed in range(3):
+        w = v[np.random.default_rng(seed).permutation(len(v))]
+        means.add(sm.exact_mean(sm.exact_sum(w), len(w)))
+        parts = np.array_split(w, 7 + seed)
+        means.add(sm.exact_mean(sum(sm.exact_sum(p) for p in parts), len(w)))
+    assert means == {want}
+    # summarize reports this mean
+    assert sm.summarize(v)[0]["mean"] == want
+
+
+@pytest.mark.parametrize("name", ["positives", "signed", "float32", "subnormals",
+                                  "single"])
+def test_rank_selection_over_partitions_equals_sorting(name):
+    v = CASES[name]
+    ks = sm.needed_ranks(len(v))
+    parts = [sm.sort_keys(p) for p in np.array_split(v, min(5, len(v)))]
+
+    def count(groups):
+        per = [sm.digit_counts(p, groups) for p in parts]
+        return [np.sum(h, axis=0) for h in zip(*per, strict=True)]
+
+    got = sm.select_ranks(count, ks)
+    s = np.sort(v.astype(np.float64))
+    assert got == {k: float(s[k]) for k in ks}
+    if name in ("positives", "subnormals"):
+        return  # summarize's 64-bin histogram over 1e-300..1e300 is not the point here
+    st, _ = sm.summarize(v)
+    assert {p: st[f"p{p}"] for p in sm.PERCENTILES} == {
+        p: float(np.percentile(v.astype(np.float64), p)) for p in sm.PERCENTILES}
+
+
+def test_rank_selection_orders_signed_zeros_and_ties():
+    v = np.array([0.0, -0.0, 2.0, 2.0, -1.5, 2.0, -1e-320])
+    keys = sm.sort_keys(v)
+    got = sm.select_ranks(lambda g: sm.digit_counts(keys, g), list(range(len(v))))
+    assert [got[k] for k in range(len(v))] == [-1.5, -1e-320, -0.0, 0.0, 2.0, 2.0, 2.0]
+    assert math.copysign(1.0, got[2]) == -1.0
+
+
+def test_smallest_breaks_ties_by_position_and_merges_over_partitions():
+    key = np.array([3.0, 1.0, np.nan, 1.0, 0.5, 1.0, 9.0, 1.0, np.inf])
+    assert sm.smallest(key, 4).tolist() == [4, 1, 3, 5]
+    parts = [(0, 4), (4, 7), (7, 9)]
+    merged = np.concatenate([sm.smallest(key[a:b], 4) + a for a, b in parts])
+    merged = merged[np.lexsort((merged, key[merged]))][:4]
+    assert merged.tolist() == [4, 1, 3, 5]
+    assert sm.smallest(key, 9)[-2:].tolist() == [8, 2]  # inf, then NaN last
