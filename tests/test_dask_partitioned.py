@@ -198,7 +198,7 @@ def test_unpartitioned_checks_fall_back_in_memory_with_the_reason(client, tmp_pa
     store, _ = _store(tmp_path, path, mesh.n_faces)
     with caplog.at_level(logging.WARNING, logger="tinvalidate.dask"):
         dask = validate_store(client, str(store), "default")
-    assert "G401" in caplog.text and "not partitioned" in caplog.text
+    assert "G406" in caplog.text and "not partitioned" in caplog.text
     assert dask.to_json(timings=False) == validate(_bare(mesh)).to_json(timings=False)
 
 
@@ -405,3 +405,29 @@ def test_a_store_keeps_the_readers_coordinate_evidence(client, tmp_path):
     dask = validate_store(client, str(store), "default", select=list(PARTITIONED))
     assert dask.to_json(timings=False) == memory.to_json(timings=False)
     assert "standard_name" in memory.to_json(timings=False)
+
+
+_SHAPE = ["S101", "S106", "G401", "G402", "G403"]
+
+
+@pytest.mark.parametrize("path", [p for p in _meshes() if p.parent == REAL] +
+                         [FIX / "corrupt" / "pinched-boundary-node.14"],
+                         ids=lambda p: p.name)
+def test_shape_statistics_by_rank_selection_equal_in_memory(client, tmp_path, monkeypatch,
+                                                            path):
+    """G401-G403 with no values gathered on the driver (every percentile by the radix
+    selection over the chunks, every mean from exact partial sums): the in-memory
+    report byte for byte, with a failing threshold so findings and worst lists are long."""
+    from tinvalidate.dask_engine import geometry as dg
+
+    monkeypatch.setattr(dg, "GATHER", 0)
+    mesh = read_mesh(str(path))
+    store, _ = _store(tmp_path, path, mesh.n_faces)
+    rules = {"name": "shapes", "select": ["S", "G"], "severities": {"G": "error"},
+             "checks": {"min-angle": {"min_deg": 40}, "shape-quality": {"q_min": 0.9},
+                        "max-angle": {"max_deg": 80}}}
+    for mf in (None, 3):
+        memory = validate(_bare(mesh), rules, select=_SHAPE, max_findings=mf)
+        dask = validate_store(client, str(store), rules, select=_SHAPE, max_findings=mf)
+        assert dask.to_json(timings=False) == memory.to_json(timings=False)
+        assert not json.loads(memory.to_json())["ok"]

@@ -77,13 +77,18 @@ def test_rank_selection_over_partitions_equals_sorting(name):
     ks = sm.needed_ranks(len(v))
     parts = [sm.sort_keys(p) for p in np.array_split(v, min(5, len(v)))]
 
-    def count(groups):
-        per = [sm.digit_counts(p, groups) for p in parts]
+    def count(groups, bits):
+        per = [sm.digit_counts(p, groups, bits) for p in parts]
         return [np.sum(h, axis=0) for h in zip(*per, strict=True)]
 
-    got = sm.select_ranks(count, ks)
     s = np.sort(v.astype(np.float64))
-    assert got == {k: float(s[k]) for k in ks}
+    kmin = int(min(p.min() for p in parts))
+    vary = 0
+    for p in parts:
+        vary |= int(np.bitwise_or.reduce(p ^ np.uint64(kmin)))
+    for bits in (3, 8, 11):  # every key bit, or only the varying ones
+        assert sm.select_ranks(count, ks, bits=bits) == {k: float(s[k]) for k in ks}
+        assert sm.select_ranks(count, ks, kmin, vary, bits) == {k: float(s[k]) for k in ks}
     if name in ("positives", "subnormals"):
         return  # summarize's 64-bin histogram over 1e-300..1e300 is not the point here
     st, _ = sm.summarize(v)
@@ -91,10 +96,16 @@ def test_rank_selection_over_partitions_equals_sorting(name):
         p: float(np.percentile(v.astype(np.float64), p)) for p in sm.PERCENTILES}
 
 
+def test_rank_selection_of_equal_values():
+    keys = sm.sort_keys(np.full(5, 45.0))
+    got = sm.select_ranks(lambda g, b: sm.digit_counts(keys, g, b), [0, 4], int(keys[0]), 0)
+    assert got == {0: 45.0, 4: 45.0}
+
+
 def test_rank_selection_orders_signed_zeros_and_ties():
     v = np.array([0.0, -0.0, 2.0, 2.0, -1.5, 2.0, -1e-320])
     keys = sm.sort_keys(v)
-    got = sm.select_ranks(lambda g: sm.digit_counts(keys, g), list(range(len(v))))
+    got = sm.select_ranks(lambda g, b: sm.digit_counts(keys, g, b), list(range(len(v))))
     assert [got[k] for k in range(len(v))] == [-1.5, -1e-320, -0.0, 0.0, 2.0, 2.0, 2.0]
     assert math.copysign(1.0, got[2]) == -1.0
 

@@ -1,8 +1,9 @@
-"""G404 (zero area) and G405 (orientation) of a store, a face chunk at a time: the per-face
-measures are the in-memory engine's (``geometry.measures.face_geometry`` in the frame the
-run resolved, numba or numpy as the in-memory engine picks for the whole mesh), their
-counts add over chunks, and the outcomes are the checks' own builders. Run when the check
-runs (after its gates), once for both."""
+"""G401-G405 of a store, a face chunk at a time: the per-face measures are the in-memory
+engine's (``geometry.measures.face_geometry`` in the frame the run resolved, numba or numpy
+as the in-memory engine picks for the whole mesh); G404/G405's counts add over chunks, the
+shape checks' statistics merge exactly (``summaries.py``), and the outcomes are the
+checks' own builders. Run when the check runs (after its gates): G404 and G405 share one
+pass, each shape check has its own (its measures stay on the workers until it is done)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ from typing import Any
 import numpy as np
 
 from ..checks.base import Outcome
-from ..checks.geometry import InvertedFace, ZeroArea, setup
+from ..checks.geometry import _WORST, InvertedFace, ZeroArea, setup, worst_entries
 from . import kernels
+from .summaries import GATHER, listed, summarize_chunks
 
 
 def _cat(xs: list[np.ndarray], dtype: Any = np.int64) -> np.ndarray:
@@ -26,6 +28,7 @@ class FacePass:
                  min_area: float):
         self.client, self.path, self.ctx, self.ranges = client, path, ctx, ranges
         self.min_area = min_area
+        self.gather = GATHER  # values a summary gathers whole (tests lower it)
         self._res: list[dict[str, Any]] | None = None
 
     def _args(self) -> tuple:
@@ -74,3 +77,25 @@ class FacePass:
                                     _cat([c["odd_area"] for c in mine], np.float32),
                                     ccw, cw, self.ctx.n_faces, dominant, want,
                                     sum(c["wrapped"] for c in r), setup(self.ctx).measured())
+
+    def shape(self, check: Any, params: Any) -> Outcome:
+        """G401-G403 (``check``, a ``_ShapeCheck``) from the chunks' measures."""
+        frame, mode, fast, _ = self._args()
+        _, limit = check.threshold(params)
+        futs = [self.client.submit(kernels.face_chunk_shape, self.path, a, b, frame, mode,
+                                   fast, (check.measure, *check.also), check.largest_is_worse,
+                                   limit, _WORST, pure=False) for a, b in self.ranges]
+        try:
+            summ, first = summarize_chunks(
+                self.client, futs, {check.measure: check.hist_range,
+                                    **{m: (0.0, 1.0) for m in check.also}},
+                ("bad", "bad_v", "worst", "worst_v"), self.gather)
+        finally:
+            self.client.cancel(futs)
+        stats, hist = summ[check.measure]
+        also = {m: summ[m][0] for m in check.also}
+        bad, bad_v, w, wv = listed(first, check.largest_is_worse, _WORST)
+        n_rep = len(self.ctx.parts["degenerate"])
+        return check.outcome(params, stats, hist, also, bad, bad_v,
+                             worst_entries(self.ctx, w, wv), n_rep or None,
+                             setup(self.ctx).measured())

@@ -243,3 +243,44 @@ def face_chunk_geometry(path: str, lo: int, hi: int, frame: Any, mode: str, fast
     return {"zero": np.flatnonzero(zero) + lo, "zero_area": np.abs(g.area[zero]),
             "exact": int(g.exact_evaluations), "wrapped": int(g.wrapped_faces),
             "ccw": ccw, "cw": cw, "sign": sign, "odd": odd + lo, "odd_area": g.area[odd]}
+
+
+def _worst_of(values: np.ndarray, largest: bool, exclude: np.ndarray | None, n: int,
+              lo: int) -> dict[str, np.ndarray]:
+    """The chunk's share of a check's ``worst`` list: its ``n`` worst faces by (measure,
+    position) as ``checks.geometry._worst`` orders them (``exclude``: faces left out)."""
+    from ..geometry.summary import smallest
+
+    m = values if exclude is None else np.where(exclude, -np.inf if largest else np.inf,
+                                                values)
+    w = smallest(-m if largest else m, n)
+    return {"worst": w + lo, "worst_v": m[w]}
+
+
+def _measure_share(values: np.ndarray, keep: np.ndarray | None) -> np.ndarray:
+    """The values a summary counts: finite, outside ``keep`` left out."""
+    v = values if keep is None else values[keep]
+    return v[np.isfinite(v)]
+
+
+def face_chunk_shape(path: str, lo: int, hi: int, frame: Any, mode: str, fast: bool,
+                     measures: tuple[str, ...], largest: bool, limit: float,
+                     n_worst: int) -> dict[str, Any]:
+    """G401-G403 on faces ``lo:hi``: the chunk's finite values of each of ``measures`` (the
+    first is the check's, the rest summarised beside it) without the repeated-index faces
+    (S102's), its faces beyond ``limit`` with their values and its share of the worst
+    list. Kept on the worker: the driver asks for partial sums and histograms of it."""
+    from ..geometry.measures import face_geometry
+    from .store import open_store
+
+    f = _faces(path, lo, hi)
+    uniq, inv = np.unique(f, return_inverse=True)
+    v = np.asarray(open_store(path)["vertices"].oindex[uniq, :], np.float64)
+    g = face_geometry(v, inv.reshape(-1, 3), frame, mode, fast=fast)  # type: ignore[arg-type]
+    rep = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+    values = getattr(g, measures[0])
+    bad = np.flatnonzero((values > limit if largest else values < limit) & ~rep)
+    keep = ~rep if rep.any() else None
+    return {"values": {m: _measure_share(getattr(g, m), keep) for m in measures},
+            "bad": bad + lo, "bad_v": values[bad],
+            **_worst_of(values, largest, rep if rep.any() else None, n_worst, lo)}

@@ -43,7 +43,7 @@ from .store import open_store
 log = logging.getLogger("tinvalidate.dask")
 
 PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
-               "T302", "T303", "T304", "G404", "G405")
+               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405")
 
 
 class _Rows:
@@ -312,6 +312,8 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
         "M202": lambda _p: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
         "M203": lambda _p: c["M203"].outcome(p["same_way"]),
         "G404": faces.zero_area, "G405": faces.inverted,
+        **{code: (lambda p, code=code: faces.shape(c[code](), p))
+           for code in ("G401", "G402", "G403")},
         # these are the in-memory checks themselves, on the merged quantities of the context
         **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
@@ -337,11 +339,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
     mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
-        needed & {"G404", "G405"})  # its latitude is a mean over the used vertices
+        needed & {"G401", "G402", "G403", "G404", "G405"})  # a mean over the used vertices
     if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
                "a reference mesh (T305) is not partitioned" if reference is not None else
-               "G404/G405 in the mean-latitude frame are not partitioned")
+               "G401-G405 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,

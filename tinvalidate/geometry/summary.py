@@ -143,37 +143,49 @@ def _key_value(key: int) -> float:
     return float(np.array(b, np.uint64).view(np.float64))
 
 
-DIGIT_BITS = 8  # radix of the partitioned rank selection: 8 rounds of 256-bin histograms
-
-
-def digit_counts(keys: np.ndarray, groups: list[tuple[int, int]]) -> list[np.ndarray]:
-    """For each group ``(prefix, level)``: the histogram of the ``level``-th digit of the
-    keys whose digits above it are ``prefix``. Counts add over partitions."""
-    nb = 1 << DIGIT_BITS
+def digit_counts(keys: np.ndarray, groups: list[tuple[int, int]], bits: int
+                 ) -> list[np.ndarray]:
+    """For each group ``(prefix, shift)``: the histogram of ``(key >> shift) & (2**bits -
+    1)`` over the keys with ``key >> (shift + bits) == prefix``. Counts add over
+    partitions."""
     out = []
-    for prefix, level in groups:
-        k = keys
-        if level:
-            k = k[(k >> np.uint64(64 - DIGIT_BITS * level)) == np.uint64(prefix)]
-        d = (k >> np.uint64(64 - DIGIT_BITS * (level + 1))) & np.uint64(nb - 1)
-        out.append(np.bincount(d.astype(np.int64), minlength=nb))
+    for prefix, shift in groups:
+        k = keys[(keys >> np.uint64(shift + bits)) == np.uint64(prefix)] \
+            if shift + bits < 64 else keys
+        d = (k >> np.uint64(shift)) & np.uint64((1 << bits) - 1)
+        out.append(np.bincount(d.astype(np.int64), minlength=1 << bits))
     return out
 
 
-def select_ranks(count: Any, ks: list[int]) -> dict[int, float]:
+def select_ranks(count: Any, ks: list[int], kmin: int = 0, vary: int = (1 << 64) - 1,
+                 bits: int = 11) -> dict[int, float]:
     """Exact order statistics ``sorted(v)[k]`` of values spread over partitions, by radix
-    selection on their :func:`sort_keys`: ``count(groups)`` returns :func:`digit_counts`
-    summed over the partitions. 64 / DIGIT_BITS rounds, each a histogram per distinct
-    prefix; the values found are those ``_order_stats`` finds in memory."""
-    state = {k: (0, k) for k in ks}  # rank -> (prefix so far, rank within the prefix)
-    for level in range(64 // DIGIT_BITS):
-        groups = sorted({(p, level) for p, _ in state.values()})
-        hists = dict(zip(groups, count(groups), strict=True))
+    selection on their :func:`sort_keys`: ``count(groups, bits)`` returns
+    :func:`digit_counts` summed over the partitions. Only the key bits in ``vary`` (the OR
+    of every key XOR ``kmin``, the smallest key) differ between values, so the digits run
+    from its highest set bit down to its lowest: a few rounds of ``2**bits``-bin histograms,
+    one per distinct prefix. The values found are those ``_order_stats`` finds in memory."""
+    if vary == 0:
+        return {k: _key_value(kmin) for k in ks}
+    top = vary.bit_length()  # bits at and above ``top`` are kmin's
+    low = (vary & -vary).bit_length() - 1  # bits below ``low`` are kmin's too
+    shift = max(low, top - bits)
+    state = {k: (kmin >> top << (top - shift) if top < 64 else 0, k) for k in ks}
+    width = top - shift
+    while True:
+        groups = sorted({(p >> width, shift) for p, _ in state.values()})
+        hists = dict(zip(groups, count(groups, width), strict=True))
         for k, (p, r) in state.items():
-            cum = np.cumsum(hists[(p, level)])
+            cum = np.cumsum(hists[(p >> width, shift)])
             d = int(np.searchsorted(cum, r, side="right"))
-            state[k] = ((p << DIGIT_BITS) | d, r - (int(cum[d - 1]) if d else 0))
-    return {k: _key_value(p) for k, (p, _) in state.items()}
+            state[k] = (p | d, r - (int(cum[d - 1]) if d else 0))
+        if shift == low:
+            break
+        width = min(bits, shift - low)
+        shift -= width
+        state = {k: (p << width, r) for k, (p, r) in state.items()}
+    tail = kmin & ((1 << low) - 1)
+    return {k: _key_value((p << low) | tail) for k, (p, _) in state.items()}
 
 
 def needed_ranks(n: int, percentiles: tuple[int, ...] = PERCENTILES) -> list[int]:
