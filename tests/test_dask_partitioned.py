@@ -407,7 +407,7 @@ def test_a_store_keeps_the_readers_coordinate_evidence(client, tmp_path):
     assert "standard_name" in memory.to_json(timings=False)
 
 
-_SHAPE = ["S101", "S106", "G401", "G402", "G403"]
+_SHAPE = ["S101", "S106", "G401", "G402", "G403", "G407"]
 
 
 @pytest.mark.parametrize("path", [p for p in _meshes() if p.parent == REAL] +
@@ -415,7 +415,7 @@ _SHAPE = ["S101", "S106", "G401", "G402", "G403"]
                          ids=lambda p: p.name)
 def test_shape_statistics_by_rank_selection_equal_in_memory(client, tmp_path, monkeypatch,
                                                             path):
-    """G401-G403 with no values gathered on the driver (every percentile by the radix
+    """G401-G403 and G407 with no values gathered on the driver (every percentile by the radix
     selection over the chunks, every mean from exact partial sums): the in-memory
     report byte for byte, with a failing threshold so findings and worst lists are long."""
     from tinvalidate.dask_engine import geometry as dg
@@ -425,9 +425,61 @@ def test_shape_statistics_by_rank_selection_equal_in_memory(client, tmp_path, mo
     store, _ = _store(tmp_path, path, mesh.n_faces)
     rules = {"name": "shapes", "select": ["S", "G"], "severities": {"G": "error"},
              "checks": {"min-angle": {"min_deg": 40}, "shape-quality": {"q_min": 0.9},
-                        "max-angle": {"max_deg": 80}}}
+                        "max-angle": {"max_deg": 80}, "area-ratio": {"max_ratio": 1.2}}}
     for mf in (None, 3):
         memory = validate(_bare(mesh), rules, select=_SHAPE, max_findings=mf)
         dask = validate_store(client, str(store), rules, select=_SHAPE, max_findings=mf)
         assert dask.to_json(timings=False) == memory.to_json(timings=False)
         assert not json.loads(memory.to_json())["ok"]
+
+
+def test_area_ratios_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
+    """A 3x3-vertex grid with one vertex moved (areas differ), a repeated-index face and a
+    zero-area face: G407's ratios equal a brute-force Python pass over the interior edges
+    for 1..5 vertex partitions and chunks of 1 and 3 faces."""
+    from collections import defaultdict
+
+    from tests.conftest import grid_mesh
+
+    base = grid_mesh(3, 3)
+    v = base.vertices.astype(float).copy()
+    v[4, :2] = [0.7, 1.2]
+    v = np.vstack([v, [[3.0, 0.0, 0], [4.0, 0.0, 0]]])
+    f = np.vstack([base.faces, [[10, 9, 8], [5, 5, 9], [5, 8, 9]]])
+    lines = ["hand-made", f"{len(f)} {len(v)}"]
+    lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in enumerate(v.tolist())]
+    lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in enumerate(f.tolist())]
+    (tmp_path / "m.14").write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+
+    def area(t):
+        (ax, ay), (bx, by), (cx, cy) = (v[i, :2] for i in t)
+        return abs((bx - ax) * (cy - ay) - (cx - ax) * (by - ay)) / 2
+
+    sides = defaultdict(list)
+    for i, t in enumerate(f.tolist()):
+        for k in range(3):
+            if t[k] != t[(k + 1) % 3]:
+                sides[tuple(sorted((t[k], t[(k + 1) % 3])))].append(i)
+    want = [1.0] * len(f)
+    for a_, b_ in (fs for fs in sides.values() if len(fs) == 2):
+        hi, lo = max(area(f[a_]), area(f[b_])), min(area(f[a_]), area(f[b_]))
+        r = 1.0 if hi == 0 else np.inf if lo == 0 else hi / lo
+        want[a_], want[b_] = max(want[a_], r), max(want[b_], r)
+    want[len(f) - 2] = 1.0  # the repeated-index face is S102's
+    above = sorted((i for i in range(len(f)) if want[i] > 1.2), key=lambda i: (-want[i], i))
+    n_inf = sum(1 for x in want if np.isinf(x))
+    assert np.isinf(want[len(f) - 3]) and n_inf >= 1 and len(above) >= 4, want
+    for chunk in (1, 3):
+        store = tmp_path / f"m{chunk}.zarr"
+        convert(str(tmp_path / "m.14"), store, chunk)
+        for parts in (1, 2, 5):
+            rep = validate_store(client, str(store), {"name": "r", "select": ["G407"],
+                                                      "checks": {"area-ratio": {
+                                                          "max_ratio": 1.2}}},
+                                 vertex_partitions=parts, select=["S101", "S106", "G407"])
+            out = next(c for lay in json.loads(rep.to_json())["layers"]
+                       for c in lay["checks"] if c["code"] == "G407")
+            assert [x["index"] for x in out["findings"]] == above
+            assert [float(x["value"]) for x in out["findings"]] == pytest.approx(
+                [want[i] for i in above], rel=1e-6)
+            assert out["measured"]["infinite_ratio_faces"] == n_inf

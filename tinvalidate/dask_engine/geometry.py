@@ -25,8 +25,9 @@ class FacePass:
     """The chunk results of one store, computed on first use."""
 
     def __init__(self, client: Any, path: str, ctx: Any, ranges: list[tuple[int, int]],
-                 min_area: float):
+                 min_area: float, scratch: str | None = None):
         self.client, self.path, self.ctx, self.ranges = client, path, ctx, ranges
+        self.scratch = scratch
         self.min_area = min_area
         self.gather = GATHER  # values a summary gathers whole (tests lower it)
         self._res: list[dict[str, Any]] | None = None
@@ -99,3 +100,24 @@ class FacePass:
         return check.outcome(params, stats, hist, also, bad, bad_v,
                              worst_entries(self.ctx, w, wv), n_rep or None,
                              setup(self.ctx).measured())
+
+    def area_ratio(self, params: Any) -> Outcome:
+        """G407 from the vertex partitions' ratios (``ratios.py``)."""
+        from ..checks.geometry import AreaRatio
+        from .ratios import ratio_futures
+
+        frame, mode, fast, _ = self._args()
+        p = self.ctx.parts
+        futs = ratio_futures(self.client, self.path, self.ranges, p["bounds"], frame, mode,
+                             fast, p["degenerate"], params.max_ratio, _WORST, self.scratch)
+        try:
+            summ, first = summarize_chunks(self.client, futs, {"ratio": None},
+                                           ("bad", "bad_v", "worst", "worst_v", "n_inf"),
+                                           self.gather)
+        finally:
+            self.client.cancel(futs)
+        stats, hist = summ["ratio"]
+        bad, bad_v, w, wv = listed(first, True, _WORST)
+        return AreaRatio.outcome(params, stats, hist, bad, bad_v,
+                                 sum(c["n_inf"] for c in first),
+                                 worst_entries(self.ctx, w, wv), setup(self.ctx).measured())

@@ -43,7 +43,7 @@ from .store import open_store
 log = logging.getLogger("tinvalidate.dask")
 
 PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
-               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405")
+               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405", "G407")
 
 
 class _Rows:
@@ -126,7 +126,7 @@ class _Edges:
 
 
 # the checks whose in-memory run derives the edge table (the summary then shows E and chi)
-_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304"}
+_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304", "G407"}
 
 
 class StoreContext(MeshContext):
@@ -288,7 +288,8 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
         "fan_vertices": cat([v["fan_vertices"] for v in res]),
         "fans": cat([v["fans"] for v in res]),
         "max_fans": max([v["max_fans"] for v in res], default=0),
-        "res": res, "edge_offsets": offsets})  # the pieces merge.py joins when read
+        # the pieces merge.py joins when read; the vertex partitions (G407 shuffles again)
+        "res": res, "edge_offsets": offsets, "bounds": bounds})
     if ecc is not None:
         chi = np.zeros(len(grid), np.int64)
         chi[th_order] = np.cumsum(np.sum([v["ecc_hist"] for v in res], axis=0))[:len(grid)]
@@ -314,6 +315,7 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
         "G404": faces.zero_area, "G405": faces.inverted,
         **{code: (lambda p, code=code: faces.shape(c[code](), p))
            for code in ("G401", "G402", "G403")},
+        "G407": faces.area_ratio,
         # these are the in-memory checks themselves, on the merged quantities of the context
         **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
@@ -339,11 +341,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
     mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
-        needed & {"G401", "G402", "G403", "G404", "G405"})  # a mean over the used vertices
+        needed & {"G401", "G402", "G403", "G404", "G405", "G407"})  # mean over used vertices
     if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
                "a reference mesh (T305) is not partitioned" if reference is not None else
-               "G401-G405 in the mean-latitude frame are not partitioned")
+               "G401-G407 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
@@ -362,7 +364,7 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     n_f = mesh.n_faces
     ranges = _ranges(n_f, chunk or int(open_store(path).attrs.get("chunk") or n_f or 1))
     faces = FacePass(client, path, ctx, ranges,
-                     rs.params_for("G404").min_area if "G404" in needed else 0.0)
+                     rs.params_for("G404").min_area if "G404" in needed else 0.0, scratch)
     outcomes = _outcomes(ctx, all_checks(), faces)
     for code in PARTITIONED:
         engine.checks[code] = _partitioned(engine.checks[code], outcomes[code], ctx)
