@@ -212,8 +212,8 @@ def test_convert_and_run_from_the_command_line(tmp_path, capsys):
     codes = {}
     for engine in ("memory", "dask"):
         argv = ["run", str(out), *sel, "-f", "json"] + (
-            ["--engine", "dask", "--workers", "2", "--memory-limit", "1GB"]
-            if engine == "dask" else [])
+            ["--engine", "dask", "--workers", "2", "--memory-limit", "1GB",
+             "--scratch", str(tmp_path)] if engine == "dask" else [])
         codes[engine] = main(argv)
         doc = json.loads(capsys.readouterr().out)
         doc.pop("timings")
@@ -223,6 +223,11 @@ def test_convert_and_run_from_the_command_line(tmp_path, capsys):
     fails = [c["code"] for lay in codes["dask-doc"]["layers"] for c in lay["checks"]
              if c["status"] == "fail"]
     assert fails == ["M201", "M204", "T303", "T304"]  # as fixtures/manifest.yaml has it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fin.zarr"]  # shuffle removed
+    for bad in (["--scratch", str(tmp_path)], ["--engine", "dask", "--scratch",
+                                                str(tmp_path / "absent")]):
+        assert main(["run", str(out), *sel, *bad]) == 2
+        assert "--scratch" in capsys.readouterr().err
 
 
 def test_stream_converter_refuses_bad_fort14(tmp_path):

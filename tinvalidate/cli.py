@@ -337,6 +337,9 @@ def _read(spec: str, format_in: str | None, split_quads: bool) -> Any:
               help="--engine dask: workers of the LocalCluster started for this run [1].")
 @click.option("--memory-limit", default=None,
               help="--engine dask: memory limit per LocalCluster worker (4GB, 1.5GiB).")
+@click.option("--scratch", type=click.Path(file_okay=False), default=None,
+              help="--engine dask: a directory every worker can read and write; a .zarr "
+                   "store's faces are shuffled through it instead of the workers' memory.")
 def run(meshes: tuple[str, ...], rules: str | None, target: str | None, fmt: str | None,
         outputs: tuple[str, ...],
         select: tuple[str, ...], ignore: tuple[str, ...], expect_chi: int | None,
@@ -344,7 +347,8 @@ def run(meshes: tuple[str, ...], rules: str | None, target: str | None, fmt: str
         max_findings: int | None, format_in: str | None, split_quads: bool,
         coordinates: str | None, frame: str | None, crs: str | None,
         geometry_mode: str | None, dt: float | None, quiet: bool, engine: str,
-        scheduler: str | None, workers: int | None, memory_limit: str | None) -> None:
+        scheduler: str | None, workers: int | None, memory_limit: str | None,
+        scratch: str | None) -> None:
     """Validate MESHES — files, folders (searched recursively) or glob patterns; default:
     the built-in Jacksboro sample TIN.
 
@@ -406,7 +410,7 @@ def run(meshes: tuple[str, ...], rules: str | None, target: str | None, fmt: str
     summary_err = stdout_fmt not in (None, "text")
     color = _use_color(sys.stdout)
     worst = 0
-    on_dask = _dask_results(engine, scheduler, workers, memory_limit, specs,
+    on_dask = _dask_results(engine, scheduler, workers, memory_limit, scratch, specs,
                             {"format_in": format_in, "split_quads": split_quads},
                             {"rules": rules, "reference": reference, "expected": expected,
                              "select": _split(select), "ignore": _split(ignore),
@@ -467,14 +471,17 @@ def run(meshes: tuple[str, ...], rules: str | None, target: str | None, fmt: str
 
 
 def _dask_results(engine: str, scheduler: str | None, workers: int | None,
-                  memory_limit: str | None, specs: list[str], read_options: dict[str, Any],
+                  memory_limit: str | None, scratch: str | None, specs: list[str],
+                  read_options: dict[str, Any],
                   validate_kwargs: dict[str, Any], keep_mesh: bool) -> Any:
     """``--engine dask``: every mesh submitted to the cluster (closed when the command ends),
     as an iterator of ``(spec, (report, mesh) or InputError)`` in ``specs`` order; None for
     the in-memory engine (dask options without it are a usage error)."""
     if engine != "dask":
-        if scheduler is not None or workers is not None or memory_limit is not None:
-            raise InputError("--scheduler, --workers and --memory-limit need --engine dask")
+        if scheduler is not None or workers is not None or memory_limit is not None or \
+                scratch is not None:
+            raise InputError("--scheduler, --workers, --memory-limit and --scratch need "
+                             "--engine dask")
         return None
     import contextlib
 
@@ -484,7 +491,9 @@ def _dask_results(engine: str, scheduler: str | None, workers: int | None,
     stack = contextlib.ExitStack()
     click.get_current_context().call_on_close(stack.close)
     client = stack.enter_context(client_for(scheduler, workers, memory_limit))
-    return validate_specs(client, specs, read_options, validate_kwargs, keep_mesh)
+    if scratch is not None and not Path(scratch).is_dir():
+        raise InputError(f"{scratch}: --scratch is not a directory")
+    return validate_specs(client, specs, read_options, validate_kwargs, keep_mesh, scratch)
 
 
 @cli.command("checks")

@@ -32,9 +32,11 @@ def validate_one(spec: str, read_options: dict[str, Any], validate_kwargs: dict[
 
 
 def validate_specs(client: Any, specs: list[str], read_options: dict[str, Any],
-                   validate_kwargs: dict[str, Any], keep_mesh: bool) -> Iterator[tuple[str, Any]]:
+                   validate_kwargs: dict[str, Any], keep_mesh: bool,
+                   scratch: str | None = None) -> Iterator[tuple[str, Any]]:
     """Submit every mesh at once and yield ``(spec, (report, mesh))`` in the order given as
-    each finishes in turn; a mesh that cannot be read yields ``(spec, InputError)``."""
+    each finishes in turn; a mesh that cannot be read yields ``(spec, InputError)``.
+    ``scratch``: the directory a store's faces are shuffled through (``validate_store``)."""
     from .api import is_store
 
     futures = [None if is_store(spec) else
@@ -42,7 +44,8 @@ def validate_specs(client: Any, specs: list[str], read_options: dict[str, Any],
                              pure=False) for spec in specs]
     for spec, fut in zip(specs, futures, strict=True):
         if fut is None:  # a store: its partitions are the tasks, in its turn
-            yield spec, _store_result(client, spec, validate_kwargs, keep_mesh)
+            yield spec, _store_result(client, spec, {**validate_kwargs, "scratch": scratch},
+                                      keep_mesh)
             continue
         out = fut.result()
         fut.release()
