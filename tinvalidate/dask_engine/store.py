@@ -205,30 +205,12 @@ def _tail_boundaries(fh: Any, src: str, before: int, sl: np.ndarray,
     """The boundary sections after the element table, parsed by the fort.14 reader's own
     section parser on a copy of the file's tail (the lines after ``before``), its line
     numbers shifted back to the file's."""
-    import dataclasses
     import shutil
     import tempfile
 
-    from ..io._text import LineFile
-    from ..io.adcirc import _boundaries
+    from ..io.adcirc import read_boundary_sections
 
     with tempfile.NamedTemporaryFile(suffix=".14-tail") as tmp:
         shutil.copyfileobj(fh, tmp)
         tmp.flush()
-        try:
-            with LineFile(Path(tmp.name)) as lf:
-                b = _boundaries(lf, 0, sl, order, "adcirc")
-        except InputError as exc:
-            raise InputError(exc.message, src, None if exc.line is None else
-                             exc.line + before) from None
-    if b is None:
-        return None
-
-    def seg(s: Any) -> Any:
-        return dataclasses.replace(s, line=s.line + before)
-
-    return dataclasses.replace(
-        b, open=[seg(s) for s in b.open], land=[seg(s) for s in b.land],
-        generic=[seg(s) for s in b.generic], neta_line=b.neta_line + before,
-        nvel_line=b.nvel_line + before,
-        trailing_line=None if b.trailing_line is None else b.trailing_line + before)
+        return read_boundary_sections(tmp.name, sl, order, "adcirc", before, src)

@@ -318,3 +318,33 @@ def _resolve(lf: LineFile, first: int, refs: np.ndarray, what: str, sl: np.ndarr
         raise InputError(f"{what} refers to node {r[bad]}, which is not defined", lf.path,
                          first + bad + 1)
     return pos
+
+
+def read_boundary_sections(path: str | Path, sorted_labels: np.ndarray, order: np.ndarray,
+                           fmt: str = "adcirc", line_offset: int = 0,
+                           source: str | None = None) -> BoundaryDeclarations | None:
+    """The boundary sections (open, land, generic) of a file that holds only them (the
+    lines after a fort.14/gr3's element table, for a reader that streamed the tables:
+    ``dask_engine.store``), parsed as :func:`read_adcirc` parses them; node labels resolve
+    through ``sorted_labels`` (the node numbers, sorted) and ``order`` (their positions).
+    Line numbers, in the result and in an InputError, are shifted by ``line_offset`` and
+    name ``source`` (default ``path``). None when there are no sections."""
+    import dataclasses
+
+    try:
+        with LineFile(Path(path)) as lf:
+            b = _boundaries(lf, 0, sorted_labels, order, fmt)
+    except InputError as exc:
+        raise InputError(exc.message, source or exc.path, None if exc.line is None else
+                         exc.line + line_offset) from None
+    if b is None or not line_offset:
+        return b
+
+    def seg(s: BoundarySegment) -> BoundarySegment:
+        return dataclasses.replace(s, line=s.line + line_offset)
+
+    return dataclasses.replace(
+        b, open=[seg(s) for s in b.open], land=[seg(s) for s in b.land],
+        generic=[seg(s) for s in b.generic], neta_line=b.neta_line + line_offset,
+        nvel_line=b.nvel_line + line_offset,
+        trailing_line=None if b.trailing_line is None else b.trailing_line + line_offset)
