@@ -198,7 +198,7 @@ def test_unpartitioned_checks_fall_back_in_memory_with_the_reason(client, tmp_pa
     store, _ = _store(tmp_path, path, mesh.n_faces)
     with caplog.at_level(logging.WARNING, logger="tinvalidate.dask"):
         dask = validate_store(client, str(store), "default")
-    assert "G406" in caplog.text and "not partitioned" in caplog.text
+    assert "S105" in caplog.text and "not partitioned" in caplog.text
     assert dask.to_json(timings=False) == validate(_bare(mesh)).to_json(timings=False)
 
 

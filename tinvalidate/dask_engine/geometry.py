@@ -121,3 +121,40 @@ class FacePass:
         return AreaRatio.outcome(params, stats, hist, bad, bad_v,
                                  sum(c["n_inf"] for c in first),
                                  worst_entries(self.ctx, w, wv), setup(self.ctx).measured())
+
+    def overlap(self, params: Any) -> Outcome:
+        """G406: the plan-view certificate from the merged boundary half-edges (projected
+        coordinates, no repeated-index faces: the faces' orientation counts, the interior
+        edges' counts and directions and the boundary are all partitioned); otherwise,
+        or when it does not certify, the in-memory check on one worker, which reads the
+        whole mesh (the pairwise search needs every face near every other)."""
+        from ..checks.geometry import PlanViewOverlap
+        from ..geometry.embedding import certify_embedding
+
+        ctx, p = self.ctx, self.ctx.parts
+        s = setup(ctx)
+        if s.system != "geographic" and not len(p["degenerate"]):
+            r = self.res
+            counts = (sum(c["ccw"] for c in r), sum(c["cw"] for c in r), ctx.n_faces)
+            interior_ok = p["max_count"] <= 2 and not len(p["same_way"])
+            # the boundary half-edges (start, end) in edge order, as the in-memory check
+            hs = _cat([q["b_p"] for q in p["res"]])
+            he = _cat([q["b_q"] for q in p["res"]])
+            cert = certify_embedding(ctx.mesh.vertices[:, :2], counts, hs, he, interior_ok)
+            if cert.certified:
+                measured = {**s.measured()}
+                PlanViewOverlap._record_certificate(cert, measured)
+                return Outcome(True, f"plan view is an embedding: {cert.reason}",
+                               {"count": 0, **measured}, {"max_count": 0})
+        return self.client.submit(_overlap_in_memory, self.path, ctx.geometry,
+                                  ctx.readiness, params, pure=False).result()
+
+
+def _overlap_in_memory(path: str, geometry: Any, readiness: Any, params: Any) -> Outcome:
+    """G406 by the in-memory check on the whole mesh of the store (on a worker)."""
+    from ..checks.geometry import PlanViewOverlap
+    from ..context import MeshContext
+    from .partitioned import load_trimesh
+
+    ctx = MeshContext(load_trimesh(path), geometry=geometry, readiness=readiness)
+    return PlanViewOverlap().run(ctx, params)

@@ -43,7 +43,7 @@ from .store import open_store
 log = logging.getLogger("tinvalidate.dask")
 
 PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
-               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405", "G407")
+               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405", "G406", "G407")
 
 
 class _Rows:
@@ -57,9 +57,17 @@ class _Rows:
         return self.shape[0]
 
     def __getitem__(self, key: Any) -> np.ndarray:
-        if isinstance(key, np.ndarray):
-            return np.array([np.asarray(self.arr[int(i)]) for i in key.reshape(-1)])
+        if isinstance(key, np.ndarray):  # rows at positions: each chunk read once
+            flat = np.flatnonzero(key) if key.dtype == bool else key.reshape(-1)
+            u, inv = np.unique(flat.astype(np.int64), return_inverse=True)
+            if not len(u):
+                return np.zeros((0, *self.shape[1:]), self.arr.dtype)
+            return np.asarray(self.arr.oindex[u])[inv.reshape(-1)]
         return np.asarray(self.arr[key])
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        # the whole table (what a caller converting it needs), read at once, not row by row
+        return np.asarray(self.arr[:], dtype)
 
 
 class StoreMesh:
@@ -126,7 +134,8 @@ class _Edges:
 
 
 # the checks whose in-memory run derives the edge table (the summary then shows E and chi)
-_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304", "G407"}
+_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304", "G406",
+                "G407"}
 
 
 class StoreContext(MeshContext):
@@ -315,7 +324,7 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
         "G404": faces.zero_area, "G405": faces.inverted,
         **{code: (lambda p, code=code: faces.shape(c[code](), p))
            for code in ("G401", "G402", "G403")},
-        "G407": faces.area_ratio,
+        "G406": faces.overlap, "G407": faces.area_ratio,
         # these are the in-memory checks themselves, on the merged quantities of the context
         **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
@@ -341,11 +350,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
     mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
-        needed & {"G401", "G402", "G403", "G404", "G405", "G407"})  # mean over used vertices
+        needed & {"G401", "G402", "G403", "G404", "G405", "G407"})  # a mean over used vertices
     if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
                "a reference mesh (T305) is not partitioned" if reference is not None else
-               "G401-G407 in the mean-latitude frame are not partitioned")
+               "G401-G405, G407 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,

@@ -46,21 +46,26 @@ class EmbeddingCertificate:
     localizable: bool = False
 
 
-def dominant_orientation(orient: np.ndarray) -> tuple[int, str | None]:
+def dominant_orientation(orient: np.ndarray | tuple[int, int, int]) -> tuple[int, str | None]:
     """The majority sign of exact face orientations (+1 on ties) and what keeps the faces
     from all having it ("some faces have zero area", "faces have both orientations"), or
-    None. Shared by the plan-view and the sphere embedding certificates."""
-    n_pos = int(np.count_nonzero(orient > 0))
-    n_neg = int(np.count_nonzero(orient < 0))
+    None. Shared by the plan-view and the sphere embedding certificates. ``orient`` may
+    also be its counts ``(positive, negative, all)`` (the partitioned engine's)."""
+    if isinstance(orient, tuple):
+        n_pos, n_neg, n_all = orient
+    else:
+        n_pos, n_neg = int(np.count_nonzero(orient > 0)), int(np.count_nonzero(orient < 0))
+        n_all = len(orient)
     sign = 1 if n_pos >= n_neg else -1
-    if n_pos + n_neg < len(orient):
+    if n_pos + n_neg < n_all:
         return sign, "some faces have zero area"
     if n_pos and n_neg:
         return sign, "faces have both orientations"
     return sign, None
 
 
-def certify_embedding(xy: np.ndarray, orient: np.ndarray, he_start: np.ndarray,
+def certify_embedding(xy: np.ndarray, orient: np.ndarray | tuple[int, int, int],
+                      he_start: np.ndarray,
                       he_end: np.ndarray, interior_ok: bool) -> EmbeddingCertificate:
     """Exact certificate that the plan view is an embedding (no two faces overlap).
 
