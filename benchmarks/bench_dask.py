@@ -2,10 +2,11 @@
 in memory), beside the in-memory engine on the same store (issue 20).
 
 Checks: the partitioned ones (tinvalidate.dask_engine.partitioned.PARTITIONED: S101-S104,
-S106, M201-M204, T301-T304, G404, G405; or --checks) and the lower-star ECC at 401
-thresholds, on both engines (the dask engine computes the ECC in the same partition pass;
-the in-memory engine with filtration.ecc). The other G4xx and F5xx are not partitioned
-and not run. Reports wall time, faces/s,
+S106, M201-M204, T301-T304, G401-G407; or --checks, e.g. without G4 for the structure and
+topology alone) and the lower-star ECC at 401 thresholds, on both engines (the dask engine
+computes the ECC in the same partition pass; the in-memory engine with filtration.ecc);
+``same_report`` says whether the two reports are equal byte for byte (timings aside).
+F5xx are not partitioned and not run. Reports wall time, faces/s,
 CPU seconds (the workers' since their restart plus the driver's) and peak memory (the
 driver's and each worker's ru_maxrss, MiB); the in-memory engine runs in its own subprocess
 (its peak is its own) and only up to --memory-max faces. Run e.g.:
@@ -17,6 +18,7 @@ driver's and each worker's ru_maxrss, MiB); the in-memory engine runs in its own
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import resource
@@ -73,7 +75,7 @@ def _cpu_s() -> float:
 
 
 IN_MEMORY = """
-import json, resource, sys, time
+import hashlib, json, resource, sys, time
 import numpy as np
 from tinvalidate import filtration as fl
 from tinvalidate.dask_engine.partitioned import load_trimesh
@@ -81,9 +83,11 @@ from tinvalidate.engine import validate
 t0 = time.perf_counter()
 m = load_trimesh(sys.argv[1])
 r = validate(m, select=sys.argv[2].split(","))
+digest = hashlib.sha256(r.to_json(timings=False).encode()).hexdigest()
 chi = fl.ecc(m, 401)
 u = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"seconds": time.perf_counter() - t0, "ok": r.ok, "ecc_sum": int(chi.sum()),
+                  "digest": digest,
                   "cpu_s": u.ru_utime + u.ru_stime, "peak_mib": u.ru_maxrss / 1024}))
 """
 
@@ -96,7 +100,8 @@ def _dask_run(client: Any, store: Path, n_f: int, checks: list[str],
     client.restart()
     t0, c0 = time.perf_counter(), _cpu_s()
     parts = compute_partitions(client, str(store), scratch=scratch, thresholds=401)
-    rep = validate_store(client, str(store), "default", select=checks, parts=parts)
+    rep = validate_store(client, str(store), "default", select=checks, parts=parts,
+                         scratch=scratch)
     wall = time.perf_counter() - t0
     peaks = sorted(client.run(_maxrss_mib).values())
     cpu = sum(client.run(_cpu_s).values()) + _cpu_s() - c0
@@ -104,6 +109,7 @@ def _dask_run(client: Any, store: Path, n_f: int, checks: list[str],
             "dask_cpu_s": round(cpu, 1), "worker_peak_mib": [round(p) for p in peaks],
             "driver_peak_mib": round(_maxrss_mib()), "ok": rep.ok,
             "ecc_sum": int(parts["ecc"][1].sum()),
+            "digest": hashlib.sha256(rep.to_json(timings=False).encode()).hexdigest(),
             "load_avg": [round(x, 1) for x in os.getloadavg()]}
 
 
@@ -156,6 +162,8 @@ def main() -> None:
                             "memory_peak_mib": round(mem["peak_mib"]), "memory_ok": mem["ok"],
                             "memory_cpu_s": round(mem["cpu_s"], 1),
                             "memory_ecc_sum": mem["ecc_sum"]})
+                if "digest" in row:
+                    row["same_report"] = row.pop("digest") == mem["digest"]
             print(json.dumps(row), flush=True)
             rows.append(row)
             if a.delete:
