@@ -8,17 +8,19 @@ partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
 (orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
 (t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex;
 T302-T304 and M204 from components and boundary loops merged on the driver
-(``merge.py``), through the in-memory checks themselves; G404 and G405 per face chunk
-(``geometry.py``). The lower-star ECC
-(``thresholds=``) is counted in the same pass. The driver holds what is one entry per
-vertex (coordinates, labels, the merged component of each vertex) and the boundary edges,
-never the face table.
+(``merge.py``), through the in-memory checks themselves; G401-G405 per face chunk
+(``geometry.py``, statistics merged exactly by ``summaries.py``), G407 across the edges
+each vertex partition owns (``ratios.py``), G406's certificate on the driver from the
+merged boundary (the in-memory G406 on one worker where it does not certify). The
+lower-star ECC (``thresholds=``) is counted in the same pass. The driver holds what is one
+entry per vertex (coordinates, labels, the merged component of each vertex) and the
+boundary edges, never the face table (except to decide the expected topology from a
+file's boundary declarations).
 
-Not partitioned yet: G401-G403, G406, G407, F5xx, R8xx, B7xx, S105 and the cross-checks
-(and G404/G405 in the mean-latitude frame). A rule set
-selecting any of them is validated by the in-memory engine on one worker, from the whole
-mesh read out of the store (with the file's declarations), and the reason is logged
-(``tinvalidate.dask``).
+Not partitioned: F5xx, R8xx, B7xx, S105, T305 and the cross-checks (and G401-G405, G407
+in the mean-latitude frame). A rule set selecting any of them is validated by the
+in-memory engine on one worker, from the whole mesh read out of the store (with the
+file's declarations), and the reason is logged (``tinvalidate.dask``).
 """
 
 from __future__ import annotations
