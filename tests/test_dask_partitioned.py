@@ -222,7 +222,7 @@ def test_convert_and_run_from_the_command_line(tmp_path, capsys):
     assert codes["memory-doc"] == codes["dask-doc"]
     fails = [c["code"] for lay in codes["dask-doc"]["layers"] for c in lay["checks"]
              if c["status"] == "fail"]
-    assert fails == ["M201", "M204", "T303", "T304"]  # as fixtures/manifest.yaml has it
+    assert fails == ["M201", "M204", "T303", "T304", "G406"]  # as fixtures/manifest.yaml has it
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fin.zarr"]  # shuffle removed
     for bad in (["--scratch", str(tmp_path)], ["--engine", "dask", "--scratch",
                                                 str(tmp_path / "absent")]):
