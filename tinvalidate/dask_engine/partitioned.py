@@ -8,17 +8,19 @@ partitions of its vertices): S103 (face keys), M201 (edge-face counts) and M203
 (orientation twins) by the partition of the lowest vertex; S104, M202 (fans) and T301
 (t(v), d(v) and the integer sum of 6 k(v), additive over partitions) per vertex;
 T302-T304 and M204 from components and boundary loops merged on the driver
-(``merge.py``), through the in-memory checks themselves; G404 and G405 per face chunk
-(``geometry.py``). The lower-star ECC
-(``thresholds=``) is counted in the same pass. The driver holds what is one entry per
-vertex (coordinates, labels, the merged component of each vertex) and the boundary edges,
-never the face table.
+(``merge.py``), through the in-memory checks themselves; G401-G405 per face chunk
+(``geometry.py``, statistics merged exactly by ``summaries.py``), G407 across the edges
+each vertex partition owns (``ratios.py``), G406's certificate on the driver from the
+merged boundary (the in-memory G406 on one worker where it does not certify). The
+lower-star ECC (``thresholds=``) is counted in the same pass. The driver holds what is one
+entry per vertex (coordinates, labels, the merged component of each vertex) and the
+boundary edges, never the face table (except to decide the expected topology from a
+file's boundary declarations).
 
-Not partitioned yet: G401-G403, G406, G407, F5xx, R8xx, B7xx, S105 and the cross-checks
-(and G404/G405 in the mean-latitude frame). A rule set
-selecting any of them is validated by the in-memory engine on one worker, from the whole
-mesh read out of the store (with the file's declarations), and the reason is logged
-(``tinvalidate.dask``).
+Not partitioned: F5xx, R8xx, B7xx, S105, T305 and the cross-checks (and G401-G405, G407
+in the mean-latitude frame). A rule set selecting any of them is validated by the
+in-memory engine on one worker, from the whole mesh read out of the store (with the
+file's declarations), and the reason is logged (``tinvalidate.dask``).
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from .store import open_store
 log = logging.getLogger("tinvalidate.dask")
 
 PARTITIONED = ("S101", "S102", "S103", "S104", "S106", "M201", "M202", "M203", "M204", "T301",
-               "T302", "T303", "T304", "G404", "G405")
+               "T302", "T303", "T304", "G401", "G402", "G403", "G404", "G405", "G406", "G407")
 
 
 class _Rows:
@@ -57,9 +59,17 @@ class _Rows:
         return self.shape[0]
 
     def __getitem__(self, key: Any) -> np.ndarray:
-        if isinstance(key, np.ndarray):
-            return np.array([np.asarray(self.arr[int(i)]) for i in key.reshape(-1)])
+        if isinstance(key, np.ndarray):  # rows at positions: each chunk read once
+            flat = np.flatnonzero(key) if key.dtype == bool else key.reshape(-1)
+            u, inv = np.unique(flat.astype(np.int64), return_inverse=True)
+            if not len(u):
+                return np.zeros((0, *self.shape[1:]), self.arr.dtype)
+            return np.asarray(self.arr.oindex[u])[inv.reshape(-1)]
         return np.asarray(self.arr[key])
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        # the whole table (what a caller converting it needs), read at once, not row by row
+        return np.asarray(self.arr[:], dtype)
 
 
 class StoreMesh:
@@ -126,7 +136,8 @@ class _Edges:
 
 
 # the checks whose in-memory run derives the edge table (the summary then shows E and chi)
-_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304"}
+_EDGE_CHECKS = {"M201", "M202", "M203", "M204", "T301", "T302", "T303", "T304", "G406",
+                "G407"}
 
 
 class StoreContext(MeshContext):
@@ -288,7 +299,8 @@ def compute_partitions(client: Any, path: str, chunk: int | None = None,
         "fan_vertices": cat([v["fan_vertices"] for v in res]),
         "fans": cat([v["fans"] for v in res]),
         "max_fans": max([v["max_fans"] for v in res], default=0),
-        "res": res, "edge_offsets": offsets})  # the pieces merge.py joins when read
+        # the pieces merge.py joins when read; the vertex partitions (G407 shuffles again)
+        "res": res, "edge_offsets": offsets, "bounds": bounds})
     if ecc is not None:
         chi = np.zeros(len(grid), np.int64)
         chi[th_order] = np.cumsum(np.sum([v["ecc_hist"] for v in res], axis=0))[:len(grid)]
@@ -312,6 +324,9 @@ def _outcomes(ctx: StoreContext, checks: dict[str, type[Check]],
         "M202": lambda _p: c["M202"].outcome(p["fan_vertices"], p["fans"], p["max_fans"]),
         "M203": lambda _p: c["M203"].outcome(p["same_way"]),
         "G404": faces.zero_area, "G405": faces.inverted,
+        **{code: (lambda p, code=code: faces.shape(c[code](), p))
+           for code in ("G401", "G402", "G403")},
+        "G406": faces.overlap, "G407": faces.area_ratio,
         # these are the in-memory checks themselves, on the merged quantities of the context
         **{code: None for code in ("M204", "T301", "T302", "T303", "T304")},
     }
@@ -337,11 +352,11 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     needed = _closure(set(rs.enabled_checks()), engine.checks)
     rest = sorted(needed - set(PARTITIONED))
     mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
-        needed & {"G404", "G405"})  # its latitude is a mean over the used vertices
+        needed & {"G401", "G402", "G403", "G404", "G405", "G407"})  # a mean over used vertices
     if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
                "a reference mesh (T305) is not partitioned" if reference is not None else
-               "G404/G405 in the mean-latitude frame are not partitioned")
+               "G401-G405, G407 in the mean-latitude frame are not partitioned")
         log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
         mesh = client.submit(load_trimesh, path, pure=False)
         return client.submit(validate, mesh, rules, reference=reference, expected=expected,
@@ -360,7 +375,7 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     n_f = mesh.n_faces
     ranges = _ranges(n_f, chunk or int(open_store(path).attrs.get("chunk") or n_f or 1))
     faces = FacePass(client, path, ctx, ranges,
-                     rs.params_for("G404").min_area if "G404" in needed else 0.0)
+                     rs.params_for("G404").min_area if "G404" in needed else 0.0, scratch)
     outcomes = _outcomes(ctx, all_checks(), faces)
     for code in PARTITIONED:
         engine.checks[code] = _partitioned(engine.checks[code], outcomes[code], ctx)
