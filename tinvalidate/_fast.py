@@ -127,13 +127,21 @@ def frozen(a: Any, dtype: Any) -> np.ndarray:
 
 @njit(cache=True, nogil=True)
 def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
+    """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
+    counts, half-edge ids grouped by edge (ascending within one), each edge's first
+    position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
+    counted in the same passes rather than by two more scatters over 30M ids."""
     n_he = flat.shape[0]
     cnt = np.zeros(n_vertices + 1, np.int64)
+    t = np.zeros(n_vertices, np.int64)
     for h0 in range(0, n_he, 3):  # per face: no modulo in the loop
         a, b, c = flat[h0], flat[h0 + 1], flat[h0 + 2]
         cnt[min(a, b) + 1] += 1
         cnt[min(b, c) + 1] += 1
         cnt[min(c, a) + 1] += 1
+        t[a] += 1
+        t[b] += 1
+        t[c] += 1
     for v in range(n_vertices):
         cnt[v + 1] += cnt[v]
     pos = cnt[:-1].copy()
@@ -148,44 +156,50 @@ def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
             hi[p] = max(a, b)
             hid[p] = h0 + s
             pos[lo] = p + 1
-    # stable insertion sort of each bucket by hi (buckets hold the few edges of one vertex)
+    # stable insertion sort of each bucket by hi (buckets hold the few edges of one vertex),
+    # counting the bucket's distinct edges as it goes
+    n_e = 0
     for v in range(n_vertices):
         s, e = cnt[v], cnt[v + 1]
         if e - s > 48:
             o = np.argsort(hi[s:e], kind="mergesort")
             hi[s:e] = hi[s:e][o]
             hid[s:e] = hid[s:e][o]
-            continue
-        for i in range(s + 1, e):
-            x, y = hi[i], hid[i]
-            j = i - 1
-            while j >= s and hi[j] > x:
-                hi[j + 1] = hi[j]
-                hid[j + 1] = hid[j]
-                j -= 1
-            hi[j + 1] = x
-            hid[j + 1] = y
-    n_e = 0
-    for v in range(n_vertices):
-        for i in range(cnt[v], cnt[v + 1]):
-            if i == cnt[v] or hi[i] != hi[i - 1]:
+        else:
+            for i in range(s + 1, e):
+                x, y = hi[i], hid[i]
+                j = i - 1
+                while j >= s and hi[j] > x:
+                    hi[j + 1] = hi[j]
+                    hid[j + 1] = hid[j]
+                    j -= 1
+                hi[j + 1] = x
+                hid[j + 1] = y
+        for i in range(s, e):
+            if i == s or hi[i] != hi[i - 1]:
                 n_e += 1
     edges = np.empty((n_e, 2), np.int64)
     first = np.empty(n_e, np.int64)
+    counts = np.empty(n_e, np.int64)
+    d = np.zeros(n_vertices, np.int64)
     k = 0
     for v in range(n_vertices):
-        for i in range(cnt[v], cnt[v + 1]):
-            if i == cnt[v] or hi[i] != hi[i - 1]:
-                edges[k, 0] = v
-                edges[k, 1] = hi[i]
-                first[k] = i
-                k += 1
-    counts = np.empty(n_e, np.int64)
-    for k in range(n_e - 1):
-        counts[k] = first[k + 1] - first[k]
-    if n_e:
-        counts[n_e - 1] = n_he - first[n_e - 1]
-    return edges, counts, hid, first
+        e = cnt[v + 1]
+        i = cnt[v]
+        while i < e:
+            w = hi[i]
+            j = i + 1
+            while j < e and hi[j] == w:
+                j += 1
+            edges[k, 0] = v
+            edges[k, 1] = w
+            first[k] = i
+            counts[k] = j - i
+            d[v] += 1
+            d[w] += 1
+            k += 1
+            i = j
+    return edges, counts, hid, first, t, d
 
 
 @njit(cache=True, nogil=True)
@@ -222,25 +236,85 @@ def _corner_of(flat, f, v):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _fans(flat, edges, counts, order, first, n_vertices):  # pragma: no cover - compiled
+def _join(parent, a, b):  # pragma: no cover - compiled
+    """``_union`` that says whether it joined two sets."""
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra == rb:
+        return False
+    if ra < rb:
+        parent[rb] = ra
+    else:
+        parent[ra] = rb
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cover - compiled
+    """One pass over the edge table for everything the manifold and topology layers need
+    of the vertex links: (fans per vertex, corners at vertices with other than one fan
+    (ascending) and their fan labels, the number of face components and each vertex's
+    component (-1 for an unused one), the edges whose two faces traverse them the same way
+    (ascending)).
+
+    Fans: union-find of corners across edges with exactly two faces, any orientation; a
+    vertex's corners start as t(v) sets and every join of two of them removes one, so
+    fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
+    union-find of vertices across every edge, numbered by first appearance in vertex
+    order among vertices with a face."""
     n_c = flat.shape[0]
-    parent = np.arange(n_c).astype(flat.dtype)
-    for e in range(edges.shape[0]):
+    n_e = edges.shape[0]
+    parent = np.empty(n_c, flat.dtype)
+    for c in range(n_c):
+        parent[c] = c
+    vparent = np.empty(n_vertices, np.int64)
+    for v in range(n_vertices):
+        vparent[v] = v
+    joins = np.zeros(n_vertices, np.int64)
+    same = np.empty(n_e, np.int64)
+    n_same = 0
+    for e in range(n_e):
+        a, b = edges[e, 0], edges[e, 1]
+        _union(vparent, a, b)
         if counts[e] != 2:
             continue
-        f1 = order[first[e]] // 3
-        f2 = order[first[e] + 1] // 3
-        for k in range(2):
-            v = edges[e, k]
-            _union(parent, _corner_of(flat, f1, v), _corner_of(flat, f2, v))
-    fans = np.zeros(n_vertices, np.int64)
-    label = np.empty(n_c, flat.dtype)
+        h1 = order[first[e]]
+        h2 = order[first[e] + 1]
+        if flat[h1] == flat[h2]:
+            same[n_same] = e
+            n_same += 1
+        f1 = h1 // 3
+        f2 = h2 // 3
+        if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
+            joins[a] += 1
+        if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
+            joins[b] += 1
+    fans = np.empty(n_vertices, np.int64)
+    comp = np.full(n_vertices, -1, np.int64)
+    root_id = np.full(n_vertices, -1, np.int64)
+    n_comp = 0
+    for v in range(n_vertices):
+        fans[v] = t[v] - joins[v]
+        if t[v] == 0:
+            continue
+        r = _find(vparent, v)
+        if root_id[r] < 0:
+            root_id[r] = n_comp
+            n_comp += 1
+        comp[v] = root_id[r]
+    n_sp = 0
     for c in range(n_c):
-        r = _find(parent, c)
-        label[c] = r
-        if r == c:
-            fans[flat[c]] += 1
-    return fans, label
+        if fans[flat[c]] != 1:
+            n_sp += 1
+    corners = np.empty(n_sp, np.int64)
+    labels = np.empty(n_sp, flat.dtype)
+    n_sp = 0
+    for c in range(n_c):
+        if fans[flat[c]] != 1:
+            corners[n_sp] = c
+            labels[n_sp] = _find(parent, c)
+            n_sp += 1
+    return fans, corners, labels, n_comp, comp, same[:n_same].copy()
 
 
 @njit(cache=True, nogil=True)
@@ -263,18 +337,18 @@ def _components(edges, used, n_vertices):  # pragma: no cover - compiled
 
 
 def edge_table(faces: np.ndarray, n_vertices: int):
-    """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them."""
+    """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them,
+    then t(v) and d(v)."""
     it = index_dtype(max(n_vertices, 3 * len(faces)))
     return _edge_table(frozen(faces, it).reshape(-1), n_vertices)
 
 
-def fans(faces: np.ndarray, edges, counts, order, first, n_vertices: int):
-    """(fans per vertex, fan label per corner): union-find of corners across edges with
-    exactly two faces, any orientation."""
+def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):
+    """``_links`` on any caller's arrays (one compiled variant)."""
     it = index_dtype(max(n_vertices, 3 * len(faces)))
-    return _fans(frozen(faces, it).reshape(-1), frozen(edges, np.int64),
-                 frozen(counts, np.int64), frozen(order, it), frozen(first, np.int64),
-                 n_vertices)
+    return _links(frozen(faces, it).reshape(-1), frozen(edges, np.int64),
+                  frozen(counts, np.int64), frozen(order, it), frozen(first, np.int64),
+                  frozen(t, np.int64), n_vertices)
 
 
 def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):

@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ._fast import _components, _edge_table, _fans, frozen, index_dtype, njit
+from ._fast import _edge_table, _links, frozen, index_dtype, njit
 
 # Median |f[:, 0] - f[:, 1]| / V above which renumbering pays: 0.29 on a random-order mesh,
 # ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured on the
@@ -245,28 +245,20 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
 
 
 @njit(cache=True, nogil=True)
-def _fans_back(fans_n, label_n, flat_n, inv, fperm):  # pragma: no cover - compiled
+def _fans_back(fans_n, corners_n, labels_n, inv, fperm):  # pragma: no cover - compiled
     """Fans per old vertex, and the old corner ids (ascending) at vertices with other than
     one fan with their fan labels (labels only compare equal or not)."""
     n_v = inv.shape[0]
     per = np.empty(n_v, np.int64)
     for v in range(n_v):
         per[v] = fans_n[inv[v]]
-    n = 0
-    for c in range(flat_n.shape[0]):
-        if fans_n[flat_n[c]] != 1:
-            n += 1
-    corners = np.empty(n, np.int64)
-    labels = np.empty(n, label_n.dtype)
-    n = 0
-    for c in range(flat_n.shape[0]):
-        if fans_n[flat_n[c]] != 1:
-            f = c // 3
-            corners[n] = 3 * np.int64(fperm[f]) + (c - 3 * f)
-            labels[n] = label_n[c]
-            n += 1
+    corners = np.empty(corners_n.shape[0], np.int64)
+    for i in range(corners_n.shape[0]):
+        c = corners_n[i]
+        f = c // 3
+        corners[i] = 3 * np.int64(fperm[f]) + (c - 3 * f)
     o = np.argsort(corners)
-    return per, corners[o], labels[o]
+    return per, corners[o], labels_n[o]
 
 
 @njit(cache=True, nogil=True)
@@ -289,16 +281,16 @@ def _components_back(comp_n, inv):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _counts_back(ids, inv):  # pragma: no cover - compiled
-    """How often each old vertex occurs in ``ids`` (new numbers, local): t(v) or d(v)."""
+def _counts_back(t_n, d_n, inv):  # pragma: no cover - compiled
+    """t(v) and d(v) of the old vertices from the new ones' (one pass through ``inv``)."""
     n_v = inv.shape[0]
-    cnt = np.zeros(n_v, np.int64)
-    for i in range(ids.shape[0]):
-        cnt[ids[i]] += 1
-    out = np.empty(n_v, np.int64)
+    t = np.empty(n_v, np.int64)
+    d = np.empty(n_v, np.int64)
     for v in range(n_v):
-        out[v] = cnt[inv[v]]
-    return out
+        u = inv[v]
+        t[v] = t_n[u]
+        d[v] = d_n[u]
+    return t, d
 
 
 @dataclass(frozen=True)
@@ -307,6 +299,8 @@ class _NewTable:
     counts: np.ndarray
     order: np.ndarray
     first: np.ndarray
+    t: np.ndarray
+    d: np.ndarray
 
 
 class Renumbering:
@@ -327,7 +321,7 @@ class Renumbering:
         self.perm, self.inv = _morton_order(x, y, n_bits)
         self.faces, self.fperm = _renumber_faces(frozen(faces, it), frozen(self.inv, np.int32))
         self.flat = frozen(self.faces.reshape(-1), it)
-        self._pending = {"incidence", "fans", "components", "degrees"}
+        self._pending = {"incidence", "links", "counts"}
 
     def _done(self, name: str) -> None:
         """Drop the renumbered edge table once every result made from it is out."""
@@ -351,32 +345,24 @@ class Renumbering:
         self._done("incidence")
         return edges, counts, order, first
 
-    def fans(self):
-        """(fans per vertex, special corners, their labels) in the file's numbering."""
+    def links(self):
+        """(fans per vertex, special corners, their labels, component count, vertex
+        components) in the file's numbering: ``_fast._links`` on the renumbered table."""
         t = self.table
-        fans_n, label_n = _fans(self.flat, frozen(t.edges, np.int64), frozen(t.counts, np.int64),
-                                frozen(t.order, self.itype), frozen(t.first, np.int64),
-                                self.n_vertices)
-        self._done("fans")
-        return _fans_back(fans_n, label_n, self.flat, frozen(self.inv, np.int32),
-                          frozen(self.fperm, self.itype))
+        fans_n, corners_n, labels_n, n_comp, comp_n, _ = _links(
+            self.flat, frozen(t.edges, np.int64), frozen(t.counts, np.int64),
+            frozen(t.order, self.itype), frozen(t.first, np.int64), frozen(t.t, np.int64),
+            self.n_vertices)
+        self._done("links")
+        inv = frozen(self.inv, np.int32)
+        fans, corners, labels = _fans_back(fans_n, corners_n, labels_n, inv,
+                                           frozen(self.fperm, self.itype))
+        return fans, corners, labels, int(n_comp), _components_back(comp_n, inv)
 
-    def components(self) -> tuple[int, np.ndarray]:
-        used = np.zeros(self.n_vertices, bool)
-        used[self.flat] = True
-        n, comp_n = _components(frozen(self.table.edges, np.int64), frozen(used, np.bool_),
-                                self.n_vertices)
-        self._done("components")
-        return int(n), _components_back(comp_n, frozen(self.inv, np.int32))
-
-    def face_counts(self) -> np.ndarray:
-        """t(v) in the file's numbering."""
-        return _counts_back(self.flat, frozen(self.inv, np.int32))
-
-    def degrees(self) -> np.ndarray:
-        """d(v) in the file's numbering."""
-        # the faces' index type, as for t(v): one compiled variant of the kernel
-        out = _counts_back(frozen(self.table.edges.reshape(-1), self.itype),
+    def vertex_counts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t(v), d(v)) in the file's numbering."""
+        t = self.table
+        out = _counts_back(frozen(t.t, np.int64), frozen(t.d, np.int64),
                            frozen(self.inv, np.int32))
-        self._done("degrees")
+        self._done("counts")
         return out

@@ -121,19 +121,29 @@ class MeshContext:
         return len(self.incidence.edges)
 
     @cached_property
-    def degree(self) -> np.ndarray:
-        """d(v): incident unique edges."""
+    def _vertex_counts(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(t(v), d(v)) as the compiled edge table counts them (None on the numpy path)."""
         r = self.renumbering
         if r is not None:
-            return r.degrees()
+            return r.vertex_counts()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_vertex_counts(self.incidence)
+
+    @cached_property
+    def degree(self) -> np.ndarray:
+        """d(v): incident unique edges."""
+        counts = self._vertex_counts
+        if counts is not None:
+            return counts[1]
         return topo.vertex_degrees(self.edges, self.n_vertices)
 
     @cached_property
     def face_count(self) -> np.ndarray:
         """t(v): incident faces."""
-        r = self.renumbering
-        if r is not None:
-            return r.face_counts()
+        counts = self._vertex_counts
+        if counts is not None:
+            return counts[0]
         return topo.vertex_face_counts(self.faces, self.n_vertices)
 
     # --- Euler accounting (exact) -------------------------------------------------------
@@ -152,10 +162,23 @@ class MeshContext:
 
     # --- fans, boundary, components ----------------------------------------------------
     @cached_property
-    def fans(self) -> topo.Fans:
+    def _links(self) -> tuple | None:
+        """The compiled fans-and-components pass (``_fast._links``), None on the numpy path:
+        (fans, special corners, their labels, component count, vertex components)."""
+        if not self.n_faces:
+            return None
         r = self.renumbering
-        if r is not None and self.n_faces:
-            return topo.Fans(*r.fans(), self.n_vertices)
+        if r is not None:
+            return r.links()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[:5]
+
+    @cached_property
+    def fans(self) -> topo.Fans:
+        links = self._links
+        if links is not None:
+            return topo.Fans(*links[:3], self.n_vertices)
         return topo.vertex_fans(self.faces, self.incidence, self.n_vertices, self.face_count)
 
     @property
@@ -181,10 +204,23 @@ class MeshContext:
 
     @cached_property
     def _components(self) -> tuple[int, np.ndarray]:
-        r = self.renumbering
-        if r is not None and self.n_faces:
-            return r.components()
+        links = self._links
+        if links is not None:
+            return int(links[3]), links[4]
         return topo.face_components(self.edges, self.faces, self.n_vertices)
+
+    @cached_property
+    def inconsistent_edges(self) -> np.ndarray:
+        """Edges with two faces that traverse them the same way (ascending ids, M203)."""
+        inc = self.incidence  # on the renumbered path, mapping its edges back finds them
+        r = self.renumbering
+        if r is not None:
+            return r.inconsistent
+        if _fast.use_fast(self.n_faces) and self.n_faces:
+            return topo.kernel_links(self.faces, inc, self.n_vertices)[5]
+        e2, h1, h2 = topo.twin_pairs(inc)
+        flat = self.faces.reshape(-1)
+        return np.sort(e2[flat[h1] == flat[h2]])
 
     @property
     def n_components(self) -> int:

@@ -83,7 +83,10 @@ def edge_incidence(faces: np.ndarray, n_vertices: int) -> EdgeIncidence:
         z = np.zeros(0, np.int64)
         return EdgeIncidence(np.zeros((0, 2), np.int64), z, z, z)
     if _fast.use_fast(len(faces)):
-        return EdgeIncidence(*_fast.edge_table(faces, n_vertices))
+        edges, counts, order, first, t, d = _fast.edge_table(faces, n_vertices)
+        inc = EdgeIncidence(edges, counts, order, first)
+        object.__setattr__(inc, "_vertex_counts", (t, d))
+        return inc
     f = np.asarray(faces)
     start = f.reshape(-1)
     end = np.empty_like(f)
@@ -141,6 +144,25 @@ def vertex_degrees(edges: np.ndarray, n_vertices: int) -> np.ndarray:
 def vertex_face_counts(faces: np.ndarray, n_vertices: int) -> np.ndarray:
     """t(v): faces incident to each vertex."""
     return np.bincount(faces.reshape(-1), minlength=n_vertices).astype(np.int64)
+
+
+def kernel_vertex_counts(inc: EdgeIncidence) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t(v), d(v)) when the compiled edge table counted them with ``inc``, else None."""
+    return inc.__dict__.get("_vertex_counts")
+
+
+def kernel_links(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int) -> tuple:
+    """``_fast.links`` on ``inc`` (fans, special corners, their labels, component count,
+    vertex components, same-way edges), computed once per incidence (compiled path only)."""
+    cached = inc.__dict__.get("_links")
+    if cached is None:
+        counts = kernel_vertex_counts(inc)
+        t = counts[0] if counts is not None else np.bincount(
+            faces.reshape(-1), minlength=n_vertices)
+        cached = _fast.links(faces, inc.edges, inc.face_count, inc.order, inc.first, t,
+                             n_vertices)
+        object.__setattr__(inc, "_links", cached)
+    return cached
 
 
 def cached_twin_pairs(inc: EdgeIncidence) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -280,11 +302,8 @@ def vertex_fans(faces: np.ndarray, inc: EdgeIncidence, n_vertices: int,
     n_c = 3 * len(faces)
     flat = faces.reshape(-1)
     if _fast.use_fast(len(faces)):
-        per_vertex, label = _fast.fans(faces, inc.edges, inc.face_count, inc.order, inc.first,
-                                       n_vertices)
-        odd = per_vertex[flat] != 1
-        corners = np.flatnonzero(odd)
-        return Fans(per_vertex, corners, label[corners], n_vertices)
+        per_vertex, corners, labels = kernel_links(faces, inc, n_vertices)[:3]
+        return Fans(per_vertex, corners, labels, n_vertices)
     if t is None:
         t = np.bincount(flat, minlength=n_vertices)
     used = t > 0

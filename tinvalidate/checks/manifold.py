@@ -6,9 +6,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from .. import _fast, units
+from .. import units
 from ..context import MeshContext
-from ..topology import twin_pairs
 from .base import Check, CheckParams, FindingSet, Layer, Outcome
 
 _BASE = ("S101", "S102")
@@ -138,14 +137,7 @@ class InconsistentOrientation(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        inc = ctx.incidence  # on the renumbered path, mapping its edges back finds them
-        bad = getattr(ctx.renumbering, "inconsistent", None)
-        if bad is None and _fast.use_fast(ctx.n_faces):
-            bad = _fast.inconsistent_edges(ctx.faces, inc, ctx.n_vertices)
-        elif bad is None:
-            e2, h1, h2 = twin_pairs(inc)
-            flat = ctx.faces.reshape(-1)
-            bad = np.sort(e2[flat[h1] == flat[h2]])
+        bad = ctx.inconsistent_edges
         return self.outcome(bad)
 
     @classmethod
