@@ -189,3 +189,31 @@ def test_every_fixture_report_is_the_stored_one_on_the_renumbered_path(monkeypat
     assert len(names) > 20
     for name in names:
         assert mod.report_digest(name, rules) == mod.STORED[f"{name} {rules}"], name
+
+
+def test_morton_order_is_the_stable_order_of_the_cell_keys():
+    """The radix-sorted Z-order equals a stable argsort of the cell keys computed here
+    (non-finite points first, ties in vertex order), whatever the number of key bits."""
+    from tinvalidate._renumber import _morton_order
+
+    def spread(q):
+        q = q & 0xFFFF
+        q = (q | (q << 8)) & 0x00FF00FF
+        q = (q | (q << 4)) & 0x0F0F0F0F
+        q = (q | (q << 2)) & 0x33333333
+        return (q | (q << 1)) & 0x55555555
+
+    rng = np.random.default_rng(3)
+    for n, bits in [(7, 1), (1000, 4), (50_000, 7), (50_000, 13)]:
+        x, y = rng.random(n), rng.random(n)
+        x[1::17] = np.nan
+        y[5::29] = np.inf
+        fin = np.isfinite(x) & np.isfinite(y)
+        x0, y0 = x[fin].min(), y[fin].min()
+        scale = ((1 << bits) - 1) / max(x[fin].max() - x0, y[fin].max() - y0)
+        key = np.zeros(n, np.int64)
+        key[fin] = (spread(((x[fin] - x0) * scale).astype(np.int64))
+                    | (spread(((y[fin] - y0) * scale).astype(np.int64)) << 1))
+        perm, inv = _morton_order(x, y, bits)
+        assert perm.tolist() == np.argsort(key, kind="stable").tolist()
+        assert inv[perm].tolist() == list(range(n))

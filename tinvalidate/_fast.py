@@ -126,11 +126,11 @@ def frozen(a: Any, dtype: Any) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
-    """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
-    counts, half-edge ids grouped by edge (ascending within one), each edge's first
-    position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
-    counted in the same passes rather than by two more scatters over 30M ids."""
+def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
+    """(cnt, hi, hid, t, n_e): the half-edges grouped by lower vertex ``v`` at
+    ``cnt[v]:cnt[v + 1]`` (a counting sort), each group sorted stably by higher vertex
+    ``hi`` with the half-edge ids ``hid`` alongside; t(v) (corners per vertex) and the
+    number of distinct edges, counted in the same passes."""
     n_he = flat.shape[0]
     cnt = np.zeros(n_vertices + 1, np.int64)
     t = np.zeros(n_vertices, np.int64)
@@ -178,6 +178,16 @@ def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
         for i in range(s, e):
             if i == s or hi[i] != hi[i - 1]:
                 n_e += 1
+    return cnt, hi, hid, t, n_e
+
+
+@njit(cache=True, nogil=True)
+def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
+    """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
+    counts, half-edge ids grouped by edge (ascending within one), each edge's first
+    position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
+    counted in the same passes rather than by two more scatters over 30M ids."""
+    cnt, hi, hid, t, n_e = _half_edge_buckets(flat, n_vertices)
     edges = np.empty((n_e, 2), np.int64)
     first = np.empty(n_e, np.int64)
     counts = np.empty(n_e, np.int64)

@@ -15,12 +15,11 @@ saves).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from ._fast import _edge_table, _links, frozen, index_dtype, njit
+from ._fast import _corner_of, _find, _half_edge_buckets, _join, _union, frozen, index_dtype, njit
 
 # Median |f[:, 0] - f[:, 1]| / V above which renumbering pays: 0.29 on a random-order mesh,
 # ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured on the
@@ -61,7 +60,11 @@ def _spread(q):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _morton_order(x, y, n_bits):  # pragma: no cover - compiled
     """(perm, inv): new -> old and old -> new vertex numbers, Z-order of 2^n_bits cells a
-    side over the finite points' bounding box (non-finite points first), stable."""
+    side over the finite points' bounding box (non-finite points first), stable.
+
+    The cell key and the vertex number share one int64 (``key << 32 | i``), ordered by
+    LSD radix passes of at most 12 key bits: each pass's buckets stay in cache, where a
+    counting sort over all 4^n_bits cells missed it once per vertex."""
     n = x.shape[0]
     x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
     for i in range(n):
@@ -72,25 +75,48 @@ def _morton_order(x, y, n_bits):  # pragma: no cover - compiled
             y1 = max(y1, y[i])
     span = max(x1 - x0, y1 - y0)
     scale = ((1 << n_bits) - 1) / span if span > 0 and np.isfinite(span) else 0.0
-    n_cells = 1 << (2 * n_bits)
-    cnt = np.zeros(n_cells + 1, np.int64)
-    key = np.zeros(n, np.int64)
+    rec = np.empty(n, np.int64)
     for i in range(n):
+        key = np.int64(0)
         if np.isfinite(x[i]) and np.isfinite(y[i]):
             qx = np.int64((x[i] - x0) * scale)
             qy = np.int64((y[i] - y0) * scale)
-            key[i] = _spread(qx) | (_spread(qy) << 1)
-        cnt[key[i] + 1] += 1
-    for k in range(n_cells):
-        cnt[k + 1] += cnt[k]
+            key = _spread(qx) | (_spread(qy) << 1)
+        rec[i] = (key << 32) | i
+    key_bits = 2 * n_bits
+    n_pass = (key_bits + 11) // 12
+    tmp = np.empty(n, np.int64)
+    shift = 32
+    for k in range(n_pass):
+        bits = (key_bits - (shift - 32) + (n_pass - k) - 1) // (n_pass - k)
+        _radix_pass1(rec, tmp, shift, bits)
+        rec, tmp = tmp, rec
+        shift += bits
     perm = np.empty(n, np.int32)
     inv = np.empty(n, np.int32)
-    for i in range(n):
-        p = cnt[key[i]]
-        cnt[key[i]] = p + 1
+    low = np.int64((1 << 32) - 1)
+    for p in range(n):
+        i = rec[p] & low
         perm[p] = i
         inv[i] = p
     return perm, inv
+
+
+@njit(cache=True, nogil=True)
+def _radix_pass1(src, dst, shift, bits):  # pragma: no cover - compiled
+    """One stable counting-sort pass of int64 words by ``(word >> shift) & mask``."""
+    n_b = 1 << bits
+    mask = n_b - 1
+    cnt = np.zeros(n_b + 1, np.int64)
+    for i in range(src.shape[0]):
+        cnt[((src[i] >> shift) & mask) + 1] += 1
+    for d in range(n_b):
+        cnt[d + 1] += cnt[d]
+    for i in range(src.shape[0]):
+        d = (src[i] >> shift) & mask
+        p = cnt[d]
+        cnt[d] = p + 1
+        dst[p] = src[i]
 
 
 @njit(cache=True, nogil=True)
@@ -143,38 +169,152 @@ def _radix_pass(src, dst, shift, bits):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
-                n_vertices):  # pragma: no cover - compiled
-    """The edge table of the new numbering in the file's: edges sorted by (lo, hi) of old
-    numbers, half-edges as old ids ascending within each edge; and M203's edges (two faces
-    that traverse it the same way), ascending old edge ids.
+def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
+    """Everything the S, M and T layers need from the renumbered faces ``flat``, in one walk
+    over its half-edges grouped by edge (``_fast._half_edge_buckets``), with no edge table
+    of the new numbering ever written out:
 
-    One sequential pass over the new table makes a 16-byte record per edge (key
-    ``lo << 32 | hi`` in old numbers; its two old half-edge ids, or a pointer back for a
-    fin); two cache-sized radix passes order them by lo (a counting sort over V buckets
-    misses the cache once per edge), then each lo's few edges are sorted by hi in place."""
-    n_e = edges_n.shape[0]
+    - a 16-byte record per edge for ``_edges_back`` (key ``lo << 32 | hi`` in old numbers;
+      its two old half-edge ids and whether they run the same way, or ``-1 - i`` for the
+      i-th fin, whose sorted old half-edge ids are ``fin_h[fin_start[i]:fin_start[i + 1]]``);
+    - fans (union-find of corners across two-face edges, fans = t(v) - joins(v), as
+      ``_fast._links``) and face components (union-find of vertices over every edge);
+    - t(v) and d(v);
+
+    all but the records mapped to the old numbering: per old vertex (fans, t, d,
+    component numbered by first appearance in old order), and the old corner ids
+    (ascending) at vertices with other than one fan with their fan labels."""
+    cnt, hi, hid, t_n, n_e = _half_edge_buckets(flat, n_vertices)
+    n_c = flat.shape[0]
+    parent = np.empty(n_c, flat.dtype)
+    for c in range(n_c):
+        parent[c] = c
+    vparent = np.empty(n_vertices, np.int64)
+    for v in range(n_vertices):
+        vparent[v] = v
+    joins = np.zeros(n_vertices, np.int64)
+    d_n = np.zeros(n_vertices, np.int64)
     rec = np.empty((n_e, 2), np.int64)
-    for k in range(n_e):
-        a, b = perm[edges_n[k, 0]], perm[edges_n[k, 1]]
-        c = counts_n[k]
-        if c <= 2:
-            s0 = first_n[k]
-            h = hid_n[s0]
+    fin_h = np.empty(16, np.int64)
+    fin_start = np.zeros(16, np.int64)
+    n_fin = 0
+    k = 0
+    for v in range(n_vertices):
+        e = cnt[v + 1]
+        i = cnt[v]
+        while i < e:
+            w = hi[i]
+            j = i + 1
+            while j < e and hi[j] == w:
+                j += 1
+            c = j - i
+            d_n[v] += 1
+            d_n[w] += 1
+            _union(vparent, v, w)
+            a, b = perm[v], perm[w]
+            rec[k, 0] = (np.int64(min(a, b)) << 32) | max(a, b)
+            h = hid[i]
             f = h // 3
             h1 = 3 * np.int64(fperm[f]) + (h - 3 * f)
-            h2 = h1
-            same = 0
-            if c == 2:
-                h = hid_n[s0 + 1]
-                f = h // 3
-                h2 = 3 * np.int64(fperm[f]) + (h - 3 * f)
-                same = flat_n[hid_n[s0]] == flat_n[h]
-            hh = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
-        else:
-            hh = -1 - k
-        rec[k, 0] = (np.int64(min(a, b)) << 32) | max(a, b)
-        rec[k, 1] = hh
+            if c <= 2:
+                h2 = h1
+                same = 0
+                if c == 2:
+                    g = hid[i + 1]
+                    f2 = g // 3
+                    h2 = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
+                    same = flat[h] == flat[g]
+                    if _join(parent, _corner_of(flat, f, v), _corner_of(flat, f2, v)):
+                        joins[v] += 1
+                    if _join(parent, _corner_of(flat, f, w), _corner_of(flat, f2, w)):
+                        joins[w] += 1
+                rec[k, 1] = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
+            else:  # a fin: its old half-edge ids, sorted, aside
+                if n_fin + 2 > fin_start.shape[0]:
+                    grown = np.zeros(2 * fin_start.shape[0], np.int64)
+                    grown[:fin_start.shape[0]] = fin_start
+                    fin_start = grown
+                s0 = fin_start[n_fin]
+                if s0 + c > fin_h.shape[0]:
+                    grown = np.empty(2 * (s0 + c), np.int64)
+                    grown[:s0] = fin_h[:s0]
+                    fin_h = grown
+                for m in range(c):
+                    g = hid[i + m]
+                    f2 = g // 3
+                    x = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
+                    q = s0 + m - 1
+                    while q >= s0 and fin_h[q] > x:
+                        fin_h[q + 1] = fin_h[q]
+                        q -= 1
+                    fin_h[q + 1] = x
+                fin_start[n_fin + 1] = s0 + c
+                rec[k, 1] = -1 - n_fin
+                n_fin += 1
+            k += 1
+            i = j
+    # per new vertex: fans and components; then per old vertex through inv
+    fans_n = np.empty(n_vertices, np.int64)
+    comp_n = np.full(n_vertices, -1, np.int64)
+    root_id = np.full(n_vertices, -1, np.int64)
+    n_comp = 0
+    for v in range(n_vertices):
+        fans_n[v] = t_n[v] - joins[v]
+        if t_n[v] == 0:
+            continue
+        r = _find(vparent, v)
+        if root_id[r] < 0:
+            root_id[r] = n_comp
+            n_comp += 1
+        comp_n[v] = root_id[r]
+    n_sp = 0
+    for c in range(n_c):
+        if fans_n[flat[c]] != 1:
+            n_sp += 1
+    corners = np.empty(n_sp, np.int64)
+    labels = np.empty(n_sp, flat.dtype)
+    n_sp = 0
+    for c in range(n_c):
+        if fans_n[flat[c]] != 1:
+            f = c // 3
+            corners[n_sp] = 3 * np.int64(fperm[f]) + (c - 3 * f)
+            labels[n_sp] = _find(parent, c)
+            n_sp += 1
+    o = np.argsort(corners)
+    fans = np.empty(n_vertices, np.int64)
+    t = np.empty(n_vertices, np.int64)
+    d = np.empty(n_vertices, np.int64)
+    comp = np.empty(n_vertices, np.int64)
+    new_id = root_id  # reused: component ids in old vertex order
+    new_id[:] = -1
+    n_seen = 0
+    for v in range(n_vertices):
+        u = inv[v]
+        fans[v] = fans_n[u]
+        t[v] = t_n[u]
+        d[v] = d_n[u]
+        cu = comp_n[u]
+        if cu < 0:
+            comp[v] = -1
+            continue
+        if new_id[cu] < 0:
+            new_id[cu] = n_seen
+            n_seen += 1
+        comp[v] = new_id[cu]
+    return (rec, fin_h[:fin_start[n_fin]].copy(), fin_start[:n_fin + 1].copy(), fans,
+            corners[o], labels[o], n_comp, comp, t, d)
+
+
+@njit(cache=True, nogil=True)
+def _edges_back(rec, fin_h, fin_start, flat, n_vertices):  # pragma: no cover - compiled
+    """The edge table in the file's numbering from ``_walk``'s records: edges sorted by
+    (lo, hi) of old numbers, half-edges as old ids ascending within each edge; and M203's
+    edges (two faces that traverse it the same way), ascending old edge ids.
+
+    Two cache-sized radix passes order the records by lo (a counting sort over V buckets
+    misses the cache once per edge), then each lo's few edges are sorted by hi in place.
+    ``rec`` is overwritten."""
+    n_e = rec.shape[0]
     vbits = 1
     while (1 << vbits) < n_vertices:
         vbits += 1
@@ -203,7 +343,7 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
         s = e
     counts = np.empty(n_e, np.int64)
     first = np.empty(n_e, np.int64)
-    order = np.empty(hid_n.shape[0], hid_n.dtype)
+    order = np.empty(flat.shape[0], flat.dtype)  # every half-edge is on one edge
     run = 0
     n_bad = 0
     low = np.int64((1 << 32) - 1)
@@ -227,80 +367,13 @@ def _edges_back(edges_n, counts_n, hid_n, first_n, flat_n, perm, fperm,
                 counts[i] = 2
                 run += 2
             continue
-        k = -1 - hh  # a fin: gather and sort its half-edges
-        c = counts_n[k]
+        k = -1 - hh
+        c = fin_start[k + 1] - fin_start[k]
         counts[i] = c
-        s0 = first_n[k]
         for j in range(c):
-            h = hid_n[s0 + j]
-            f = h // 3
-            h1 = 3 * np.int64(fperm[f]) + (h - 3 * f)
-            m = run + j - 1
-            while m >= run and order[m] > h1:
-                order[m + 1] = order[m]
-                m -= 1
-            order[m + 1] = h1
+            order[run + j] = fin_h[fin_start[k] + j]
         run += c
     return edges, counts, order, first, rec[:n_bad, 0].copy()
-
-
-@njit(cache=True, nogil=True)
-def _fans_back(fans_n, corners_n, labels_n, inv, fperm):  # pragma: no cover - compiled
-    """Fans per old vertex, and the old corner ids (ascending) at vertices with other than
-    one fan with their fan labels (labels only compare equal or not)."""
-    n_v = inv.shape[0]
-    per = np.empty(n_v, np.int64)
-    for v in range(n_v):
-        per[v] = fans_n[inv[v]]
-    corners = np.empty(corners_n.shape[0], np.int64)
-    for i in range(corners_n.shape[0]):
-        c = corners_n[i]
-        f = c // 3
-        corners[i] = 3 * np.int64(fperm[f]) + (c - 3 * f)
-    o = np.argsort(corners)
-    return per, corners[o], labels_n[o]
-
-
-@njit(cache=True, nogil=True)
-def _components_back(comp_n, inv):  # pragma: no cover - compiled
-    """Component per old vertex, renumbered by first appearance in old vertex order."""
-    n_v = inv.shape[0]
-    new_id = np.full(n_v + 1, -1, np.int64)
-    out = np.empty(n_v, np.int64)
-    k = 0
-    for v in range(n_v):
-        c = comp_n[inv[v]]
-        if c < 0:
-            out[v] = -1
-            continue
-        if new_id[c] < 0:
-            new_id[c] = k
-            k += 1
-        out[v] = new_id[c]
-    return out
-
-
-@njit(cache=True, nogil=True)
-def _counts_back(t_n, d_n, inv):  # pragma: no cover - compiled
-    """t(v) and d(v) of the old vertices from the new ones' (one pass through ``inv``)."""
-    n_v = inv.shape[0]
-    t = np.empty(n_v, np.int64)
-    d = np.empty(n_v, np.int64)
-    for v in range(n_v):
-        u = inv[v]
-        t[v] = t_n[u]
-        d[v] = d_n[u]
-    return t, d
-
-
-@dataclass(frozen=True)
-class _NewTable:
-    edges: np.ndarray
-    counts: np.ndarray
-    order: np.ndarray
-    first: np.ndarray
-    t: np.ndarray
-    d: np.ndarray
 
 
 class Renumbering:
@@ -321,48 +394,29 @@ class Renumbering:
         self.perm, self.inv = _morton_order(x, y, n_bits)
         self.faces, self.fperm = _renumber_faces(frozen(faces, it), frozen(self.inv, np.int32))
         self.flat = frozen(self.faces.reshape(-1), it)
-        self._pending = {"incidence", "links", "counts"}
-
-    def _done(self, name: str) -> None:
-        """Drop the renumbered edge table once every result made from it is out."""
-        self._pending.discard(name)
-        if not self._pending:
-            self.__dict__.pop("table", None)
 
     @cached_property
-    def table(self) -> _NewTable:
-        """The edge table of the renumbered faces (the same kernel as the plain path)."""
-        return _NewTable(*_edge_table(self.flat, self.n_vertices))
+    def _walked(self) -> tuple:
+        """``_walk``'s products, the records turned into the file-order edge table."""
+        rec, fin_h, fin_start, *rest = _walk(self.flat, frozen(self.perm, np.int32),
+                                             frozen(self.fperm, self.itype),
+                                             frozen(self.inv, np.int32), self.n_vertices)
+        table = _edges_back(rec, fin_h, fin_start, self.flat, self.n_vertices)
+        del rec
+        return table, rest
 
     def incidence(self):
         """(edges, face_count, order, first) in the file's numbering, as ``_fast.edge_table``
         gives them for the original faces; sets ``inconsistent`` (M203's edge ids)."""
-        t = self.table
-        edges, counts, order, first, self.inconsistent = _edges_back(
-            frozen(t.edges, np.int64), frozen(t.counts, np.int64), frozen(t.order, self.itype),
-            frozen(t.first, np.int64), self.flat, frozen(self.perm, np.int32),
-            frozen(self.fperm, self.itype), self.n_vertices)
-        self._done("incidence")
+        edges, counts, order, first, self.inconsistent = self._walked[0]
         return edges, counts, order, first
 
     def links(self):
         """(fans per vertex, special corners, their labels, component count, vertex
-        components) in the file's numbering: ``_fast._links`` on the renumbered table."""
-        t = self.table
-        fans_n, corners_n, labels_n, n_comp, comp_n, _ = _links(
-            self.flat, frozen(t.edges, np.int64), frozen(t.counts, np.int64),
-            frozen(t.order, self.itype), frozen(t.first, np.int64), frozen(t.t, np.int64),
-            self.n_vertices)
-        self._done("links")
-        inv = frozen(self.inv, np.int32)
-        fans, corners, labels = _fans_back(fans_n, corners_n, labels_n, inv,
-                                           frozen(self.fperm, self.itype))
-        return fans, corners, labels, int(n_comp), _components_back(comp_n, inv)
+        components) in the file's numbering, as ``_fast._links`` gives them."""
+        fans, corners, labels, n_comp, comp = self._walked[1][:5]
+        return fans, corners, labels, int(n_comp), comp
 
     def vertex_counts(self) -> tuple[np.ndarray, np.ndarray]:
         """(t(v), d(v)) in the file's numbering."""
-        t = self.table
-        out = _counts_back(frozen(t.t, np.int64), frozen(t.d, np.int64),
-                           frozen(self.inv, np.int32))
-        self._done("counts")
-        return out
+        return self._walked[1][5], self._walked[1][6]
