@@ -112,3 +112,13 @@ def test_a_foreign_numba_cache_entry_is_compiled_afresh(monkeypatch):
     other.dispatcher = lambda *a: (_ for _ in ()).throw(RuntimeError("something else"))
     with __import__("pytest").raises(RuntimeError, match="something else"):
         other(1, 2)
+
+
+@pytest.mark.skipif(not _fast.HAVE_NUMBA, reason="numba not installed")
+def test_compiled_repeated_index_equals_brute_force():
+    rng = np.random.default_rng(4)
+    for dtype in (np.int32, np.int64):
+        f = rng.integers(0, 6, (500, 3)).astype(dtype)
+        want = [len(set(row)) < 3 for row in f.tolist()]
+        assert _fast.repeated_index(f).tolist() == want
+        assert _fast.repeated_index(f[:, ::-1]).tolist() == want  # non-contiguous rows

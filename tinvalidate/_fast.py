@@ -368,6 +368,20 @@ def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
 
 
 @njit(cache=True, nogil=True)
+def _repeated_index(faces):  # pragma: no cover - compiled
+    out = np.empty(faces.shape[0], np.bool_)
+    for i in range(faces.shape[0]):
+        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+        out[i] = (a == b) | (b == c) | (a == c)
+    return out
+
+
+def repeated_index(faces: np.ndarray) -> np.ndarray:
+    """Mask of the faces naming one vertex twice, in one pass (numpy's takes five)."""
+    return _repeated_index(frozen(faces, np.int32 if faces.dtype == np.int32 else np.int64))
+
+
+@njit(cache=True, nogil=True)
 def _duplicate_faces(faces, ids, n_vertices):  # pragma: no cover - compiled
     """Mask over ``ids`` (each row's face number) of the copies: every face whose vertex set
     equals one with a smaller number (rows may come in any order)."""

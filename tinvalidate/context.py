@@ -70,15 +70,21 @@ class MeshContext:
     def faces(self) -> np.ndarray:
         """Faces in the smallest safe integer type (int32 halves memory below 2^31)."""
         f = self.mesh.faces
-        if self.n_vertices < 2**31 - 1 and f.size and f.min() >= 0:
+        if self.n_vertices < 2**31 - 1 and f.size and self._index_range[0] >= 0:
             return f.astype(np.int32)
         return f
 
     # --- structure ---------------------------------------------------------------------
     @cached_property
-    def index_valid(self) -> bool:
+    def _index_range(self) -> tuple[int, int]:
+        """(smallest, largest) face index, one pass each (0, 0 without faces)."""
         f = self.mesh.faces
-        return f.size == 0 or (int(f.min()) >= 0 and int(f.max()) < self.n_vertices)
+        return (int(f.min()), int(f.max())) if f.size else (0, 0)
+
+    @cached_property
+    def index_valid(self) -> bool:
+        lo, hi = self._index_range
+        return self.mesh.faces.size == 0 or (lo >= 0 and hi < self.n_vertices)
 
     @cached_property
     def repeated_index(self) -> np.ndarray:

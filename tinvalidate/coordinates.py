@@ -92,7 +92,9 @@ def _circular_span(x: np.ndarray) -> float:
 
 def _finite_xy(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     xy = vertices[:, :2]
-    fin = np.isfinite(xy).all(axis=1) if len(xy) else np.zeros(0, bool)
+    fin = np.isfinite(xy[:, 0]) & np.isfinite(xy[:, 1])
+    if len(xy) and fin.all():  # the usual case: views, no copies of 10M coordinates
+        return xy[:, 0], xy[:, 1]
     return (xy[fin, 0], xy[fin, 1]) if fin.any() else None
 
 

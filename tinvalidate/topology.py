@@ -438,4 +438,6 @@ def repeated_index(faces: np.ndarray) -> np.ndarray:
     """Mask of the faces that name one vertex twice (S102's; every later layer leaves them
     to it)."""
     f = faces
+    if _fast.use_fast(len(f)):
+        return _fast.repeated_index(f)
     return (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])

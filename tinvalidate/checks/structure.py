@@ -317,7 +317,11 @@ class NonFiniteCoordinate(Check):
     }
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        return self.outcome(np.flatnonzero(~np.all(np.isfinite(ctx.mesh.vertices), axis=1)))
+        v = ctx.mesh.vertices
+        fin = np.isfinite(v)
+        if fin.all():  # one flat pass in the usual case; rows only when some value is not
+            return self.outcome(np.zeros(0, np.int64))
+        return self.outcome(np.flatnonzero(~fin.all(axis=1)))
 
     @classmethod
     def outcome(cls, bad: np.ndarray) -> Outcome:
