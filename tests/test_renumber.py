@@ -80,8 +80,8 @@ def _products(v, f, monkeypatch, renumber: str) -> dict:
     ctx = MeshContext(TriMesh(v, f))
     inc, fans, b = ctx.incidence, ctx.fans, ctx.boundary
     r = ctx.renumbering
-    dups = (_fast.edge_duplicates(ctx.faces, inc, ctx.n_vertices) if r is None else
-            r.duplicate_faces())
+    dups = (_fast.duplicate_faces(ctx.faces, ctx.n_vertices) if r is None else
+            _fast.duplicate_faces(r.faces, ctx.n_vertices, r.fperm))
     return {"renumbered": r is not None, "edges": inc.edges, "count": inc.face_count,
             "order": inc.order, "first": inc.first, "t": ctx.face_count, "d": ctx.degree,
             "fans": fans.per_vertex, "special": fans.special_corners,
@@ -217,31 +217,3 @@ def test_morton_order_is_the_stable_order_of_the_cell_keys():
         perm, inv = _morton_order(x, y, bits)
         assert perm.tolist() == np.argsort(key, kind="stable").tolist()
         assert inv[perm].tolist() == list(range(n))
-
-
-def test_copies_from_the_edge_walk_equal_brute_force_with_degenerate_faces():
-    """S103 from the edge table (plain) and from the renumbered walk, against sorted-tuple
-    first occurrences: copies rotated, reversed, degenerate ((7, 7, 9) is not (7, 9, 9)),
-    and three or more copies of one face on a fin."""
-    from tinvalidate._renumber import Renumbering
-    from tinvalidate.topology import edge_incidence
-
-    rng = np.random.default_rng(11)
-    for trial in range(40):
-        n = int(rng.integers(4, 12))
-        f = rng.integers(0, n, (int(rng.integers(5, 40)), 3))
-        picks = rng.integers(0, len(f), 6)
-        extra = np.array([np.roll(f[i], int(rng.integers(3))) for i in picks])
-        extra[::2] = extra[::2, ::-1]
-        f = np.vstack([f, extra, [[1, 1, 2], [1, 2, 2], [2, 1, 1], [3, 3, 3], [3, 3, 3]]])
-        seen, want = set(), []
-        for i, row in enumerate(f.tolist()):
-            key = tuple(sorted(row))
-            if key in seen:
-                want.append(i)
-            seen.add(key)
-        v = rng.random((n, 3))
-        plain = _fast.edge_duplicates(f.astype(np.int32), edge_incidence(f, n), n)
-        ren = Renumbering(v, f.astype(np.int32), n).duplicate_faces()
-        assert plain.tolist() == want == ren.tolist(), trial
-        assert len(want) >= 3

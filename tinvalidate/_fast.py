@@ -382,65 +382,6 @@ def repeated_index(faces: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _copy_third(flat, h):  # pragma: no cover - compiled
-    """The largest vertex of half-edge ``h``'s face when ``h`` is the face's first side
-    joining its two smallest vertices (sorted as a multiset), else -1: every face has
-    exactly one such side, and faces with the same sorted vertices have theirs on one
-    edge with the same third vertex."""
-    f3 = h - h % 3
-    a, b, c = flat[f3], flat[f3 + 1], flat[f3 + 2]
-    lo, hi = min(a, b, c), max(a, b, c)
-    mid = max(min(a, b), min(max(a, b), c))
-    for s in range(3):
-        x = flat[f3 + s]
-        y = flat[f3 + (s + 1 if s < 2 else 0)]
-        if (x == lo and y == mid) or (x == mid and y == lo):
-            return hi if f3 + s == h else -1
-    return -1
-
-
-@njit(cache=True, nogil=True)
-def _mark_copies(flat, hs, s, e, ids, dup):  # pragma: no cover - compiled
-    """Mark in ``dup`` (by face id ``ids[row]``) the copies among the faces whose chosen
-    side (``_copy_third``) is one of the half-edges ``hs[s:e]`` of one edge: each face
-    with the same third vertex as one with a smaller id."""
-    if e - s == 2:  # the usual interior edge
-        t1 = _copy_third(flat, hs[s])
-        if t1 >= 0 and t1 == _copy_third(flat, hs[s + 1]):
-            dup[max(ids[hs[s] // 3], ids[hs[s + 1] // 3])] = True
-        return
-    for i in range(s, e):
-        ti = _copy_third(flat, hs[i])
-        if ti < 0:
-            continue
-        fi = ids[hs[i] // 3]
-        for j in range(s, e):
-            if j != i and _copy_third(flat, hs[j]) == ti and ids[hs[j] // 3] < fi:
-                dup[fi] = True
-                break
-
-
-@njit(cache=True, nogil=True)
-def _edge_duplicates(flat, counts, order, first, n_faces):  # pragma: no cover - compiled
-    """S103's copies (ascending face positions) from the edge table: faces with the same
-    sorted vertices share the edge of their two smallest ones, so only edges with two or
-    more faces are looked at, and no sort of the faces is needed."""
-    ids = np.arange(n_faces)
-    dup = np.zeros(n_faces, np.bool_)
-    for k in range(counts.shape[0]):
-        if counts[k] >= 2:
-            _mark_copies(flat, order, first[k], first[k] + counts[k], ids, dup)
-    return np.flatnonzero(dup)
-
-
-def edge_duplicates(faces: np.ndarray, inc, n_vertices: int) -> np.ndarray:
-    """``_edge_duplicates`` on any caller's arrays (one compiled variant)."""
-    it = index_dtype(max(n_vertices, 3 * len(faces)))
-    return _edge_duplicates(frozen(faces, it).reshape(-1), frozen(inc.face_count, np.int64),
-                            frozen(inc.order, it), frozen(inc.first, np.int64), len(faces))
-
-
-@njit(cache=True, nogil=True)
 def _duplicate_faces(faces, ids, n_vertices):  # pragma: no cover - compiled
     """Mask over ``ids`` (each row's face number) of the copies: every face whose vertex set
     equals one with a smaller number (rows may come in any order)."""

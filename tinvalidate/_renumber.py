@@ -19,17 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ._fast import (
-    _corner_of,
-    _find,
-    _half_edge_buckets,
-    _join,
-    _mark_copies,
-    _union,
-    frozen,
-    index_dtype,
-    njit,
-)
+from ._fast import _corner_of, _find, _half_edge_buckets, _join, _union, frozen, index_dtype, njit
 
 # Median |f[:, 0] - f[:, 1]| / V above which renumbering pays: 0.29 on a random-order mesh,
 # ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured on the
@@ -190,7 +180,6 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
     - fans (union-find of corners across two-face edges, fans = t(v) - joins(v), as
       ``_fast._links``) and face components (union-find of vertices over every edge);
     - t(v) and d(v);
-    - S103's copies (``_fast._mark_copies``), ascending old face positions;
 
     all but the records mapped to the old numbering: per old vertex (fans, t, d,
     component numbered by first appearance in old order), and the old corner ids
@@ -206,7 +195,6 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
     joins = np.zeros(n_vertices, np.int64)
     d_n = np.zeros(n_vertices, np.int64)
     rec = np.empty((n_e, 2), np.int64)
-    dup = np.zeros(n_c // 3, np.bool_)
     fin_h = np.empty(16, np.int64)
     fin_start = np.zeros(16, np.int64)
     n_fin = 0
@@ -220,8 +208,6 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
             while j < e and hi[j] == w:
                 j += 1
             c = j - i
-            if c >= 2:
-                _mark_copies(flat, hid, i, j, fperm, dup)
             d_n[v] += 1
             d_n[w] += 1
             _union(vparent, v, w)
@@ -316,7 +302,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
             n_seen += 1
         comp[v] = new_id[cu]
     return (rec, fin_h[:fin_start[n_fin]].copy(), fin_start[:n_fin + 1].copy(), fans,
-            corners[o], labels[o], n_comp, comp, t, d, np.flatnonzero(dup))
+            corners[o], labels[o], n_comp, comp, t, d)
 
 
 @njit(cache=True, nogil=True)
@@ -430,10 +416,6 @@ class Renumbering:
         components) in the file's numbering, as ``_fast._links`` gives them."""
         fans, corners, labels, n_comp, comp = self._walked[1][:5]
         return fans, corners, labels, int(n_comp), comp
-
-    def duplicate_faces(self) -> np.ndarray:
-        """S103's copies: positions of faces whose sorted vertices equal an earlier face's."""
-        return self._walked[1][7]
 
     def vertex_counts(self) -> tuple[np.ndarray, np.ndarray]:
         """(t(v), d(v)) in the file's numbering."""

@@ -175,10 +175,10 @@ class DuplicateFace(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
-        if _fast.use_fast(len(f)) and len(f):  # from the edge table the M layer needs anyway
+        if _fast.use_fast(len(f)):
             r = ctx.renumbering
-            bad = (_fast.edge_duplicates(f, ctx.incidence, ctx.n_vertices) if r is None else
-                   r.duplicate_faces())
+            bad = (_fast.duplicate_faces(f, ctx.n_vertices) if r is None else
+                   _fast.duplicate_faces(r.faces, ctx.n_vertices, r.fperm))
             return self.outcome(bad)
         lo = np.minimum(np.minimum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
         hi = np.maximum(np.maximum(f[:, 0], f[:, 1]), f[:, 2]).astype(np.int64)
