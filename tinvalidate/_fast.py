@@ -303,23 +303,22 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
     comp = np.full(n_vertices, -1, np.int64)
     root_id = np.full(n_vertices, -1, np.int64)
     n_comp = 0
+    n_sp = 0  # corners at vertices with other than one fan (none on a clean mesh)
     for v in range(n_vertices):
         fans[v] = t[v] - joins[v]
         if t[v] == 0:
             continue
+        if fans[v] != 1:
+            n_sp += t[v]
         r = _find(vparent, v)
         if root_id[r] < 0:
             root_id[r] = n_comp
             n_comp += 1
         comp[v] = root_id[r]
-    n_sp = 0
-    for c in range(n_c):
-        if fans[flat[c]] != 1:
-            n_sp += 1
     corners = np.empty(n_sp, np.int64)
     labels = np.empty(n_sp, flat.dtype)
     n_sp = 0
-    for c in range(n_c):
+    for c in range(n_c if corners.shape[0] else 0):
         if fans[flat[c]] != 1:
             corners[n_sp] = c
             labels[n_sp] = _find(parent, c)

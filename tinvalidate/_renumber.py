@@ -255,26 +255,27 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
             i = j
     # per new vertex: fans and components; then per old vertex through inv
     fans_n = np.empty(n_vertices, np.int64)
-    comp_n = np.full(n_vertices, -1, np.int64)
     root_id = np.full(n_vertices, -1, np.int64)
     n_comp = 0
+    n_sp = 0  # corners at vertices with other than one fan (none on a clean mesh)
+    # per new vertex (fans, t, d, component) in one row: one cache miss per old vertex below
+    per = np.empty((n_vertices, 4), np.int64)
     for v in range(n_vertices):
         fans_n[v] = t_n[v] - joins[v]
+        per[v, 0], per[v, 1], per[v, 2], per[v, 3] = fans_n[v], t_n[v], d_n[v], -1
         if t_n[v] == 0:
             continue
+        if fans_n[v] != 1:
+            n_sp += t_n[v]
         r = _find(vparent, v)
         if root_id[r] < 0:
             root_id[r] = n_comp
             n_comp += 1
-        comp_n[v] = root_id[r]
-    n_sp = 0
-    for c in range(n_c):
-        if fans_n[flat[c]] != 1:
-            n_sp += 1
+        per[v, 3] = root_id[r]
     corners = np.empty(n_sp, np.int64)
     labels = np.empty(n_sp, flat.dtype)
     n_sp = 0
-    for c in range(n_c):
+    for c in range(n_c if corners.shape[0] else 0):
         if fans_n[flat[c]] != 1:
             f = c // 3
             corners[n_sp] = 3 * np.int64(fperm[f]) + (c - 3 * f)
@@ -290,10 +291,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
     n_seen = 0
     for v in range(n_vertices):
         u = inv[v]
-        fans[v] = fans_n[u]
-        t[v] = t_n[u]
-        d[v] = d_n[u]
-        cu = comp_n[u]
+        fans[v], t[v], d[v], cu = per[u, 0], per[u, 1], per[u, 2], per[u, 3]
         if cu < 0:
             comp[v] = -1
             continue
