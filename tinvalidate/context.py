@@ -70,15 +70,21 @@ class MeshContext:
     def faces(self) -> np.ndarray:
         """Faces in the smallest safe integer type (int32 halves memory below 2^31)."""
         f = self.mesh.faces
-        if self.n_vertices < 2**31 - 1 and f.size and f.min() >= 0:
+        if self.n_vertices < 2**31 - 1 and f.size and self._index_range[0] >= 0:
             return f.astype(np.int32)
         return f
 
     # --- structure ---------------------------------------------------------------------
     @cached_property
-    def index_valid(self) -> bool:
+    def _index_range(self) -> tuple[int, int]:
+        """(smallest, largest) face index, one pass each (0, 0 without faces)."""
         f = self.mesh.faces
-        return f.size == 0 or (int(f.min()) >= 0 and int(f.max()) < self.n_vertices)
+        return (int(f.min()), int(f.max())) if f.size else (0, 0)
+
+    @cached_property
+    def index_valid(self) -> bool:
+        lo, hi = self._index_range
+        return self.mesh.faces.size == 0 or (lo >= 0 and hi < self.n_vertices)
 
     @cached_property
     def repeated_index(self) -> np.ndarray:
@@ -121,19 +127,29 @@ class MeshContext:
         return len(self.incidence.edges)
 
     @cached_property
-    def degree(self) -> np.ndarray:
-        """d(v): incident unique edges."""
+    def _vertex_counts(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(t(v), d(v)) as the compiled edge table counts them (None on the numpy path)."""
         r = self.renumbering
         if r is not None:
-            return r.degrees()
+            return r.vertex_counts()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_vertex_counts(self.incidence)
+
+    @cached_property
+    def degree(self) -> np.ndarray:
+        """d(v): incident unique edges."""
+        counts = self._vertex_counts
+        if counts is not None:
+            return counts[1]
         return topo.vertex_degrees(self.edges, self.n_vertices)
 
     @cached_property
     def face_count(self) -> np.ndarray:
         """t(v): incident faces."""
-        r = self.renumbering
-        if r is not None:
-            return r.face_counts()
+        counts = self._vertex_counts
+        if counts is not None:
+            return counts[0]
         return topo.vertex_face_counts(self.faces, self.n_vertices)
 
     # --- Euler accounting (exact) -------------------------------------------------------
@@ -152,10 +168,23 @@ class MeshContext:
 
     # --- fans, boundary, components ----------------------------------------------------
     @cached_property
-    def fans(self) -> topo.Fans:
+    def _links(self) -> tuple | None:
+        """The compiled fans-and-components pass (``_fast._links``), None on the numpy path:
+        (fans, special corners, their labels, component count, vertex components)."""
+        if not self.n_faces:
+            return None
         r = self.renumbering
-        if r is not None and self.n_faces:
-            return topo.Fans(*r.fans(), self.n_vertices)
+        if r is not None:
+            return r.links()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[:5]
+
+    @cached_property
+    def fans(self) -> topo.Fans:
+        links = self._links
+        if links is not None:
+            return topo.Fans(*links[:3], self.n_vertices)
         return topo.vertex_fans(self.faces, self.incidence, self.n_vertices, self.face_count)
 
     @property
@@ -181,10 +210,23 @@ class MeshContext:
 
     @cached_property
     def _components(self) -> tuple[int, np.ndarray]:
-        r = self.renumbering
-        if r is not None and self.n_faces:
-            return r.components()
+        links = self._links
+        if links is not None:
+            return int(links[3]), links[4]
         return topo.face_components(self.edges, self.faces, self.n_vertices)
+
+    @cached_property
+    def inconsistent_edges(self) -> np.ndarray:
+        """Edges with two faces that traverse them the same way (ascending ids, M203)."""
+        inc = self.incidence  # on the renumbered path, mapping its edges back finds them
+        r = self.renumbering
+        if r is not None:
+            return r.inconsistent
+        if _fast.use_fast(self.n_faces) and self.n_faces:
+            return topo.kernel_links(self.faces, inc, self.n_vertices)[5]
+        e2, h1, h2 = topo.twin_pairs(inc)
+        flat = self.faces.reshape(-1)
+        return np.sort(e2[flat[h1] == flat[h2]])
 
     @property
     def n_components(self) -> int:
