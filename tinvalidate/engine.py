@@ -189,6 +189,29 @@ class Engine:
                            thresholds=out.thresholds, finding_count=n_total, findings=listed,
                            findings_truncated=len(listed) < n_total, data=out.data)
 
+    def _start_early(self, waiting: list[type[Check]], ctx: MeshContext,
+                     results: dict[str, CheckResult]) -> list[type[Check]]:
+        """Give each waiting check's ``start_early(ctx, params)`` hook (a library call started
+        in a child process, collected by the check's own run) its turn once every
+        prerequisite has passed; the hook returns False to be asked again after the next
+        check. A hook that raises is dropped: the check then runs as without it. Returns
+        the checks still waiting."""
+        left = []
+        for cls in waiting:
+            if cls.code in results:  # it ran already (its hook's turn never came)
+                continue
+            if any(r not in results for r in cls.requires):
+                left.append(cls)
+                continue
+            if any(results[r].status != "pass" for r in cls.requires):
+                continue
+            try:
+                if not cls.start_early(ctx, self.rules.params_for(cls.code)):
+                    left.append(cls)
+            except Exception:
+                continue
+        return left
+
     def run(self, ctx: MeshContext, started: float | None = None,
             timings: dict[str, float] | None = None) -> Report:
         """``started`` (a ``time.perf_counter()``) and ``timings`` carry the stages before
@@ -199,9 +222,14 @@ class Engine:
         timings = dict(timings or {})
         builder = _FindingBuilder(ctx)
         enabled = set(self.rules.enabled_checks())
+        early: list[type[Check]] = []
         if hasattr(ctx, "cached"):  # checks that overlap work with a later one see the plan
             ctx.cached("engine.plan", lambda: (frozenset(enabled), self.rules.params_for))
+            early = [c for k, c in self.checks.items() if k in enabled
+                     and hasattr(c, "start_early")]
         for code, cls in self.checks.items():
+            if early:
+                early = self._start_early(early, ctx, results)
             if code not in enabled:
                 continue
             if code not in results:

@@ -15,10 +15,21 @@ from pydantic import Field
 from .. import units
 from ..context import MeshContext
 from ..crosscheck import manifold, meshlab, raster
+from ..crosscheck.common import ChildCall, can_fork
 from ..crosscheck.proxy import skirted_proxy
 from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
 _HINT = "pip install tinvalidate[crosscheck]"
+
+#: From this size on X602's manifold3d call is forked off early (below it a fork costs more
+#: than the overlap gains); X601's pymeshlab call is always in a child process.
+EARLY_MANIFOLD3D_MIN_FACES = 50_000
+
+
+def _early(ctx: MeshContext) -> dict[str, ChildCall]:
+    """Library calls started early in child processes (``start_early``), by check code, until
+    the check's run takes its own."""
+    return ctx.cached("crosscheck.early", dict)
 
 
 def _guard(ctx: MeshContext, max_faces: int, library: str, bytes_per_face: int) -> None:
@@ -68,12 +79,25 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
     class Params(CheckParams):
         max_faces: int = 20_000_000
 
+    @classmethod
+    def start_early(cls, ctx: MeshContext, params: Params) -> bool:
+        """Once S101 passed, start the pymeshlab child at once: it works on another core
+        through every layer before this one, and :meth:`run` collects it (the engine's
+        ``start_early`` hook; a guard that raises leaves the start to :meth:`run`)."""
+        _guard(ctx, params.max_faces, "pymeshlab", meshlab.PYMESHLAB_BYTES_PER_FACE)
+        if ctx.n_vertices and "X601" not in _early(ctx):
+            _early(ctx)["X601"] = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
+        return True
+
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
         _guard(ctx, params.max_faces, "pymeshlab", meshlab.PYMESHLAB_BYTES_PER_FACE)
         if ctx.n_vertices == 0:
             raise SkipCheck("the mesh has no vertices: pymeshlab refuses an empty mesh")
-        # pymeshlab works in a child process while we count (meshlab.pymeshlab_measures)
-        pending = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
+        # pymeshlab works in a child process while we count (meshlab.pymeshlab_measures),
+        # started early when the engine gave start_early its turn
+        pending = _early(ctx).pop("X601", None)
+        if pending is None:
+            pending = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         ours = meshlab.meshlab_model(ctx)
         _overlap_manifold3d(ctx)  # X602's library call, on the other core meanwhile
         theirs = pending.result()
@@ -146,6 +170,21 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
     class Params(CheckParams):
         max_faces: int = 15_000_000
 
+    @classmethod
+    def start_early(cls, ctx: MeshContext, params: Params) -> bool:
+        """Fork manifold3d's call off (proxy and verdict, :func:`_ask_manifold3d`) once the
+        boundary loops the proxy is built from are computed: it then works on another core
+        while the later layers run, and :meth:`run` reads its verdict (the engine's
+        ``start_early`` hook; False: not ready yet, ask after the next check)."""
+        if (ctx.n_faces < EARLY_MANIFOLD3D_MIN_FACES or not can_fork()
+                or "X602" in _early(ctx) or ctx.computed("crosscheck.manifold3d_said")):
+            return True
+        if not ctx.computed("boundary"):
+            return False
+        _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
+        _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
+        return True
+
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         ours = manifold.our_manifold_verdict(ctx)
@@ -199,16 +238,29 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
                        timings=timings)
 
 
+def _ask_manifold3d(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:
+    """manifold3d's verdict on the skirted proxy and the proxy's sizes (the proxy's arrays
+    are not kept)."""
+    proxy = skirted_proxy(ctx)
+    said = manifold.manifold3d_verdict(proxy)
+    return said, {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
+                  "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
+                  "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
+                  "ends_paired_by_vertex": proxy.unresolved_ends}
+
+
 def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:
-    """manifold3d's verdict on the skirted proxy and the proxy's sizes, computed once per
-    run (the proxy's arrays are not kept)."""
+    """:func:`_ask_manifold3d`, once per run: the early child's answer when one was started
+    (``Manifold3dAgreement.start_early``); when that child failed, asked here, so what
+    fails is reported as it is without the child."""
     def compute() -> tuple[manifold.Manifold3dVerdict, dict]:
-        proxy = skirted_proxy(ctx)
-        said = manifold.manifold3d_verdict(proxy)
-        return said, {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
-                      "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
-                      "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
-                      "ends_paired_by_vertex": proxy.unresolved_ends}
+        pending = _early(ctx).pop("X602", None)
+        if pending is not None:
+            try:
+                return pending.result()
+            except RuntimeError:
+                pass
+        return _ask_manifold3d(ctx)
     return ctx.cached("crosscheck.manifold3d_said", compute)
 
 
@@ -218,8 +270,8 @@ def _overlap_manifold3d(ctx: MeshContext) -> None:
     S106's coordinates finite): X602 then reads the verdict (a strict run's two library
     calls overlap instead of adding up). What either check says is unchanged."""
     plan = ctx.cached("engine.plan", lambda: None)
-    if plan is None or "X602" not in plan[0]:
-        return
+    if plan is None or "X602" not in plan[0] or "X602" in _early(ctx):
+        return  # (a child started early asks manifold3d already)
     from importlib.util import find_spec
 
     if ctx.n_faces > plan[1]("X602").max_faces or find_spec("manifold3d") is None:

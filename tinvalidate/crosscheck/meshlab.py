@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -10,7 +9,7 @@ import numpy as np
 
 from ..context import MeshContext
 from ..mesh import TriMesh
-from .common import as_context, degenerate_face_mask
+from .common import ChildCall, as_context, degenerate_face_mask
 
 #: Keys of ``MeshSet.get_topological_measures()`` we model (checked on pymeshlab 2025.7).
 MESHLAB_KEYS: tuple[str, ...] = (
@@ -124,18 +123,7 @@ def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
     return {k: _py(val) for k, val in sorted(d.items())}
 
 
-def _pymeshlab_child(vertices: np.ndarray, faces: np.ndarray, conn: Any) -> None:
-    wall, cpu = time.perf_counter(), time.process_time()
-    try:
-        out = _pymeshlab_here(vertices, faces)
-        conn.send(("ok", out, time.process_time() - cpu, time.perf_counter() - wall))
-    except BaseException as exc:  # reported to the parent, whatever it is
-        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0))
-    finally:
-        conn.close()
-
-
-class PendingMeasures:
+class PendingMeasures(ChildCall):
     """A pymeshlab call running in a child process; :meth:`result` waits for it.
 
     Starting it first and computing our own counts meanwhile overlaps the two on a
@@ -143,34 +131,9 @@ class PendingMeasures:
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
-        import multiprocessing as mp
-
         import pymeshlab  # noqa: F401 - fail here, fast, when missing; loaded once for forks
 
-        self.started = time.perf_counter()
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        mpc = mp.get_context(method)
-        self._recv, send = mpc.Pipe(duplex=False)
-        self._proc = mpc.Process(target=_pymeshlab_child, args=(vertices, faces, send),
-                                 daemon=True)
-        self._proc.start()
-        send.close()
-        self.seconds: float | None = None  # wall time seen from here, start to result
-        self.child_cpu_seconds = 0.0  # CPU and wall time of the call inside the child
-        self.child_seconds = 0.0
-
-    def result(self) -> dict[str, Any]:
-        try:
-            kind, payload, self.child_cpu_seconds, self.child_seconds = self._recv.recv()
-        except EOFError:
-            kind, payload = "error", "the pymeshlab process died"
-        finally:
-            self._recv.close()
-            self._proc.join()
-            self.seconds = time.perf_counter() - self.started
-        if kind != "ok":
-            raise RuntimeError(f"{payload} (exit code {self._proc.exitcode})")
-        return payload
+        super().__init__(_pymeshlab_here, (vertices, faces), "pymeshlab")
 
 
 def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,
