@@ -1,0 +1,158 @@
+"""X601's pymeshlab child is started right after S101 passes and X602's manifold3d call is
+forked off once the boundary loops exist (the engine's ``start_early`` hook), so both work on
+another core while the other layers run. What the checks report is the same as when each
+library is asked in its own check's turn, and a child that dies is reported as it is without
+the early start: X601 names the dead pymeshlab process, X602 asks manifold3d itself."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from tinvalidate import TriMesh, validate
+from tinvalidate.checks import crosscheck as xc
+from tinvalidate.crosscheck import manifold as mfd
+from tinvalidate.crosscheck import meshlab as mlab
+from tinvalidate.triangulate import grid_faces
+
+pytest.importorskip("pymeshlab")
+pytest.importorskip("manifold3d")
+if not xc.can_fork():  # pragma: no cover - the early manifold3d child needs fork
+    pytest.skip("no fork start method here", allow_module_level=True)
+
+RULES = {"extends": "strict", "select": ["S", "M", "T", "X601", "X602"]}
+
+
+def _holed_grid() -> TriMesh:
+    """A 6 x 6-vertex grid with one cell removed: chi = 0, one hole, two boundary loops."""
+    x, y = np.meshgrid(np.arange(6.0), np.arange(6.0))
+    v = np.column_stack([x.ravel(), y.ravel(), np.sin(x.ravel())])
+    valid = np.ones((5, 5), bool)
+    valid[2, 2] = False
+    f = grid_faces((6, 6), np.ones((5, 5), bool))[np.repeat(valid.ravel(), 2)]
+    return TriMesh(v, f, coordinates="projected")
+
+
+def _fin() -> TriMesh:
+    """Three triangles on one edge (0, 1): a non-manifold edge, MeshLab genus -1."""
+    v = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0], [0.5, 0.2, 1.0]])
+    return TriMesh(v, np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]]), coordinates="projected")
+
+
+@pytest.fixture(autouse=True)
+def _no_hang():
+    """A child that dies must not leave the parent waiting: fail after 60 s instead."""
+    def hung(signum, frame):
+        raise TimeoutError("validate() hung waiting for a child process")
+    old = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(60)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, old)
+
+
+@pytest.fixture
+def early_manifold3d(monkeypatch):
+    """The fixture meshes are small: fork manifold3d off at every size."""
+    monkeypatch.setattr(xc, "EARLY_MANIFOLD3D_MIN_FACES", 0)
+
+
+def _x(report) -> dict[str, dict]:
+    return {c.code: c.model_dump() for layer in report.layers for c in layer.checks
+            if c.code in ("X601", "X602")}
+
+
+def _sequential(monkeypatch, mesh: TriMesh) -> dict[str, dict]:
+    """Each library asked in its own check's turn (no start_early hooks)."""
+    with monkeypatch.context() as m:
+        m.delattr(xc.PymeshlabAgreement, "start_early")
+        m.delattr(xc.Manifold3dAgreement, "start_early")
+        return _x(validate(mesh, RULES))
+
+
+@pytest.mark.parametrize("make", [_holed_grid, _fin])
+def test_early_children_say_what_sequential_calls_say(monkeypatch, early_manifold3d, make):
+    mesh = make()
+    alone = _sequential(monkeypatch, mesh)
+    events: list[str] = []
+    parent = os.getpid()
+    real_start, real_child = mlab.start_pymeshlab, xc.ChildCall
+
+    def start(v, f):
+        events.append("pymeshlab started")
+        return real_start(v, f)
+
+    def child(fn, args, what):
+        events.append(f"{what} started")
+        return real_child(fn, args, what)
+
+    def verdict(proxy):  # appends in this process only: the child's list is its own
+        if os.getpid() == parent:
+            events.append("manifold3d asked here")
+        return real_verdict(proxy)
+
+    real_verdict = mfd.manifold3d_verdict
+    monkeypatch.setattr(mlab, "start_pymeshlab", start)
+    monkeypatch.setattr(xc, "ChildCall", child)
+    monkeypatch.setattr(mfd, "manifold3d_verdict", verdict)
+    early = _x(validate(mesh, RULES))
+    assert early == alone
+    assert alone["X601"]["status"] == "pass" and alone["X602"]["status"] == "pass"
+    # each library asked once, manifold3d only in its child
+    assert events == ["pymeshlab started", "manifold3d started"]
+
+
+def test_early_start_happens_after_s101_and_before_s102(monkeypatch):
+    order: list[str] = []
+    real_start = mlab.start_pymeshlab
+    monkeypatch.setattr(mlab, "start_pymeshlab",
+                        lambda v, f: (order.append("pymeshlab"), real_start(v, f))[1])
+    validate(_holed_grid(), RULES, progress=lambda s: order.append(s.split()[0]))
+    assert order[:3] == ["S101", "pymeshlab", "S102"]
+    assert order.count("pymeshlab") == 1
+
+
+def test_no_early_start_when_s101_fails(monkeypatch):
+    """Faces with an index out of range: S101 fails, X601 is skipped, no child is forked."""
+    started: list[int] = []
+    monkeypatch.setattr(mlab, "start_pymeshlab", lambda v, f: started.append(1))
+    bad = TriMesh(np.zeros((3, 3)), np.array([[0, 1, 5]]), coordinates="projected")
+    r = validate(bad, RULES)
+    x601 = next(c for layer in r.layers for c in layer.checks if c.code == "X601")
+    assert x601.status == "skipped" and x601.reason.startswith("prerequisite S101")
+    assert started == []
+
+
+def _die(*args, **kwargs):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_pymeshlab_child_killed_is_x601s_reason_not_a_hang(monkeypatch):
+    monkeypatch.setattr(mlab, "_pymeshlab_here", _die)
+    mesh = _holed_grid()
+    early = _x(validate(mesh, RULES))["X601"]
+    assert early["status"] == "error"
+    assert early["reason"] == ("check raised RuntimeError: the pymeshlab process died "
+                               "(exit code -9)")
+    assert early == _sequential(monkeypatch, mesh)["X601"]
+
+
+def test_manifold3d_child_killed_is_asked_again_here(monkeypatch, early_manifold3d):
+    mesh = _holed_grid()
+    alone = _sequential(monkeypatch, mesh)["X602"]
+    parent = os.getpid()
+    asked: list[int] = []
+    real_verdict = mfd.manifold3d_verdict
+
+    def verdict(proxy):
+        if os.getpid() != parent:
+            _die()
+        asked.append(1)
+        return real_verdict(proxy)
+
+    monkeypatch.setattr(mfd, "manifold3d_verdict", verdict)
+    assert _x(validate(mesh, RULES))["X602"] == alone
+    assert asked == [1]  # the child died, so this process asked, once
