@@ -118,6 +118,14 @@ def _flip_kernel(f, twin, x, y, z, mode, rtol, max_flips):  # pragma: no cover -
     return flips, False
 
 
+def use_kernel(n_faces: int) -> bool:
+    """The points ensemble's compiled kernels (flips, the domain's flood fill) from
+    FLIP_FAST_MIN_FACES faces on, when numba is there, unless ``TINVALIDATE_NUMBA`` says
+    otherwise (``1`` forces them, ``0`` turns them off)."""
+    env = os.environ.get("TINVALIDATE_NUMBA")
+    return _fast.HAVE_NUMBA and env != "0" and (env == "1" or n_faces >= FLIP_FAST_MIN_FACES)
+
+
 def twins(faces: np.ndarray, inc) -> np.ndarray:
     """Half-edge ``3 * face + slot`` (from corner ``slot`` to the next) to the half-edge of
     the other face on the same edge, -1 on boundary and non-manifold edges."""
@@ -146,9 +154,7 @@ def flip(faces: np.ndarray, n_vertices: int, xyz: np.ndarray, mode: int = DELAUN
     budget = 10 * len(f) + 1000
     x, y, z = (np.ascontiguousarray(xyz[:, k], dtype=np.float64) for k in range(3))
     if fast is None:
-        env = os.environ.get("TINVALIDATE_NUMBA")
-        fast = _fast.HAVE_NUMBA and env != "0" and (env == "1"
-                                                    or len(f) >= FLIP_FAST_MIN_FACES)
+        fast = use_kernel(len(f))
     if fast:
         tw = twins(f, inc if inc is not None else edge_incidence(f, n_vertices))
         flips, exhausted = _flip_kernel(f, tw, x, y, z, int(mode), float(rtol), budget)

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _fast, _flip
+from . import _flip
 from ._fast import njit
 from .context import MeshContext
 from .mesh import TriMesh
@@ -201,10 +201,11 @@ def _inside(tri: np.ndarray, nb: np.ndarray, segs: np.ndarray, n_pts: int) -> tu
         np.ndarray | None, str]:
     """Which triangles of Triangle's hull triangulation lie in the mesh's domain: crossing
     a segment toggles inside/outside, the hull's exterior is outside. Compiled flood fill
-    from _fast.FAST_MIN_FACES triangles (numba), else connected components (scipy) of the
-    non-segment adjacency and their parity across segments."""
+    where the flips are compiled (``_flip.use_kernel``: numba is loaded for them anyway),
+    else connected components (scipy) of the non-segment adjacency and their parity across
+    segments."""
     s = np.unique(np.sort(segs.astype(np.int64), axis=1), axis=0)
-    if _fast.use_fast(len(tri)):
+    if _flip.use_kernel(len(tri)):
         both = np.concatenate([s, s[:, ::-1]])
         both = both[np.lexsort((both[:, 1], both[:, 0]))]
         ptr = np.zeros(n_pts + 1, np.int64)
