@@ -6,7 +6,11 @@ Writes the mesh as a fort.14 (random vertex order), then runs
 processes, the two rule sets alternating, ``--repeat`` times each, and prints the median
 wall and CPU seconds and peak RSS of each (everything included: imports, reading, every
 check, the report), the slowest checks from the report's timings, and the strict/default
-ratio. Run: ``python benchmarks/bench_strict.py [--vertices 50000] [--repeat 3]``
+ratio, and the verdict line of the last strict run (it says when the strict set was not run
+in full) with the checks that did not run. ``--cache DIR`` takes the unstructured mesh from
+(or builds it into) that folder as bench_core and bench_readiness do (``--vertices 5000000
+--cache /tmp/order/cache``: the shared 10M-face mesh).
+Run: ``python benchmarks/bench_strict.py [--vertices 50000] [--repeat 3] [--cache DIR]``
 """
 
 from __future__ import annotations
@@ -23,41 +27,63 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from meshgen import unstructured, write_fort14
+import numpy as np
+from meshgen import mesh_files, unstructured, write_fort14
+
+LAST_LINE: dict[str, str] = {}
 
 
 def fresh(argv: list[str]) -> tuple[float, float, float]:
-    """(wall s, CPU s, peak RSS GiB) of one ``python -m tinvalidate ARGV`` process."""
+    """(wall s, CPU s, peak RSS GiB) of one ``python -m tinvalidate ARGV`` process and its
+    children (CPU: their user + system seconds; peak: the largest single one)."""
     t0 = time.perf_counter()
     p = subprocess.Popen([sys.executable, "-m", "tinvalidate", *argv],
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    out = p.stdout.read()
     _, status, ru = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
     if os.waitstatus_to_exitcode(status) not in (0, 1):
         raise RuntimeError(f"tinvalidate {' '.join(argv)} exited {status}")
+    LAST_LINE[argv[3]] = out.strip()
     return wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 2**20
+
+
+def mesh(n_vertices: int, cache: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """meshgen's unstructured mesh, from ``cache`` when given (as bench_readiness takes it)."""
+    if cache is None:
+        return unstructured(n_vertices)
+    rows, cols = (2000, n_vertices // 2000) if n_vertices % 2000 == 0 else (1, n_vertices)
+    vp, fp = mesh_files("unstructured", rows, cols, cache)
+    return np.load(vp), np.load(fp)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--vertices", type=int, default=50_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     a = ap.parse_args()
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryDirectory() as d:
-        mesh = Path(d) / "coastal.14"
-        v, f = unstructured(a.vertices)
-        size = write_fort14(str(mesh), v, f)
-        print(f"mesh: {len(v):,} vertices, {len(f):,} faces, {size / 1e6:.1f} MB fort.14; "
+        path = Path(d) / "coastal.14"
+        v, f = mesh(a.vertices, a.cache)
+        size = write_fort14(str(path), v, f)
+        nv, nf = len(v), len(f)
+        del v, f
+        print(f"mesh: {nv:,} vertices, {nf:,} faces, {size / 1e6:.1f} MB fort.14; "
               f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
         runs: dict[str, list[tuple[float, float, float]]] = {"default": [], "strict": []}
         timings: dict[str, dict[str, float]] = {}
+        skipped: dict[str, dict[str, str]] = {}
         for _ in range(a.repeat):
             for rules in runs:
                 out = Path(d) / f"{rules}.json"
-                runs[rules].append(fresh(["run", str(mesh), "--rules", rules, "-q",
+                runs[rules].append(fresh(["run", str(path), "--rules", rules, "-q",
                                           "-o", str(out)]))
-                timings[rules] = json.loads(out.read_text())["timings"]
+                report = json.loads(out.read_text())
+                timings[rules] = report["timings"]
+                skipped[rules] = {c["code"]: c["reason"] for layer in report["layers"]
+                                  for c in layer["checks"] if c["status"] == "skipped"}
     med, cpu = {}, {}
     for rules, rs in runs.items():
         med[rules] = statistics.median(r[0] for r in rs)
@@ -70,6 +96,9 @@ def main() -> None:
               f"slowest: {', '.join(f'{k} {s:.2f} s' for k, s in slow)}")
     print(f"strict / default: {med['strict'] / med['default']:.1f}x wall, "
           f"{cpu['strict'] / cpu['default']:.1f}x CPU")
+    print(f"strict verdict line: {LAST_LINE['strict']}")
+    for code, why in skipped["strict"].items():
+        print(f"strict skipped {code}: {why}")
 
 
 if __name__ == "__main__":

@@ -156,3 +156,23 @@ def test_manifold3d_child_killed_is_asked_again_here(monkeypatch, early_manifold
     monkeypatch.setattr(mfd, "manifold3d_verdict", verdict)
     assert _x(validate(mesh, RULES))["X602"] == alone
     assert asked == [1]  # the child died, so this process asked, once
+
+
+def test_no_early_start_without_memory_for_it(monkeypatch, early_manifold3d):
+    """With too little memory beside the layers still to run, each library is asked in its
+    own check's turn (X601 starts pymeshlab itself), and says the same."""
+    from tinvalidate import alternatives
+
+    mesh = _holed_grid()
+    alone = _sequential(monkeypatch, mesh)
+    order: list[str] = []
+    real_start, real_child = mlab.start_pymeshlab, xc.ChildCall
+    monkeypatch.setattr(mlab, "start_pymeshlab",
+                        lambda v, f: (order.append("pymeshlab"), real_start(v, f))[1])
+    monkeypatch.setattr(xc, "ChildCall", lambda fn, args, what: (order.append(what),
+                                                                  real_child(fn, args, what))[1])
+    monkeypatch.setattr(alternatives, "memory_available", lambda: 1000)
+    got = _x(validate(mesh, RULES, progress=lambda s: order.append(s.split()[0])))
+    assert got == alone
+    assert "manifold3d" not in order
+    assert order.index("pymeshlab") == order.index("X601") + 1

@@ -26,6 +26,17 @@ _HINT = "pip install tinvalidate[crosscheck]"
 EARLY_MANIFOLD3D_MIN_FACES = 50_000
 
 
+def _room_for(ctx: MeshContext, bytes_per_face: int) -> bool:
+    """Whether a library call may start early, beside the layers still to run: the memory
+    available holds its estimate plus the points ensemble's (F501/F502 may run meanwhile)
+    twice over. Otherwise it starts in its check's own turn, as it would without."""
+    from ..alternatives import memory_available, memory_needed
+
+    avail = memory_available()
+    need = ctx.n_faces * bytes_per_face + memory_needed(ctx.n_vertices)
+    return avail is None or avail > 2 * need
+
+
 def _early(ctx: MeshContext) -> dict[str, ChildCall]:
     """Library calls started early in child processes (``start_early``), by check code, until
     the check's run takes its own."""
@@ -83,9 +94,11 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
     def start_early(cls, ctx: MeshContext, params: Params) -> bool:
         """Once S101 passed, start the pymeshlab child at once: it works on another core
         through every layer before this one, and :meth:`run` collects it (the engine's
-        ``start_early`` hook; a guard that raises leaves the start to :meth:`run`)."""
+        ``start_early`` hook; a guard that raises, or too little memory for it beside the
+        layers still to run, leaves the start to :meth:`run`)."""
         _guard(ctx, params.max_faces, "pymeshlab", meshlab.PYMESHLAB_BYTES_PER_FACE)
-        if ctx.n_vertices and "X601" not in _early(ctx):
+        if (ctx.n_vertices and "X601" not in _early(ctx)
+                and _room_for(ctx, meshlab.PYMESHLAB_BYTES_PER_FACE)):
             _early(ctx)["X601"] = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         return True
 
@@ -182,7 +195,8 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         if not ctx.computed("boundary"):
             return False
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
-        _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
+        if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):
+            _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
         return True
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
