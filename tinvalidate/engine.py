@@ -229,7 +229,10 @@ class Engine:
                      and hasattr(c, "start_early")]
         for code, cls in self.checks.items():
             if early:
+                t_early = time.perf_counter()
                 early = self._start_early(early, ctx, results)
+                timings["early_starts"] = (timings.get("early_starts", 0.0)
+                                           + time.perf_counter() - t_early)
             if code not in enabled:
                 continue
             if code not in results:
