@@ -161,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"line {r.line}: {r.command or 'manual: ' + r.cells['command']}")
         return 0
     a.log = str(Path(a.log).resolve())
+    Path(a.log).mkdir(parents=True, exist_ok=True)
     a.dir = a.dir or os.path.join(a.log, "cache")
     os.makedirs(a.dir, exist_ok=True)
     todo: dict[str, list[Row]] = {}  # rows sharing one command ("same") run it once

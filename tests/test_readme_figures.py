@@ -115,7 +115,7 @@ def test_runs_each_pass_in_a_fresh_process_and_logs_it(tmp_path, capsys):
                       " 'took 1.5 s')\"` |\n| skipped | `python -c \"print(1)\"` |\n",
                       encoding="utf-8")
     assert rf.main(["--readme", str(readme), "--only", "pid", "--passes", "2",
-                    "--log", str(tmp_path / "logs")]) == 0
+                    "--log", str(tmp_path / "logs"), "--dir", str(tmp_path / "cache")]) == 0
     out = capsys.readouterr().out
     logs = sorted(p.name for p in (tmp_path / "logs").glob("*.log"))
     assert logs == ["row3-pass1.log", "row3-pass2.log"]
