@@ -488,3 +488,36 @@ def test_area_ratios_merge_exactly_on_a_hand_made_mesh(client, tmp_path):
             assert [float(x["value"]) for x in out["findings"]] == pytest.approx(
                 [want[i] for i in above], rel=1e-6)
             assert out["measured"]["infinite_ratio_faces"] == n_inf
+
+
+def test_checks_not_partitioned_are_not_run_when_the_mesh_does_not_fit_a_worker(
+        client, tmp_path, monkeypatch):
+    """Above one worker's memory the unpartitioned checks are reported as not run here (and
+    named as such), the partitioned ones still answer exactly; below it the whole mesh is
+    validated in memory on one worker (the in-memory report)."""
+    import tinvalidate.dask_engine.partitioned as pt
+    from tinvalidate.render.describe import summary_line
+
+    path = FIX / "valid" / "antimeridian.14"
+    mesh = read_mesh(str(path))
+    store, _ = _store(tmp_path, path, mesh.n_faces)
+    memory = validate(_bare(mesh), "default")
+    fits = validate_store(client, str(store), "default")
+    assert fits.to_json(timings=False) == memory.to_json(timings=False)
+    monkeypatch.setattr(pt, "_worker_memory_limit", lambda _c: 1000)  # a 1 kB worker
+    rep = validate_store(client, str(store), "default")
+    got = {r.code: r for r in rep.all_checks()}
+    want = {r.code: r for r in memory.all_checks()}
+    assert set(got) == set(want)
+    rest = sorted(c for c, r in want.items() if c not in PARTITIONED and r.status != "skipped")
+    assert rest and "S105" in rest
+    for code, r in got.items():
+        if code in PARTITIONED:
+            assert (r.status, r.message) == (want[code].status, want[code].message), code
+        elif code in rest:
+            assert r.status == "skipped", code
+            assert r.reason == (f"not partitioned, and the whole mesh ({mesh.n_faces:,} faces, "
+                                f"about {mesh.n_faces * 640 / 2**30:.1f} GiB in memory) does "
+                                "not fit one worker's memory limit (0.0 GiB)")
+    assert sorted(rep.summary.not_run) == [c for c in sorted(set(rest))]
+    assert f"not run in full: {', '.join(rep.summary.not_run)} skipped" in summary_line(rep)

@@ -20,7 +20,10 @@ file's boundary declarations).
 Not partitioned: F5xx, R8xx, B7xx, S105, T305 and the cross-checks (and G401-G405, G407
 in the mean-latitude frame). A rule set selecting any of them is validated by the
 in-memory engine on one worker, from the whole mesh read out of the store (with the
-file's declarations), and the reason is logged (``tinvalidate.dask``).
+file's declarations), and the reason is logged (``tinvalidate.dask``), when the whole mesh
+fits the smallest worker's memory limit by :data:`IN_MEMORY_BYTES_PER_FACE`; above that
+the partitioned checks run partitioned and those checks are reported as not run here
+(``CannotRun``, named by the verdict line), instead of a worker killed for its memory.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from ..checks.base import Check, Outcome
+from ..checks.base import CannotRun, Check, Outcome
 from ..context import MeshContext
 from ..mesh import CoordinateEvidence, TriMesh
 from ..report import Report
@@ -353,15 +356,28 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     rest = sorted(needed - set(PARTITIONED))
     mean_lat = rs.geometry is not None and rs.geometry.frame == "mean-latitude" and bool(
         needed & {"G401", "G402", "G403", "G404", "G405", "G407"})  # a mean over used vertices
+    cannot: dict[str, str] = {}  # code -> why it cannot run here
     if rest or reference is not None or mean_lat:
         why = (f"checks {', '.join(rest)} are not partitioned" if rest else
                "a reference mesh (T305) is not partitioned" if reference is not None else
                "G401-G405, G407 in the mean-latitude frame are not partitioned")
-        log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
-        mesh = client.submit(load_trimesh, path, pure=False)
-        return client.submit(validate, mesh, rules, reference=reference, expected=expected,
-                             select=select, ignore=ignore, max_findings=max_findings,
-                             geometry=geometry, dt=dt, pure=False).result()
+        n_faces = int(open_store(path)["faces"].shape[0])
+        limit = _worker_memory_limit(client)
+        if limit is None or n_faces * IN_MEMORY_BYTES_PER_FACE <= limit:
+            log.warning("%s: %s; validating the whole mesh in memory on one worker", path, why)
+            mesh = client.submit(load_trimesh, path, pure=False)
+            return client.submit(validate, mesh, rules, reference=reference, expected=expected,
+                                 select=select, ignore=ignore, max_findings=max_findings,
+                                 geometry=geometry, dt=dt, pure=False).result()
+        reason = (f"not partitioned, and the whole mesh ({n_faces:,} faces, about "
+                  f"{n_faces * IN_MEMORY_BYTES_PER_FACE / 2**30:.1f} GiB in memory) does not "
+                  f"fit one worker's memory limit ({limit / 2**30:.1f} GiB)")
+        # T305 without a reference mesh skips itself as in memory (it does not apply)
+        codes = [c for c in rest if c != "T305"] + (["T305"] if reference is not None else []) + (
+            ["G401", "G402", "G403", "G404", "G405", "G407"] if mean_lat else [])
+        cannot = {c: reason for c in codes}
+        log.warning("%s: %s; the partitioned checks run, %s cannot run here", path, why,
+                    ", ".join(sorted(cannot)))
     if parts is None:
         parts = compute_partitions(client, path, chunk, vertex_partitions, scratch)
     t1 = time.perf_counter()
@@ -379,6 +395,9 @@ def validate_store(client: Any, path: str, rules: Any = "default", *,
     outcomes = _outcomes(ctx, all_checks(), faces)
     for code in PARTITIONED:
         engine.checks[code] = _partitioned(engine.checks[code], outcomes[code], ctx)
+    for code, reason in cannot.items():
+        if code in engine.checks:
+            engine.checks[code] = _cannot_run(engine.checks[code], reason)
     timings = {"read": 0.0, "partitions": t1 - t0, "setup": time.perf_counter() - t1}
     return engine.run(ctx, t0, timings)
 
@@ -393,6 +412,27 @@ def _closure(codes: set[str], checks: dict[str, type[Check]]) -> set[str]:
         out.add(c)
         todo.extend(checks[c].requires)
     return out
+
+
+#: the in-memory engine's peak memory per face under the strict rules (bench_strict at 10M
+#: unstructured faces: 5.87 GiB, about 630 B a face): the fallback for checks that are not
+#: partitioned runs only where the whole mesh fits one worker by this estimate
+IN_MEMORY_BYTES_PER_FACE = 640
+
+
+def _worker_memory_limit(client: Any) -> int | None:
+    """The smallest memory limit (bytes) of the cluster's workers; None when unlimited."""
+    limits = [int(w.get("memory_limit") or 0)
+              for w in client.scheduler_info().get("workers", {}).values()]
+    return None if not limits or not all(limits) else min(limits)
+
+
+def _cannot_run(cls: type[Check], reason: str) -> type[Check]:
+    """``cls`` reporting that it cannot run on this store (``reason``)."""
+    def run(self: Check, _ctx: MeshContext, params: Any) -> Outcome:
+        raise CannotRun(reason)
+
+    return type(cls.__name__, (cls,), {"run": run})
 
 
 def _partitioned(cls: type[Check], outcome: Any, ctx: StoreContext) -> type[Check]:
