@@ -63,6 +63,18 @@ def grid(nr: int = 4, nc: int = 4) -> TriMesh:
     return TriMesh(v, f)
 
 
+def holed_grid() -> TriMesh:
+    """A 6 x 6-vertex grid with one cell removed: chi = 0, one hole, two boundary loops."""
+    from tinvalidate.triangulate import grid_faces
+
+    x, y = np.meshgrid(np.arange(6.0), np.arange(6.0))
+    v = np.column_stack([x.ravel(), y.ravel(), np.sin(x.ravel())])
+    valid = np.ones((5, 5), bool)
+    valid[2, 2] = False
+    f = grid_faces((6, 6), np.ones((5, 5), bool))[np.repeat(valid.ravel(), 2)]
+    return TriMesh(v, f, coordinates="projected")
+
+
 def flipped_face() -> tuple[TriMesh, int]:
     """4x4 grid with the first face of the centre cell reversed; all three of its edges are
     interior, so M203 finds exactly 3 edges. Returns (mesh, flipped face index)."""

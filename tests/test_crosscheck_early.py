@@ -11,12 +11,12 @@ import signal
 
 import numpy as np
 import pytest
+from handmade import holed_grid
 
 from tinvalidate import TriMesh, validate
 from tinvalidate.checks import crosscheck as xc
 from tinvalidate.crosscheck import manifold as mfd
 from tinvalidate.crosscheck import meshlab as mlab
-from tinvalidate.triangulate import grid_faces
 
 pytest.importorskip("pymeshlab")
 pytest.importorskip("manifold3d")
@@ -24,16 +24,6 @@ if not xc.can_fork():  # pragma: no cover - the early manifold3d child needs for
     pytest.skip("no fork start method here", allow_module_level=True)
 
 RULES = {"extends": "strict", "select": ["S", "M", "T", "X601", "X602"]}
-
-
-def _holed_grid() -> TriMesh:
-    """A 6 x 6-vertex grid with one cell removed: chi = 0, one hole, two boundary loops."""
-    x, y = np.meshgrid(np.arange(6.0), np.arange(6.0))
-    v = np.column_stack([x.ravel(), y.ravel(), np.sin(x.ravel())])
-    valid = np.ones((5, 5), bool)
-    valid[2, 2] = False
-    f = grid_faces((6, 6), np.ones((5, 5), bool))[np.repeat(valid.ravel(), 2)]
-    return TriMesh(v, f, coordinates="projected")
 
 
 def _fin() -> TriMesh:
@@ -73,7 +63,7 @@ def _sequential(monkeypatch, mesh: TriMesh) -> dict[str, dict]:
         return _x(validate(mesh, RULES))
 
 
-@pytest.mark.parametrize("make", [_holed_grid, _fin])
+@pytest.mark.parametrize("make", [holed_grid, _fin])
 def test_early_children_say_what_sequential_calls_say(monkeypatch, early_manifold3d, make):
     mesh = make()
     alone = _sequential(monkeypatch, mesh)
@@ -110,7 +100,7 @@ def test_early_start_happens_after_s101_and_before_s102(monkeypatch):
     real_start = mlab.start_pymeshlab
     monkeypatch.setattr(mlab, "start_pymeshlab",
                         lambda v, f: (order.append("pymeshlab"), real_start(v, f))[1])
-    validate(_holed_grid(), RULES, progress=lambda s: order.append(s.split()[0]))
+    validate(holed_grid(), RULES, progress=lambda s: order.append(s.split()[0]))
     assert order[:3] == ["S101", "pymeshlab", "S102"]
     assert order.count("pymeshlab") == 1
 
@@ -132,7 +122,7 @@ def _die(*args, **kwargs):
 
 def test_pymeshlab_child_killed_is_x601s_reason_not_a_hang(monkeypatch):
     monkeypatch.setattr(mlab, "_pymeshlab_here", _die)
-    mesh = _holed_grid()
+    mesh = holed_grid()
     early = _x(validate(mesh, RULES))["X601"]
     assert early["status"] == "error"
     assert early["reason"] == ("check raised RuntimeError: the pymeshlab process died "
@@ -141,7 +131,7 @@ def test_pymeshlab_child_killed_is_x601s_reason_not_a_hang(monkeypatch):
 
 
 def test_manifold3d_child_killed_is_asked_again_here(monkeypatch, early_manifold3d):
-    mesh = _holed_grid()
+    mesh = holed_grid()
     alone = _sequential(monkeypatch, mesh)["X602"]
     parent = os.getpid()
     asked: list[int] = []
@@ -163,7 +153,7 @@ def test_no_early_start_without_memory_for_it(monkeypatch, early_manifold3d):
     own check's turn (X601 starts pymeshlab itself), and says the same."""
     from tinvalidate import alternatives
 
-    mesh = _holed_grid()
+    mesh = holed_grid()
     alone = _sequential(monkeypatch, mesh)
     order: list[str] = []
     real_start, real_child = mlab.start_pymeshlab, xc.ChildCall

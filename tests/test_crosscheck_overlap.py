@@ -4,26 +4,15 @@ asked once, before pymeshlab's answer is read."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from handmade import holed_grid
 
-from tinvalidate import TriMesh, validate
+from tinvalidate import validate
 from tinvalidate.crosscheck import manifold as mfd
 from tinvalidate.crosscheck import meshlab as mlab
-from tinvalidate.triangulate import grid_faces
 
 pytest.importorskip("pymeshlab")
 pytest.importorskip("manifold3d")
-
-
-def _holed_grid() -> TriMesh:
-    """A 6 x 6-vertex grid with one cell removed: chi = 0, one hole, two boundary loops."""
-    x, y = np.meshgrid(np.arange(6.0), np.arange(6.0))
-    v = np.column_stack([x.ravel(), y.ravel(), np.sin(x.ravel())])
-    valid = np.ones((5, 5), bool)
-    valid[2, 2] = False
-    f = grid_faces((6, 6), np.ones((5, 5), bool))[np.repeat(valid.ravel(), 2)]
-    return TriMesh(v, f, coordinates="projected")
 
 
 def _x602(report):
@@ -32,7 +21,7 @@ def _x602(report):
 
 
 def test_x602_is_asked_during_x601_and_says_the_same(monkeypatch):
-    mesh = _holed_grid()
+    mesh = holed_grid()
     alone = _x602(validate(mesh, "strict", select=["X602"]))
     events: list[str] = []
     real_verdict, real_result = mfd.manifold3d_verdict, mlab.PendingMeasures.result
@@ -56,5 +45,5 @@ def test_x602_is_asked_during_x601_and_says_the_same(monkeypatch):
 def test_no_overlap_when_x602_is_not_in_the_run(monkeypatch):
     events: list[str] = []
     monkeypatch.setattr(mfd, "manifold3d_verdict", lambda p: events.append("manifold3d"))
-    validate(_holed_grid(), "strict", select=["X601"])
+    validate(holed_grid(), "strict", select=["X601"])
     assert events == []

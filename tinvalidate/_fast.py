@@ -260,6 +260,19 @@ def _join(parent, a, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _singletons(flat, n_vertices):  # pragma: no cover - compiled
+    """The union-find forests the fan and component passes start from: every corner of
+    ``flat`` its own root (in the faces' dtype), every vertex its own root, no joins."""
+    parent = np.empty(flat.shape[0], flat.dtype)
+    for c in range(flat.shape[0]):
+        parent[c] = c
+    vparent = np.empty(n_vertices, np.int64)
+    for v in range(n_vertices):
+        vparent[v] = v
+    return parent, vparent, np.zeros(n_vertices, np.int64)
+
+
+@njit(cache=True, nogil=True)
 def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cover - compiled
     """One pass over the edge table for everything the manifold and topology layers need
     of the vertex links: (fans per vertex, corners at vertices with other than one fan
@@ -274,13 +287,7 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
     order among vertices with a face."""
     n_c = flat.shape[0]
     n_e = edges.shape[0]
-    parent = np.empty(n_c, flat.dtype)
-    for c in range(n_c):
-        parent[c] = c
-    vparent = np.empty(n_vertices, np.int64)
-    for v in range(n_vertices):
-        vparent[v] = v
-    joins = np.zeros(n_vertices, np.int64)
+    parent, vparent, joins = _singletons(flat, n_vertices)
     same = np.empty(n_e, np.int64)
     n_same = 0
     for e in range(n_e):

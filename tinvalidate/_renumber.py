@@ -19,7 +19,17 @@ from functools import cached_property
 
 import numpy as np
 
-from ._fast import _corner_of, _find, _half_edge_buckets, _join, _union, frozen, index_dtype, njit
+from ._fast import (
+    _corner_of,
+    _find,
+    _half_edge_buckets,
+    _join,
+    _singletons,
+    _union,
+    frozen,
+    index_dtype,
+    njit,
+)
 
 # Median |f[:, 0] - f[:, 1]| / V above which renumbering pays: 0.29 on a random-order mesh,
 # ~1e-2 on real ADCIRC grids, 5e-4 on a row-major grid, ~1e-6 after Z-order. Measured on the
@@ -186,13 +196,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
     (ascending) at vertices with other than one fan with their fan labels."""
     cnt, hi, hid, t_n, n_e = _half_edge_buckets(flat, n_vertices)
     n_c = flat.shape[0]
-    parent = np.empty(n_c, flat.dtype)
-    for c in range(n_c):
-        parent[c] = c
-    vparent = np.empty(n_vertices, np.int64)
-    for v in range(n_vertices):
-        vparent[v] = v
-    joins = np.zeros(n_vertices, np.int64)
+    parent, vparent, joins = _singletons(flat, n_vertices)
     d_n = np.zeros(n_vertices, np.int64)
     rec = np.empty((n_e, 2), np.int64)
     fin_h = np.empty(16, np.int64)

@@ -19,6 +19,7 @@ from .._fast import frozen, index_dtype, njit
 from . import BLOCK
 from . import CHUNK as _CHUNK
 from .frames import _DEG, _K, Frame, count_wrapped
+from .neighbours import bucket_shift
 
 _EPS = np.finfo(np.float64).eps / 2  # unit roundoff, as in Shewchuk's predicates
 _CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
@@ -270,11 +271,7 @@ def _scatter_rows(fperm, a, b, c, d, e, o, a2, b2, c2, d2, e2, o2
     of destination ranges (256 sequential streams), a second scatters each bucket within
     its own cache-sized range."""
     m = fperm.shape[0]
-    bits = 1
-    while (1 << bits) < m:
-        bits += 1
-    shift = max(0, bits - 8)
-    n_b = (m >> shift) + 1
+    shift, n_b = bucket_shift(m)
     cnt = np.zeros(n_b + 1, np.int64)
     for j in range(m):
         cnt[(fperm[j] >> shift) + 1] += 1

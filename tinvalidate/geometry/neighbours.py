@@ -83,6 +83,17 @@ def _ratio_kernel(a, he1, he2, best):  # pragma: no cover - compiled; compared w
 
 
 @njit(cache=True, nogil=True)
+def bucket_shift(m):  # pragma: no cover - compiled
+    """(shift, buckets): destination ranges of ``2**shift`` rows, about 256 of them over
+    ``m`` rows, for the cache-friendly two-pass scatters of the per-face arrays."""
+    bits = 1
+    while (1 << bits) < m:
+        bits += 1
+    shift = max(0, bits - 8)
+    return shift, (m >> shift) + 1
+
+
+@njit(cache=True, nogil=True)
 def _bucket_starts(keys, shift, n_b):  # pragma: no cover - compiled
     cnt = np.zeros(n_b + 1, np.int64)
     for i in range(keys.shape[0]):
@@ -104,11 +115,7 @@ def _ratio_dealt(a, he1, he2, best):  # pragma: no cover - compiled; compared wi
     mesh 0.50 s against 0.70 s for the direct loop (paired, same process)."""
     m = best.shape[0]
     n = he1.shape[0]
-    bits = 1
-    while (1 << bits) < m:
-        bits += 1
-    shift = max(0, bits - 8)
-    n_b = (m >> shift) + 1
+    shift, n_b = bucket_shift(m)
     s1 = _bucket_starts(he1, shift, n_b)
     s2 = _bucket_starts(he2, shift, n_b)
     f1_by1 = np.empty(n, np.int32)
