@@ -20,8 +20,10 @@ It prints CPU and wall seconds per million faces per layer, then per layer and m
 ratio (s/Mface at the largest size) / (s/Mface at the smallest), flagged ``OVER`` when it
 exceeds ``--tolerance`` (1.25: linear within this machine's noise). The numba kernels are
 forced on (``TINVALIDATE_NUMBA=1``) unless the variable is set, so every size runs the
-same kernels (by default they switch on at 2M faces; see the README). Run:
-``MALLOC_MMAP_MAX_=0 python benchmarks/bench_scaling.py [--sizes 1M,4M] [--repeat 3]
+same kernels (by default they switch on at 2M faces; see the README). Each child keeps
+its freed memory as the command line does (``tinvalidate._memory``;
+``TINVALIDATE_MALLOC=system`` measures glibc's default). Run:
+``python benchmarks/bench_scaling.py [--sizes 1M,4M] [--repeat 3]
 [--meshes grid,unstructured] [--cache DIR]`` (40M faces peaks at about 6 GiB; the
 unstructured mesh takes minutes to triangulate above 1M faces, ``--cache`` keeps it).
 """
@@ -117,7 +119,11 @@ def layer_timers(mesh) -> dict:
 
 
 def child(kind: str, faces: int, repeat: int, folder: str) -> None:
-    """Time every layer on one mesh (this process only); one JSON line per layer."""
+    """Time every layer on one mesh (this process only); one JSON line per layer. The
+    allocator is set as the command line sets it (``tinvalidate._memory``)."""
+    from tinvalidate._memory import keep_freed_memory
+
+    keep_freed_memory()
     mesh = load_mesh(kind, faces, folder)
     timers = layer_timers(mesh)
     runs: dict[str, list[tuple[float, float]]] = {k: [] for k in LAYERS}
@@ -161,8 +167,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     sizes = sorted(parse_size(s) for s in a.sizes.split(","))
     print(f"sizes {sizes}; median of {a.repeat} after a warm-up; TINVALIDATE_NUMBA="
-          f"{os.environ.get('TINVALIDATE_NUMBA', '1 (set by this script)')}, MALLOC_MMAP_MAX_="
-          f"{os.environ.get('MALLOC_MMAP_MAX_', 'unset')}; {os.cpu_count()} cores")
+          f"{os.environ.get('TINVALIDATE_NUMBA', '1 (set by this script)')}; allocator: "
+          f"{os.environ.get('TINVALIDATE_MALLOC') or 'freed memory kept (as the CLI)'}; "
+          f"{os.cpu_count()} cores")
     bad = 0
     with tempfile.TemporaryDirectory() as tmp:
         for kind in a.meshes.split(","):

@@ -74,6 +74,9 @@ def _split(values: tuple[str, ...]) -> list[str] | None:
 @click.version_option(__version__, prog_name="tinvalidate")
 def cli() -> None:
     """Topology-aware quality gate for triangulated terrain and bathymetry meshes."""
+    from ._memory import keep_freed_memory
+
+    keep_freed_memory()  # this process ends with the run: reuse freed memory (see _memory)
 
 
 # --- inputs: files, folders, glob patterns -------------------------------------------------
