@@ -16,12 +16,14 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "validate": "engine", "InputError": "errors", "read_mesh": "io", "TriMesh": "mesh",
     "Report": "report", "RuleSet": "rules", "load_rules": "rules",
+    "keep_freed_memory": "_memory",
 }
 
-__all__ = ["InputError", "Report", "RuleSet", "TriMesh", "__version__", "load_rules",
-           "read_mesh", "validate"]
+__all__ = ["InputError", "Report", "RuleSet", "TriMesh", "__version__", "keep_freed_memory",
+           "load_rules", "read_mesh", "validate"]
 
 if TYPE_CHECKING:
+    from ._memory import keep_freed_memory
     from .engine import validate
     from .errors import InputError
     from .io import read_mesh
