@@ -99,6 +99,9 @@ def main() -> int:
                          "the filtration layer)")
     ap.add_argument("--probe", nargs=2, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     if args.probe:
         memory_probe(args.probe[0], float(args.probe[1]))
         return 0

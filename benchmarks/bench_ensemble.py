@@ -95,6 +95,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-old", action="store_true", help="skip the old ensemble")
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
 
     from tinvalidate import alternatives as alt
     from tinvalidate import filtration as fl

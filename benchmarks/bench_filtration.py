@@ -194,6 +194,9 @@ def main() -> None:
     ap.add_argument("--skimage-thresholds", type=int, default=5)
     ap.add_argument("--terrain", choices=["jacksboro", "random-walk", "both"], default="both")
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}, "
           f"numpy {np.__version__}, {os.cpu_count()} cores, load average "
           f"{os.getloadavg()[0]:.1f} (wall times stretch when other jobs share the cores; "

@@ -100,6 +100,9 @@ def main() -> None:
     ap.add_argument("--cpu", action="store_true", help="Time process CPU (all threads) "
                     "instead of wall time: steadier on a shared machine.")
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     os.environ["TINVALIDATE_NUMBA"] = "1"  # warm-up: imports, every numba kernel compiled
     run(20_000, a.cpu)
     del os.environ["TINVALIDATE_NUMBA"]

@@ -90,6 +90,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--mesh", choices=["grid", "unstructured"], default="grid")
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     from tinvalidate.io import read_mesh
     from tinvalidate.io.writers import write_2dm, write_fort14
 

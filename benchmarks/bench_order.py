@@ -50,6 +50,9 @@ def main() -> None:
     ap.add_argument("--vertices", type=int, default=500_000)
     ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     from tinvalidate import TriMesh
 
     v, f = unstructured(a.vertices)
