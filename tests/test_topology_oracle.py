@@ -125,9 +125,13 @@ def test_kernels_match_brute_force(seed):
     assert ctx.sum_k == ctx.chi == n - b["E"] + len(f)
 
 
-def test_argsort_fallback_matches_packed_sort():
-    """Huge vertex ids with a wide span force the argsort path; same answer."""
+def test_argsort_fallback_matches_packed_sort(monkeypatch):
+    """Huge vertex ids with a wide span force the argsort path; same answer. (numpy's path
+    only: the compiled edge table counts t(v), d(v) in arrays of n_vertices, 10^9 here with
+    no vertex array behind it, which is not a mesh a reader can produce.)"""
     from tinvalidate.topology import edge_incidence
+
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
 
     f, n = broken_mesh(7)
     big = f.astype(np.int64) * 10**8  # spans of ~10^9: the packed key no longer fits
