@@ -165,12 +165,20 @@ def test_random_meshes_match_gudhi_and_brute_force(seed):
     assert ex.tolist() == _brute(m, values)[0]
 
 
-def test_ecc_reuses_context_edges():
+def test_ecc_reuses_context_edges(monkeypatch):
     m = _random_mesh(np.random.default_rng(5), 4, 4)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
     ctx = MeshContext(m)
     fl.ecc(ctx, 3)
     assert "filtration.lower_star" in ctx._cache
     assert fl.lower_star(ctx).edges is ctx.edges
+    if __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA:
+        # the compiled path counts births per vertex: no lower star, the same edges
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        ctx = MeshContext(m)
+        edges = ctx.edges
+        fl.ecc(ctx, 3)
+        assert "filtration.lower_star" not in ctx._cache and ctx.edges is edges
 
 
 # --- ensembles and helpers -------------------------------------------------------------------
@@ -276,3 +284,60 @@ def test_refusal_uses_cached_fans_and_components_when_present():
     ok.fans_per_vertex  # noqa: B018
     ok.n_components  # noqa: B018
     assert fl._closed_components_from_cache(ok) == 0 and fl.betti_refusal(ok) is None
+
+
+# --- the compiled radix ranks and Euler steps (the path of large meshes) -------------------
+needs_numba = pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                                 reason="numba not installed (pip install tinvalidate[fast])")
+
+
+@needs_numba
+@pytest.mark.parametrize("kind", ["random", "ties", "signs", "one value", "integers"])
+def test_radix_ranks_equal_numpy_unique(kind):
+    from tinvalidate import _ranks
+
+    rng = np.random.default_rng(len(kind))
+    z = {"random": rng.normal(size=5000) * 10.0 ** rng.integers(-300, 300, 5000),
+         "ties": rng.integers(-20, 20, 5000) / 4.0,
+         "signs": np.array([3.0, -0.0, -1e-320, 1e-320, 5.0, -2.5, 7.0, -7.0] * 40),
+         "one value": np.full(300, -1.25),
+         "integers": rng.permutation(4000).astype(float) - 2000}[kind]
+    values, rank = _ranks.finite_ranks(z)
+    want_values, want_rank = np.unique(z, return_inverse=True)
+    assert values.tobytes() == want_values.tobytes()  # no level holds both zero signs
+    assert np.array_equal(rank, want_rank.reshape(-1))
+    assert rank.dtype == np.int32
+
+
+@needs_numba
+def test_radix_ranks_one_level_for_both_zeros():
+    from tinvalidate import _ranks
+
+    values, rank = _ranks.finite_ranks(np.array([1.0, -0.0, 0.0, -1.0, 0.0]))
+    assert values.tolist() == [-1.0, 0.0, 1.0] and np.signbit(values[1])  # first vertex's
+    assert rank.tolist() == [2, 1, 1, 0, 1]
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", range(8))
+def test_compiled_ecc_equals_numpy_ecc(seed, monkeypatch):
+    """The compiled path (radix ranks, one Euler-step pass) and numpy's (unique, three
+    bincounts) give the same curve on broken meshes with tied and non-finite elevations;
+    at the top, with every elevation finite, chi = V - E + F counted by brute force."""
+    from test_topology_oracle import broken_mesh
+
+    f, n = broken_mesh(seed)
+    rng = np.random.default_rng(seed)
+    z = rng.integers(0, 12, n).astype(float)
+    if seed % 2:
+        z[rng.integers(0, n, 3)] = np.nan  # non-finite: numpy's ranks either way
+    m = mesh(z, f, rng.random((n, 2)))
+    curves = {}
+    for env in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", env)
+        values, chi = fl.ecc_exact(MeshContext(m))
+        curves[env] = (values.tobytes(), chi.tolist())
+    assert curves["0"] == curves["1"]
+    if not seed % 2:
+        n_edges = len({tuple(sorted(e)) for t in f.tolist() for e in itertools.combinations(t, 2)})
+        assert curves["1"][1][-1] == n - n_edges + len(f)

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _fast, _ranks
 from .context import MeshContext
 from .mesh import TriMesh
 from .topology import twin_pairs
@@ -77,7 +78,7 @@ class LowerStar:
         return out
 
 
-def _ranks(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _ranks_numpy(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distinct finite values and the rank of each entry (``len(values)`` if not finite)."""
     z = np.asarray(z, np.float64).reshape(-1)
     fin = np.isfinite(z)
@@ -91,12 +92,24 @@ def _ranks(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return values, rank
 
 
+def vertex_ranks(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct finite elevations and every vertex's rank among them, cached per context:
+    compiled radix ranks (``_ranks``) where the topology kernels are compiled, else numpy's."""
+    def compute() -> tuple[np.ndarray, np.ndarray]:
+        z = ctx.mesh.vertices[:, 2]
+        if _fast.use_fast(ctx.n_faces) and np.isfinite(z).all():
+            return _ranks.finite_ranks(z)
+        return _ranks_numpy(z)
+
+    return ctx.cached("filtration.vertex_ranks", compute)
+
+
 def lower_star(mesh: MeshLike) -> LowerStar:
     """Birth ranks of every vertex, unique edge (``ctx.edges``) and face; cached per context."""
     ctx = as_context(mesh)
 
     def compute() -> LowerStar:
-        values, vr = _ranks(ctx.mesh.vertices[:, 2])
+        values, vr = vertex_ranks(ctx)
         edges = ctx.edges
         er = (np.maximum(vr[edges[:, 0]], vr[edges[:, 1]]) if len(edges)
               else np.zeros(0, vr.dtype))
@@ -114,6 +127,10 @@ def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
     ctx = as_context(mesh)
 
     def compute() -> tuple[np.ndarray, np.ndarray]:
+        z = ctx.mesh.vertices[:, 2]
+        if (_fast.use_fast(ctx.n_faces) and "filtration.lower_star" not in ctx._cache
+                and np.isfinite(z).all()):  # compiled: no ranks, one gather in z order
+            return _ranks.ecc_steps(z, ctx.edges, ctx.faces)
         ls = lower_star(ctx)
         c = ls.counts()
         return ls.values, np.cumsum(c[:, 0] - c[:, 1] + c[:, 2])
