@@ -151,18 +151,53 @@ def test_coincident_points_are_refused_with_a_reason():
         assert _brute(a.mesh.faces, 8) == _brute(f, 8)
 
 
-def test_crossing_boundaries_need_steiner_points_and_are_refused():
-    # two overlapping squares (sheets): their boundary edges cross in plan view
+def test_crossing_boundaries_are_refused_before_triangle():
+    # two overlapping squares (sheets): A's edge x=2 crosses B's y=1 at (2, 1), A's y=2
+    # crosses B's x=1 at (1, 2): two crossing pairs, found before Triangle is called
     v = np.array([[0, 0, 0], [2, 0, 1], [2, 2, 2], [0, 2, 3],
                   [1, 1, 1], [3, 1, 2], [3, 3, 3], [1, 3, 4]], float)
     f = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]])
     ens = alt.point_alternatives(TriMesh(v, f))
     refused = {a.name: a.refused for a in ens.refused}
-    assert "Steiner" in refused["delaunay"]
+    assert refused["delaunay"].startswith("2 pairs of boundary edges cross in plan view")
     rep = validate(TriMesh(v, f), "strict", select=["F501"])
     r = next(c for layer in rep.layers for c in layer.checks)
-    assert "Steiner" in r.measured["refused"]["delaunay"]
+    assert r.measured["refused"]["delaunay"].startswith("2 pairs of boundary edges cross")
     assert "refused: delaunay" in r.measured["alternatives"]
+
+
+def test_crossing_segments_by_hand():
+    pts = np.array([[0, 0], [2, 0], [2, 2], [0, 2], [1, 0], [3, 0], [4, 0]], float)
+    square = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
+    assert alt.crossing_segments(pts, square) == 0  # neighbours touch at their ends only
+    assert alt.crossing_segments(pts, np.array([[0, 2], [1, 3]])) == 1  # the diagonals
+    assert alt.crossing_segments(pts, np.array([[0, 1], [4, 5]])) == 0  # overlap at points
+    assert alt.crossing_segments(pts, np.array([[0, 4], [4, 1], [1, 5]])) == 0  # a chain
+    assert alt.crossing_segments(pts, np.array([[5, 6], [2, 3]])) == 0  # apart
+
+
+def test_nearly_coincident_boundary_points_do_not_hang_triangle(tmp_path):
+    """The fuzz corpus's hang: an STL whose plan projection has three points a few ulps
+    apart, with boundary edges from each to different vertices. Triangle looped forever
+    splitting the crossing segments; the crossing test refuses it first."""
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np
+from tinvalidate import alternatives as alt
+h = float.fromhex
+pts = np.array([[h('-0x1.8fba8a1bf6f94p-4'), h('-0x1.8fba8a1bf6f98p-3')],
+                [h('-0x1.8fba8a1bf6f98p-4'), h('-0x1.8fba8a1bf6f96p-3')],
+                [h('-0x1.8fba8a1bf6f96p-4'), h('-0x1.8fba8a1bf6f97p-3')],
+                [0, 0], [1, 0], [2, 0], [0, 1], [0, 2], [1, 1], [2, 1], [1, 2], [2, 2]])
+segs = np.array([[3, 4], [1, 3], [4, 8], [4, 5], [2, 4], [8, 9], [6, 8], [0, 8], [1, 8],
+                 [8, 11], [5, 9], [0, 9], [2, 9], [6, 7], [7, 10], [10, 11]])
+print(alt.crossing_segments(pts, segs))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, check=True).stdout
+    assert int(out) > 0
 
 
 def test_an_alternative_with_another_chi_is_refused(monkeypatch):

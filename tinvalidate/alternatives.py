@@ -248,6 +248,25 @@ def _inside(tri: np.ndarray, nb: np.ndarray, segs: np.ndarray, n_pts: int) -> tu
     return inside[:T], ""
 
 
+def crossing_segments(pts: np.ndarray, segs: np.ndarray) -> int:
+    """Pairs of segments that cross (their interiors meet in a point), by GEOS's robust
+    predicates; touching at an end, or overlapping along a line between input points (which
+    Triangle splits at those points, refused later with its own reason), is not crossing.
+
+    Triangle must split crossing segments at computed intersection points, and with nearly
+    coincident points that splitting loops forever (the fuzz corpus found an STL whose
+    plan projection hung ``tinvalidate run --rules strict`` inside ``triangle.triangulate``,
+    which cannot be interrupted); the refusal it would reach anyway comes first instead.
+    """
+    import shapely
+
+    if len(segs) < 2:
+        return 0
+    lines = shapely.linestrings(pts[segs])
+    a, b = shapely.STRtree(lines).query(lines, predicate="crosses")
+    return int(np.count_nonzero(a < b))
+
+
 def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
                          boundary: np.ndarray) -> tuple[np.ndarray | None, str]:
     """(faces or None, note or reason): the constrained Delaunay triangulation of the used
@@ -278,6 +297,11 @@ def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
     if same.any():
         return None, (f"{int(same.sum()):,} points coincide with another in plan view "
                       "(a triangulation of the points has one vertex for each place)")
+    crossing = crossing_segments(pts, segs)
+    if crossing:
+        return None, (f"{crossing:,} pair{'s' if crossing != 1 else ''} of boundary edges "
+                      "cross in plan view (a triangulation of the points cannot keep them "
+                      "all)")
     try:
         out = triangle.triangulate({"vertices": pts, "segments": segs}, "pcYYnQ")
     except Exception as exc:  # Triangle reports degenerate input by raising
