@@ -134,6 +134,79 @@ def test_unreadable_tags_fall_back_to_positions_and_say_so(tmp_path):
     assert labels_for(q, 5, m.faces) is None
 
 
+def test_tags_beyond_int64_fall_back_to_positions(tmp_path):
+    """A node tag of 2^64 + 1 (size_t can hold 2^64 - 1; int64 cannot) is not a crash
+    (the long fuzz run's exit 3): the labels are positions, and the reader says so."""
+    from tinvalidate.io.gmsh_labels import labels_for
+
+    p = msh41(tmp_path / "m.msh")
+    text = p.read_text().splitlines()
+    i = text.index("$Nodes") + 3  # the first node tag
+    text[i] = str(2**64 + 1)
+    q = tmp_path / "big.msh"
+    q.write_text("\n".join(text) + "\n")
+    m = read_mesh(p)
+    assert labels_for(q, m.n_vertices, m.faces) is None
+
+
+# the long fuzz run's case (a 3x3 grid, one triangle line cut to one 20-digit number): meshio
+# reads it, since it takes the block's numbers regardless of lines, and misreads the rest
+SHORT_TRIANGLE_LINE_41 = """\
+$MeshFormat
+4.1 0 8
+$EndMeshFormat
+$Nodes
+1 9 1 9
+2 0 0 9
+1
+2
+3
+4
+5
+6
+7
+8
+9
+0.0000000000000000e+00 0.0000000000000000e+00 0.0000000000000000e+00
+1.0000000000000000e+00 0.0000000000000000e+00 1.0000000000000001e-01
+2.0000000000000000e+00 0.0000000000000000e+00 2.0000000000000001e-01
+0.0000000000000000e+00 1.0000000000000000e+00 2.0000000000000001e-01
+1.0000000000000000e+00 1.0000000000000000e+00 3.0000000000000004e-01
+2.0000000000000000e+00 1.0000000000000000e+00 4.0000000000000002e-01
+0.0000000000000000e+00 2.0000000000000000e+00 4.0000000000000002e-01
+1.0000000000000000e+00 2.0000000000000000e+00 5.0000000000000000e-01
+2.0000000000000000e+00 2.0000000000000000e+00 6.0000000000000009e-01
+$EndNodes
+$Elements
+1 8 1 8
+2 0 2 8
+1 1 2 5
+21474836482147483648
+2 2 3 6
+3 4 5 8
+4 5 6 9
+5 1 5 4
+6 2 6 5
+7 4 8 7
+8 5 9 8
+$EndElements
+$EndElements
+"""
+
+
+def test_a_short_gmsh41_triangle_line_is_an_input_error(tmp_path, capsys):
+    """Exit 2 at that line (it was exit 3, an OverflowError in the tag pass), not a report on
+    meshio's misread triangles."""
+    from tinvalidate.cli import main
+
+    p = tmp_path / "m.msh"
+    p.write_text(SHORT_TRIANGLE_LINE_41)
+    assert main(["run", str(p), "-q"]) == 2
+    line = SHORT_TRIANGLE_LINE_41.splitlines().index("21474836482147483648") + 1
+    assert line == 30
+    assert f"m.msh:{line}: a triangle element line needs" in capsys.readouterr().err
+
+
 def _ugrid(path: Path, start: int) -> Path:
     # the same square and its repeated face, and an unused node (the fifth)
     xy = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [5, 5]])

@@ -26,6 +26,14 @@ class _TagError(Exception):
     pass
 
 
+class _ShortElementError(Exception):
+    """A triangle line of fewer than a tag and three nodes: meshio reads the block's numbers
+    regardless of lines, so every triangle after it would be misread."""
+
+    def __init__(self, row: int):
+        self.row = row
+
+
 def _section(lines: list[str], name: str) -> int:
     try:
         return lines.index(name)
@@ -83,6 +91,9 @@ def _v41(lines: list[str]) -> Tags:
         _dim, _ent, etype, k = _ints(lines[pos])
         if etype == TRIANGLE:
             rows = [_ints(s) for s in lines[pos + 1:pos + 1 + k]]
+            short = [r for r, p in enumerate(rows) if len(p) < 4]
+            if short:
+                raise _ShortElementError(pos + 1 + short[0])
             tags += [r[0] for r in rows]
             nodes += [r[1:4] for r in rows]
             tri_rows.append(np.arange(pos + 1, pos + 1 + k))
@@ -206,8 +217,13 @@ def read_tags(path: Path) -> Tags | None:
             return _v2(lines)
         if version == "4.1":
             return _v41(lines)
-    except (_TagError, IndexError, ValueError, UnicodeDecodeError, OSError):
-        return None
+    except _ShortElementError as exc:
+        from ..errors import InputError
+
+        raise InputError("a triangle element line needs its tag and 3 node tags (gmsh 4.1 "
+                         "$Elements)", str(path), exc.row + 1) from None
+    except (_TagError, IndexError, ValueError, OverflowError, UnicodeDecodeError, OSError):
+        return None  # OverflowError: a tag beyond int64 (the fuzz corpus had one: was exit 3)
     return None
 
 
