@@ -12,7 +12,7 @@ import numpy as np
 from ..context import MeshContext
 from ..mesh import TriMesh
 from ..topology import twin_pairs
-from .common import _next_in_face, as_context, degenerate_face_mask
+from .common import _next_in_face, as_context, degenerate_face_mask, spatial_order
 from .proxy import SkirtedProxy, _reduced_context
 
 MANIFOLD3D_BYTES_PER_FACE = 430
@@ -126,8 +126,9 @@ def manifold3d_verdict(proxy: SkirtedProxy) -> Manifold3dVerdict:
 
     t0 = time.perf_counter()
     error_type = getattr(manifold3d, "ManifoldError", None)
+    verts, faces = spatial_order(proxy.vertices, proxy.faces)
     try:
-        m = manifold3d.Manifold(manifold3d.Mesh64(proxy.vertices, proxy.faces))
+        m = manifold3d.Manifold(manifold3d.Mesh64(verts, faces))
     except Exception as exc:  # manifold3d >= 4 raises its verdict
         if error_type is None or not isinstance(exc, error_type):
             raise

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..context import MeshContext
 from ..mesh import TriMesh
-from .common import ChildCall, as_context, degenerate_face_mask
+from .common import ChildCall, as_context, degenerate_face_mask, spatial_order
 
 #: Keys of ``MeshSet.get_topological_measures()`` we model (checked on pymeshlab 2025.7).
 MESHLAB_KEYS: tuple[str, ...] = (
@@ -115,6 +115,7 @@ def _faces_on_edges(ctx: MeshContext, edge_ids: np.ndarray) -> int:
 def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
     import pymeshlab
 
+    vertices, faces = spatial_order(vertices, np.asarray(faces).reshape(-1, 3))
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int32).reshape(-1, 3)
     ms = pymeshlab.MeshSet()
