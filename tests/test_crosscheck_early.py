@@ -15,6 +15,7 @@ from handmade import holed_grid
 
 from tinvalidate import TriMesh, validate
 from tinvalidate.checks import crosscheck as xc
+from tinvalidate.crosscheck import common
 from tinvalidate.crosscheck import manifold as mfd
 from tinvalidate.crosscheck import meshlab as mlab
 
@@ -93,6 +94,38 @@ def test_early_children_say_what_sequential_calls_say(monkeypatch, early_manifol
     assert alone["X601"]["status"] == "pass" and alone["X602"]["status"] == "pass"
     # each library asked once, manifold3d only in its child
     assert events == ["pymeshlab started", "manifold3d started"]
+
+
+@pytest.mark.parametrize("make", [holed_grid, _fin])
+def test_fresh_children_say_what_sequential_calls_say(monkeypatch, early_manifold3d, make):
+    """Above FRESH_CHILD_MIN_FACES the libraries run in forkserver children (their arrays
+    pickled, X602's proxy built here): the same reports, each child really a fresh one."""
+    if not common.fresh_children(common.FRESH_CHILD_MIN_FACES):
+        pytest.skip("no forkserver start method here")
+    mesh = make()
+    alone = _sequential(monkeypatch, mesh)
+    monkeypatch.setattr(common, "FRESH_CHILD_MIN_FACES", 0)
+    methods: list[str] = []
+    real_child = xc.ChildCall
+
+    def child(fn, args, what, fresh=False):
+        made = real_child(fn, args, what, fresh=fresh)
+        methods.append(f"{what} {made._proc._start_method or 'fork'}")
+        return made
+
+    real_start = mlab.start_pymeshlab
+
+    def start(v, f):
+        made = real_start(v, f)
+        methods.append(f"pymeshlab {made._proc._start_method}")
+        return made
+
+    monkeypatch.setattr(xc, "ChildCall", child)
+    monkeypatch.setattr(mlab, "start_pymeshlab", start)
+    early = _x(validate(mesh, RULES))
+    assert early == alone
+    assert methods == ["pymeshlab forkserver", "manifold3d forkserver"]
+    assert early["X601"]["status"] == "pass" and early["X602"]["status"] == "pass"
 
 
 def test_early_start_happens_after_s101_and_before_s102(monkeypatch):

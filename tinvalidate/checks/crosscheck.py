@@ -15,8 +15,8 @@ from pydantic import Field
 from .. import units
 from ..context import MeshContext
 from ..crosscheck import manifold, meshlab, raster
-from ..crosscheck.common import ChildCall, can_fork
-from ..crosscheck.proxy import skirted_proxy
+from ..crosscheck.common import ChildCall, can_fork, fresh_children
+from ..crosscheck.proxy import SkirtedProxy, skirted_proxy
 from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
 _HINT = "pip install tinvalidate[crosscheck]"
@@ -198,7 +198,11 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
             return False
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):
-            _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
+            if fresh_children(ctx.n_faces):  # the proxy is built here, the child is sent it
+                _early(ctx)["X602"] = ChildCall(_verdict_on, (skirted_proxy(ctx),),
+                                                "manifold3d", fresh=True)
+            else:
+                _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
         return True
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
@@ -257,7 +261,11 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
 def _ask_manifold3d(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:
     """manifold3d's verdict on the skirted proxy and the proxy's sizes (the proxy's arrays
     are not kept)."""
-    proxy = skirted_proxy(ctx)
+    return _verdict_on(skirted_proxy(ctx))
+
+
+def _verdict_on(proxy: SkirtedProxy) -> tuple[manifold.Manifold3dVerdict, dict]:
+    """:func:`_ask_manifold3d` on a proxy built already (what a fresh child process is sent)."""
     said = manifold.manifold3d_verdict(proxy)
     return said, {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
                   "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,

@@ -78,6 +78,9 @@ def _minor_faults() -> int:
 
 
 def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
+    from .._memory import keep_freed_memory
+
+    keep_freed_memory()  # the child ends with the call: its freed memory is reused, not returned
     wall, cpu, faults = time.perf_counter(), time.process_time(), _minor_faults()
     try:
         out = fn(*args)
@@ -89,20 +92,48 @@ def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
         conn.close()
 
 
+#: From this size on a library call runs in a fresh process (forked from a small
+#: ``multiprocessing`` forkserver, its arguments pickled), not in a fork of this one: while a
+#: fork lives, every page this process writes again is copied first (copy-on-write), and on
+#: this project's VM a fresh page costs up to ~7 s per GiB (``tinvalidate._memory``). Measured
+#: on a 1M-face unstructured strict run (load 5): page faults 322k -> 285k, CPU 11.5-13.1 s
+#: -> 10.4-10.6 s with the children counted. Below it a fork's start (milliseconds, against a
+#: forkserver's ~0.5 s interpreter) matters more than what it copies.
+FRESH_CHILD_MIN_FACES = 500_000
+
+
+def fresh_children(n_faces: int) -> bool:
+    """Whether a library call on ``n_faces`` faces runs in a fresh process
+    (``TINVALIDATE_CHILDREN=fork`` keeps forks, for measuring)."""
+    import multiprocessing as mp
+    import os
+
+    if os.environ.get("TINVALIDATE_CHILDREN", "").strip().lower() == "fork":
+        return False
+    return n_faces >= FRESH_CHILD_MIN_FACES and "forkserver" in mp.get_all_start_methods()
+
+
 class ChildCall:
     """``fn(*args)`` running in a child process; :meth:`result` waits for it.
 
     Forked where the platform allows (the arrays are shared, not copied; ``fn`` may then be
-    a closure), else spawned (``fn`` and ``args`` are pickled). Started first and collected
-    later, the call runs on another core while this process works on.
+    a closure), else spawned (``fn`` and ``args`` are pickled); ``fresh``: forked from the
+    forkserver (``fn`` a module-level function, ``args`` pickled; see
+    :data:`FRESH_CHILD_MIN_FACES`). Started first and collected later, the call runs on
+    another core while this process works on.
     """
 
-    def __init__(self, fn: Callable[..., Any], args: tuple = (), what: str = "child"):
+    def __init__(self, fn: Callable[..., Any], args: tuple = (), what: str = "child",
+                 fresh: bool = False):
         import multiprocessing as mp
 
         self.what = what
         self.started = time.perf_counter()
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        methods = mp.get_all_start_methods()
+        if fresh and "forkserver" in methods:
+            method = "forkserver"
+        else:
+            method = "fork" if "fork" in methods else "spawn"
         mpc = mp.get_context(method)
         self._recv, send = mpc.Pipe(duplex=False)
         self._proc = mpc.Process(target=_child_main, args=(fn, args, send), daemon=True)

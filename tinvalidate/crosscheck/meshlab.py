@@ -9,7 +9,7 @@ import numpy as np
 
 from ..context import MeshContext
 from ..mesh import TriMesh
-from .common import ChildCall, as_context, degenerate_face_mask, spatial_order
+from .common import ChildCall, as_context, degenerate_face_mask, fresh_children, spatial_order
 
 #: Keys of ``MeshSet.get_topological_measures()`` we model (checked on pymeshlab 2025.7).
 MESHLAB_KEYS: tuple[str, ...] = (
@@ -118,8 +118,10 @@ def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
     vertices, faces = spatial_order(vertices, np.asarray(faces).reshape(-1, 3))
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int32).reshape(-1, 3)
+    del vertices, faces
     ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f))
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f))  # copied into the set
+    del v, f  # their memory (and the Mesh's) is reused by the measures
     d = ms.get_topological_measures()
     return {k: _py(val) for k, val in sorted(d.items())}
 
@@ -134,7 +136,8 @@ class PendingMeasures(ChildCall):
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
         import pymeshlab  # noqa: F401 - fail here, fast, when missing; loaded once for forks
 
-        super().__init__(_pymeshlab_here, (vertices, faces), "pymeshlab")
+        super().__init__(_pymeshlab_here, (vertices, faces), "pymeshlab",
+                         fresh=fresh_children(len(faces)))
 
 
 def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,
