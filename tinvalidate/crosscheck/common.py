@@ -60,8 +60,9 @@ def spatial_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
     del ix, iy
     perm = np.argsort(key, kind="stable")
     del key
-    inv = np.empty(n, np.int64)
-    inv[perm] = np.arange(n)
+    it = np.int32 if n < 2**31 else np.int64  # halves the temporaries a fresh child touches
+    inv = np.empty(n, it)
+    inv[perm] = np.arange(n, dtype=it)
     nf = inv[f]
     del inv
     nf = nf[np.argsort(nf.min(axis=1), kind="stable")]
