@@ -33,9 +33,19 @@ from meshgen import mesh_files, unstructured, write_fort14
 LAST_LINE: dict[str, str] = {}
 
 
+def _subreaper() -> None:
+    """Make this process the reaper of its orphaned descendants (Linux): the cross-checks'
+    forkserver outlives the run by a moment and is nobody's child then, so without this its
+    children's CPU would be missing from the figures."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER
+
+
 def fresh(argv: list[str]) -> tuple[float, float, float]:
-    """(wall s, CPU s, peak RSS GiB) of one ``python -m tinvalidate ARGV`` process and its
-    children (CPU: their user + system seconds; peak: the largest single one)."""
+    """(wall s, CPU s, peak RSS GiB) of one ``python -m tinvalidate ARGV`` process and all
+    its descendants (CPU: their user + system seconds; peak: the largest single one)."""
     t0 = time.perf_counter()
     p = subprocess.Popen([sys.executable, "-m", "tinvalidate", *argv],
                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -45,7 +55,15 @@ def fresh(argv: list[str]) -> tuple[float, float, float]:
     if os.waitstatus_to_exitcode(status) not in (0, 1):
         raise RuntimeError(f"tinvalidate {' '.join(argv)} exited {status}")
     LAST_LINE[argv[3]] = out.strip()
-    return wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 2**20
+    cpu, peak = ru.ru_utime + ru.ru_stime, ru.ru_maxrss
+    while True:  # descendants the run left behind (reparented here by _subreaper)
+        try:
+            _, _, orphan = os.wait4(-1, 0)
+        except ChildProcessError:
+            break
+        cpu += orphan.ru_utime + orphan.ru_stime
+        peak = max(peak, orphan.ru_maxrss)
+    return wall, cpu, peak / 2**20
 
 
 def mesh(n_vertices: int, cache: str | None) -> tuple[np.ndarray, np.ndarray]:
@@ -63,6 +81,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     a = ap.parse_args()
+    _subreaper()
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "coastal.14"
