@@ -136,6 +136,8 @@ class ChildCall:
         else:
             method = "fork" if "fork" in methods else "spawn"
         mpc = mp.get_context(method)
+        if method == "forkserver":  # imported once in the server, shared by its children
+            mpc.set_forkserver_preload(["tinvalidate.checks.crosscheck"])
         self._recv, send = mpc.Pipe(duplex=False)
         self._proc = mpc.Process(target=_child_main, args=(fn, args, send), daemon=True)
         self._proc.start()
