@@ -30,32 +30,114 @@ def _next_in_face(h: np.ndarray) -> np.ndarray:
     return h - r + (r + 1) % 3
 
 
+def spatial_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The same mesh relabelled so that neighbouring vertices have nearby numbers: vertices
+    sorted by a cell of about four along row strips that alternate in direction, faces by
+    their lowest new vertex, corners kept in order (orientation unchanged).
+
+    Why: pymeshlab and manifold3d build their adjacency by gathers over the vertex numbers; on
+    a mesh numbered in random spatial order (a generator's or an editor's output) every one
+    misses the cache, and measured on a 1M-face unstructured mesh the libraries' calls took
+    3.9 s (pymeshlab) and 4.7 s (manifold3d) CPU as numbered against 1.5 s and 0.75 s after
+    this relabelling (0.35 s). Every count they report is invariant under a relabelling, and
+    the permutations are plain numpy sorts, so the libraries still answer on the mesh itself,
+    not on anything our topology code derived. Non-finite coordinates: returned as they are.
+    """
+    v = np.asarray(vertices)
+    f = np.asarray(faces)
+    n = len(v)
+    if n < 2 or len(f) == 0 or v.ndim != 2 or v.shape[1] < 2:
+        return v, f
+    xy = v[:, :2]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        return v, f
+    k = max(1, int(np.sqrt(n / 4)))
+    scale = k / np.where(hi > lo, hi - lo, 1.0)
+    ix = np.minimum(((xy[:, 0] - lo[0]) * scale[0]).astype(np.int64), k - 1)
+    iy = np.minimum(((xy[:, 1] - lo[1]) * scale[1]).astype(np.int64), k - 1)
+    key = iy * k + np.where(iy & 1, k - 1 - ix, ix)
+    del ix, iy
+    perm = np.argsort(key, kind="stable")
+    del key
+    it = np.int32 if n < 2**31 else np.int64  # halves the temporaries a fresh child touches
+    inv = np.empty(n, it)
+    inv[perm] = np.arange(n, dtype=it)
+    nf = inv[f]
+    del inv
+    nf = nf[np.argsort(nf.min(axis=1), kind="stable")]
+    return v[perm], nf.astype(f.dtype, copy=False)
+
+
+def _minor_faults() -> int:
+    """Page faults of this process so far (0 where ``resource`` is missing)."""
+    try:
+        import resource
+    except ImportError:
+        return 0
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_minflt)
+
+
 def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
-    wall, cpu = time.perf_counter(), time.process_time()
+    from .._memory import keep_freed_memory
+
+    keep_freed_memory()  # the child ends with the call: its freed memory is reused, not returned
+    wall, cpu, faults = time.perf_counter(), time.process_time(), _minor_faults()
     try:
         out = fn(*args)
-        conn.send(("ok", out, time.process_time() - cpu, time.perf_counter() - wall))
+        conn.send(("ok", out, time.process_time() - cpu, time.perf_counter() - wall,
+                   _minor_faults() - faults))
     except BaseException as exc:  # reported to the parent, whatever it is
-        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0))
+        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0, 0))
     finally:
         conn.close()
+
+
+#: From this size on a library call runs in a fresh process (forked from a small
+#: ``multiprocessing`` forkserver, its arguments pickled), not in a fork of this one: while a
+#: fork lives, every page this process writes again is copied first (copy-on-write), and on
+#: this project's VM a fresh page costs up to ~7 s per GiB (``tinvalidate._memory``). Measured
+#: on a 1M-face unstructured strict run (load 5): page faults 322k -> 285k, CPU 11.5-13.1 s
+#: -> 10.4-10.6 s with the children counted. Below it a fork's start (milliseconds, against a
+#: forkserver's ~0.5 s interpreter) matters more than what it copies.
+FRESH_CHILD_MIN_FACES = 500_000
+
+
+def fresh_children(n_faces: int) -> bool:
+    """Whether a library call on ``n_faces`` faces runs in a fresh process
+    (``TINVALIDATE_CHILDREN=fork`` keeps forks, for measuring)."""
+    import multiprocessing as mp
+    import os
+
+    if os.environ.get("TINVALIDATE_CHILDREN", "").strip().lower() == "fork":
+        return False
+    return n_faces >= FRESH_CHILD_MIN_FACES and "forkserver" in mp.get_all_start_methods()
 
 
 class ChildCall:
     """``fn(*args)`` running in a child process; :meth:`result` waits for it.
 
     Forked where the platform allows (the arrays are shared, not copied; ``fn`` may then be
-    a closure), else spawned (``fn`` and ``args`` are pickled). Started first and collected
-    later, the call runs on another core while this process works on.
+    a closure), else spawned (``fn`` and ``args`` are pickled); ``fresh``: forked from the
+    forkserver (``fn`` a module-level function, ``args`` pickled; see
+    :data:`FRESH_CHILD_MIN_FACES`). Started first and collected later, the call runs on
+    another core while this process works on.
     """
 
-    def __init__(self, fn: Callable[..., Any], args: tuple = (), what: str = "child"):
+    def __init__(self, fn: Callable[..., Any], args: tuple = (), what: str = "child",
+                 fresh: bool = False):
         import multiprocessing as mp
 
         self.what = what
         self.started = time.perf_counter()
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        methods = mp.get_all_start_methods()
+        if fresh and "forkserver" in methods:
+            method = "forkserver"
+        else:
+            method = "fork" if "fork" in methods else "spawn"
         mpc = mp.get_context(method)
+        if method == "forkserver":  # imported once in the server, shared by its children
+            mpc.set_forkserver_preload(["tinvalidate.checks.crosscheck"])
         self._recv, send = mpc.Pipe(duplex=False)
         self._proc = mpc.Process(target=_child_main, args=(fn, args, send), daemon=True)
         self._proc.start()
@@ -63,12 +145,14 @@ class ChildCall:
         self.seconds: float | None = None  # wall time seen from here, start to result
         self.child_cpu_seconds = 0.0  # CPU and wall time of the call inside the child
         self.child_seconds = 0.0
+        self.child_page_faults = 0  # minor page faults of the call inside the child
 
     def result(self) -> Any:
         """The call's return value; RuntimeError (with the child's exit code) when it raised
         or the child died."""
         try:
-            kind, payload, self.child_cpu_seconds, self.child_seconds = self._recv.recv()
+            (kind, payload, self.child_cpu_seconds, self.child_seconds,
+             self.child_page_faults) = self._recv.recv()
         except EOFError:
             kind, payload = "error", f"the {self.what} process died"
         finally:
