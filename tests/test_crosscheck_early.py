@@ -76,9 +76,9 @@ def test_early_children_say_what_sequential_calls_say(monkeypatch, early_manifol
         events.append("pymeshlab started")
         return real_start(v, f)
 
-    def child(fn, args, what):
+    def child(fn, args, what, **kw):
         events.append(f"{what} started")
-        return real_child(fn, args, what)
+        return real_child(fn, args, what, **kw)
 
     def verdict(proxy):  # appends in this process only: the child's list is its own
         if os.getpid() == parent:
@@ -108,8 +108,8 @@ def test_fresh_children_say_what_sequential_calls_say(monkeypatch, early_manifol
     methods: list[str] = []
     real_child = xc.ChildCall
 
-    def child(fn, args, what, fresh=False):
-        made = real_child(fn, args, what, fresh=fresh)
+    def child(fn, args, what, fresh=False, **kw):
+        made = real_child(fn, args, what, fresh=fresh, **kw)
         methods.append(f"{what} {made._proc._start_method or 'fork'}")
         return made
 
@@ -199,3 +199,40 @@ def test_no_early_start_without_memory_for_it(monkeypatch, early_manifold3d):
     assert got == alone
     assert "manifold3d" not in order
     assert order.index("pymeshlab") == order.index("X601") + 1
+
+
+def test_a_child_past_its_time_limit_is_killed_and_said_so():
+    """A library call that hangs (pymeshlab, manifold3d) must not hang the run: the child is
+    killed at its limit and X601 is skipped with the reason."""
+    import os
+    import time
+
+    from tinvalidate.crosscheck.common import ChildCall, ChildTimeoutError, child_time_limit
+
+    t = time.perf_counter()
+    call = ChildCall(time.sleep, (3600,), "a sleeper", time_limit=1.0)
+    with pytest.raises(ChildTimeoutError, match="a sleeper gave no answer within 1 s"):
+        call.result()
+    assert time.perf_counter() - t < 30
+    assert call._proc.exitcode is not None and call._proc.exitcode < 0  # killed
+    with pytest.raises(ProcessLookupError):
+        os.kill(call._proc.pid, 0)
+    assert child_time_limit(10_000_000) == 1200.0
+
+
+def test_x601_is_skipped_when_pymeshlab_hangs(monkeypatch):
+    pytest.importorskip("pymeshlab")
+    import time
+
+    from tinvalidate.crosscheck import common, meshlab
+
+    monkeypatch.setattr(meshlab, "_pymeshlab_here", lambda v, f: time.sleep(3600))
+    monkeypatch.setattr(common, "FRESH_CHILD_MIN_FACES", 10**12)  # a fork: sees the patch
+    monkeypatch.setattr(meshlab, "child_time_limit", lambda n: 1.0)
+    from tinvalidate import TriMesh, validate
+
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    rep = validate(TriMesh(v, np.array([[0, 1, 2]])), "strict", select=["X601"])
+    r = rep.check("X601")
+    assert r.status == "skipped"
+    assert r.reason == "pymeshlab gave no answer within 1 s (its process was killed)"

@@ -128,7 +128,7 @@ def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
 
     def compute() -> tuple[np.ndarray, np.ndarray]:
         z = ctx.mesh.vertices[:, 2]
-        if (_fast.use_fast(ctx.n_faces) and "filtration.lower_star" not in ctx._cache
+        if (_fast.use_fast(ctx.n_faces) and not ctx.computed("filtration.lower_star")
                 and np.isfinite(z).all()):  # compiled: no ranks, one gather in z order
             return _ranks.ecc_steps(z, ctx.edges, ctx.faces)
         ls = lower_star(ctx)

@@ -15,7 +15,13 @@ from pydantic import Field
 from .. import units
 from ..context import MeshContext
 from ..crosscheck import manifold, meshlab, raster
-from ..crosscheck.common import ChildCall, can_fork, fresh_children
+from ..crosscheck.common import (
+    ChildCall,
+    ChildTimeoutError,
+    can_fork,
+    child_time_limit,
+    fresh_children,
+)
 from ..crosscheck.proxy import SkirtedProxy, skirted_proxy
 from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
@@ -113,7 +119,10 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
             pending = meshlab.start_pymeshlab(ctx.mesh.vertices, ctx.faces)
         ours = meshlab.meshlab_model(ctx)
         _overlap_manifold3d(ctx)  # X602's library call, on the other core meanwhile
-        theirs = pending.result()
+        try:
+            theirs = pending.result()
+        except ChildTimeoutError as exc:
+            raise SkipCheck(str(exc)) from None
         seconds = pending.seconds or 0.0
         mism = meshlab.compare_measures(ours, theirs)
         compared = [k for k in meshlab.MESHLAB_KEYS if ours[k] is not None]
@@ -198,9 +207,11 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):
             if fresh_children(ctx.n_faces):  # the proxy is built here, the child is sent it
                 _early(ctx)["X602"] = ChildCall(_verdict_on, (skirted_proxy(ctx),),
-                                                "manifold3d", fresh=True)
+                                                "manifold3d", fresh=True,
+                                                time_limit=child_time_limit(ctx.n_faces))
             else:
-                _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d")
+                _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d",
+                                                time_limit=child_time_limit(ctx.n_faces))
         return True
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
@@ -280,6 +291,8 @@ def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict
         if pending is not None:
             try:
                 return pending.result()
+            except ChildTimeoutError as exc:  # asking again here could hang the run
+                raise SkipCheck(str(exc)) from None
             except RuntimeError:
                 pass
         return _ask_manifold3d(ctx)

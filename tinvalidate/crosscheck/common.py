@@ -114,6 +114,18 @@ def fresh_children(n_faces: int) -> bool:
     return n_faces >= FRESH_CHILD_MIN_FACES and "forkserver" in mp.get_all_start_methods()
 
 
+class ChildTimeoutError(RuntimeError):
+    """A child gave no answer within its time limit and was killed."""
+
+
+def child_time_limit(n_faces: int) -> float:
+    """Seconds a library call on ``n_faces`` faces may take before it is taken for a hang:
+    ten minutes, plus a minute per million faces (pymeshlab's call measured 44.9 s at 10M
+    faces on a loaded 2-core machine, so the limit is far from any real run). A gate that
+    hangs gets removed; one that says "pymeshlab did not answer" does not."""
+    return 600.0 + 60.0 * n_faces / 1e6
+
+
 class ChildCall:
     """``fn(*args)`` running in a child process; :meth:`result` waits for it.
 
@@ -125,10 +137,11 @@ class ChildCall:
     """
 
     def __init__(self, fn: Callable[..., Any], args: tuple = (), what: str = "child",
-                 fresh: bool = False):
+                 fresh: bool = False, time_limit: float | None = None):
         import multiprocessing as mp
 
         self.what = what
+        self.time_limit = time_limit  # seconds from the start; None: wait as long as it takes
         self.started = time.perf_counter()
         methods = mp.get_all_start_methods()
         if fresh and "forkserver" in methods:
@@ -149,8 +162,14 @@ class ChildCall:
 
     def result(self) -> Any:
         """The call's return value; RuntimeError (with the child's exit code) when it raised
-        or the child died."""
+        or the child died, :class:`ChildTimeoutError` when it ran past its time limit (killed)."""
         try:
+            if self.time_limit is not None:
+                left = self.time_limit - (time.perf_counter() - self.started)
+                if not self._recv.poll(max(0.0, left)):
+                    self._proc.kill()
+                    raise ChildTimeoutError(f"{self.what} gave no answer within "
+                                       f"{self.time_limit:.0f} s (its process was killed)")
             (kind, payload, self.child_cpu_seconds, self.child_seconds,
              self.child_page_faults) = self._recv.recv()
         except EOFError:

@@ -9,7 +9,14 @@ import numpy as np
 
 from ..context import MeshContext
 from ..mesh import TriMesh
-from .common import ChildCall, as_context, degenerate_face_mask, fresh_children, spatial_order
+from .common import (
+    ChildCall,
+    as_context,
+    child_time_limit,
+    degenerate_face_mask,
+    fresh_children,
+    spatial_order,
+)
 
 #: Keys of ``MeshSet.get_topological_measures()`` we model (checked on pymeshlab 2025.7).
 MESHLAB_KEYS: tuple[str, ...] = (
@@ -137,7 +144,8 @@ class PendingMeasures(ChildCall):
         import pymeshlab  # noqa: F401 - fail here, fast, when missing; loaded once for forks
 
         super().__init__(_pymeshlab_here, (vertices, faces), "pymeshlab",
-                         fresh=fresh_children(len(faces)))
+                         fresh=fresh_children(len(faces)),
+                         time_limit=child_time_limit(len(faces)))
 
 
 def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,
