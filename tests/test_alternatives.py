@@ -301,3 +301,20 @@ def test_non_finite_points_never_reach_triangle():
     f = np.array([[0, 1, 2], [0, 2, 3]])
     d, why = alt.constrained_delaunay(xy, f, 4, np.array([[0, 1], [1, 2], [2, 3], [3, 0]]))
     assert d is None and why == "some points have non-finite plan coordinates"
+
+
+def test_c_output_is_kept_out_of_standard_output(capfd):
+    """What a C library prints to file descriptors 1 and 2 (Triangle's internal errors) is
+    captured, not written into a report on standard output; the descriptors come back."""
+    import os
+
+    said: list[str] = []
+    with alt.c_output_to(said):
+        os.write(1, b"Internal error in segmentintersection():\n  Topological inconsistency"
+                    b" after splitting a segment.\nPlease report this bug to jrs@cs\n")
+        os.write(2, b"")
+    os.write(1, b"after\n")
+    out, err = capfd.readouterr()
+    assert out == "after\n" and err == ""
+    assert said == ["Internal error in segmentintersection(): Topological inconsistency "
+                    "after splitting a segment."]

@@ -23,7 +23,8 @@ counted). The members, all in the plan view (``plan_view``):
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -248,6 +249,33 @@ def _inside(tri: np.ndarray, nb: np.ndarray, segs: np.ndarray, n_pts: int) -> tu
     return inside[:T], ""
 
 
+@contextmanager
+def c_output_to(lines: list[str]) -> Iterator[None]:
+    """File descriptors 1 and 2 into a temporary file while the block runs, its lines then
+    appended to ``lines``: Triangle prints its internal errors ("Internal error in
+    segmentintersection(): ...") with C's printf before it raises, which would land inside a
+    report written to standard output (``-f json``) and in CI logs unescaped."""
+    import sys
+    import tempfile
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with tempfile.TemporaryFile() as tmp:
+        try:
+            os.dup2(tmp.fileno(), 1)
+            os.dup2(tmp.fileno(), 2)
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
+            tmp.seek(0)
+            text = tmp.read(4096).decode("utf-8", "replace").split("Please report", 1)[0]
+            lines += [" ".join(text.split())[:300]] if text.strip() else []
+
+
 def crossing_segments(pts: np.ndarray, segs: np.ndarray) -> int:
     """Pairs of segments that cross (their interiors meet in a point), by GEOS's robust
     predicates; touching at an end, or overlapping along a line between input points (which
@@ -303,9 +331,11 @@ def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
                       "cross in plan view (a triangulation of the points cannot keep them "
                       "all)")
     try:
-        out = triangle.triangulate({"vertices": pts, "segments": segs}, "pcYYnQ")
+        with c_output_to(said := []):
+            out = triangle.triangulate({"vertices": pts, "segments": segs}, "pcYYnQ")
     except Exception as exc:  # Triangle reports degenerate input by raising
-        return None, f"Triangle failed ({type(exc).__name__}: {exc})"
+        what = f": {said[0]}" if said else ""
+        return None, f"Triangle failed ({type(exc).__name__}: {exc}{what})"
     if "triangles" not in out or len(out["triangles"]) == 0:
         return None, "Triangle returned no triangle (the points are collinear)"
     n_out = len(out["vertices"])
