@@ -118,3 +118,37 @@ def test_smallest_breaks_ties_by_position_and_merges_over_partitions():
     merged = merged[np.lexsort((merged, key[merged]))][:4]
     assert merged.tolist() == [4, 1, 3, 5]
     assert sm.smallest(key, 9)[-2:].tolist() == [8, 2]  # inf, then NaN last
+
+
+_F32 = {  # float32 measures above the compiled paths' 65536 values, crowded and spread
+    "spread": (_RNG.gamma(4.0, 10.0, 300_000)).astype(np.float32),
+    "two-values": np.where(np.arange(200_001) % 3, 45.0, 45.000004).astype(np.float32),
+    "crowded-ones": np.maximum(1.0, _RNG.lognormal(0.0, 0.05, 250_000)).astype(np.float32),
+    "signed": (_RNG.standard_normal(100_000) * 10.0 ** _RNG.integers(-40, 30, 100_000)
+               ).astype(np.float32),
+}
+
+
+@pytest.mark.parametrize("name", list(_F32))
+def test_compiled_float32_percentiles_and_histogram_equal_numpy(monkeypatch, name):
+    v = _F32[name]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = sm.summarize(v, hist_range=(0.0, 60.0))
+    fast_own = sm.summarize(v)
+    s = np.sort(v.astype(np.float64))
+    ks = sm.needed_ranks(len(v))
+    assert sm._order_stats(v, ks, float(v.min()), float(v.max())) == {k: float(s[k])
+                                                                        for k in ks}
+    assert {p: fast[0][f"p{p}"] for p in sm.PERCENTILES} == {
+        p: float(np.percentile(v.astype(np.float64), p)) for p in sm.PERCENTILES}
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    assert sm.summarize(v, hist_range=(0.0, 60.0)) == fast
+    assert sm.summarize(v) == fast_own
+    for lo, hi in ((0.0, 60.0), (180.0 / 7, 200.0 / 3), (45.0, 45.0), (-1e-3, 1e-3)):
+        want = sm.histogram_counts(v, lo, hi)
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        assert sm.histogram_counts(v, lo, hi).tolist() == want.tolist()
+        assert sm.histogram_counts(v.astype(np.float64), lo, hi).tolist() == \
+            np.bincount(sm._bins(v.astype(np.float64), lo, 64 / ((hi if hi > lo else lo + 1)
+                                                             - lo), 64), minlength=64).tolist()
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "0")

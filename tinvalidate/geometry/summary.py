@@ -35,6 +35,10 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
     """
     if hi <= lo:
         return {k: float(lo) for k in ks}
+    from .._fast import use_fast
+
+    if depth == 0 and v.dtype == np.float32 and len(v) > 65536 and use_fast(len(v)):
+        return _order_stats_f32(v, ks)
     if len(v) <= 65536 or depth >= 6:
         part = np.partition(v, ks)
         return {k: float(part[k]) for k in ks}
@@ -64,6 +68,55 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
         res = _order_stats(sub, sub_ks, float(sub.min()), float(sub.max()), fine, depth + 1)
         out.update({k + before: val for k, val in res.items()})
     return out
+
+
+def _order_stats_f32(v: np.ndarray, ks: list[int]) -> dict[int, float]:
+    """``_order_stats`` of finite float32 values by radix selection on their 32-bit sort
+    keys: one pass counts the keys' high 16 bits, a second the low 16 bits of the keys in
+    the ranks' high bins. Two streaming passes whatever the distribution (the bin
+    refinement above re-reads every value of a crowded bin, e.g. the ratio 1.0 of half
+    the faces of a grid), and exact, so the values found are the same."""
+    bits = np.ascontiguousarray(v).view(np.int32)
+    hist = np.zeros(1 << 16, np.int64)
+    _key_high_counts(bits, hist)
+    cum = np.cumsum(hist)
+    kk = np.asarray(ks, np.int64)
+    d1 = np.searchsorted(cum, kk, side="right")
+    rest = kk - np.where(d1 > 0, cum[np.maximum(d1 - 1, 0)], 0)
+    targets = np.unique(d1)
+    lut = np.full(1 << 16, -1, np.int64)
+    lut[targets] = np.arange(len(targets))
+    low = np.zeros((len(targets), 1 << 16), np.int64)
+    _key_low_counts(bits, lut, low)
+    keys = np.empty(len(kk), np.int64)
+    for i in range(len(kk)):
+        c2 = np.cumsum(low[lut[d1[i]]])
+        keys[i] = (int(d1[i]) << 16) | int(np.searchsorted(c2, rest[i], side="right"))
+    b = np.where(keys >= 1 << 31, keys & 0x7FFFFFFF, ~keys & 0xFFFFFFFF).astype(np.uint32)
+    vals = b.view(np.float32)
+    return {k: float(x) for k, x in zip(ks, vals.tolist(), strict=True)}
+
+
+@njit(cache=True, nogil=True)
+def _f32_key(b):  # pragma: no cover - compiled
+    """The 32-bit sort key (ordered as the float values) of float32 bits ``b``."""
+    u = np.int64(b)
+    return ~u if u < 0 else u | 0x80000000
+
+
+@njit(cache=True, nogil=True)
+def _key_high_counts(bits, hist):  # pragma: no cover - compiled; tested against sorting
+    for i in range(bits.shape[0]):
+        hist[_f32_key(bits[i]) >> 16] += 1
+
+
+@njit(cache=True, nogil=True)
+def _key_low_counts(bits, lut, low):  # pragma: no cover - compiled; tested against sorting
+    for i in range(bits.shape[0]):
+        k = _f32_key(bits[i])
+        s = lut[k >> 16]
+        if s >= 0:
+            low[s, k & 0xFFFF] += 1
 
 
 # sums are kept as integers in units of the smallest subnormal, 2**-1074
@@ -201,10 +254,30 @@ def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.
     if hi <= lo:
         hi = lo + 1.0
     counts = np.zeros(bins, np.int64)
+    from .._fast import use_fast
+
+    if v.dtype in (np.float32, np.float64) and use_fast(len(v)):
+        t = v.dtype.type  # the numpy path's arithmetic: (v - lo) * scale in v's precision
+        _bin_counts(np.ascontiguousarray(v), t(lo), t(bins / (hi - lo)), counts)
+        return counts
     for c in range(0, len(v), _CHUNK):
         counts += np.bincount(_bins(v[c:c + _CHUNK], lo, bins / (hi - lo), bins),
                               minlength=bins)
     return counts
+
+
+@njit(cache=True, nogil=True)
+def _bin_counts(v, lo, scale, counts):  # pragma: no cover - compiled; tested against numpy
+    """``histogram_counts`` in one loop: ``_bins``'s arithmetic, clip and truncation."""
+    top = counts.shape[0] - 1
+    for i in range(v.shape[0]):
+        t = (v[i] - lo) * scale
+        if t < 0:
+            counts[0] += 1
+        elif t > top:
+            counts[top] += 1
+        else:
+            counts[int(t)] += 1
 
 
 def statistics(n: int, lo: float, hi: float, total: int, order_stat: dict[int, float],
