@@ -152,3 +152,16 @@ def test_compiled_float32_percentiles_and_histogram_equal_numpy(monkeypatch, nam
             np.bincount(sm._bins(v.astype(np.float64), lo, 64 / ((hi if hi > lo else lo + 1)
                                                              - lo), 64), minlength=64).tolist()
         monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+def test_smallest_on_ties_infinities_and_nans_is_the_same_on_both_paths(monkeypatch, numba):
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    key = np.array([3.0, 1.0, np.nan, 1.0, 0.5, 1.0, 9.0, 1.0, np.inf, -np.inf, -0.0, 0.0])
+    assert sm.smallest(key, 6).tolist() == [9, 10, 11, 4, 1, 3]  # -inf, zeros, 0.5, 1.0s
+    assert sm.smallest(key, 12)[-3:].tolist() == [6, 8, 2]  # 9, inf, then NaN last
+    assert sm.smallest(key.astype(np.float32), 7).tolist() == [9, 10, 11, 4, 1, 3, 5]
+    assert sm.smallest(np.full(100_000, 45.0, np.float32), 10).tolist() == list(range(10))
+    assert sm.smallest(-np.arange(100_000.0), 3).tolist() == [99_999, 99_998, 99_997]
+    nan_only = sm.smallest(np.array([np.nan, 2.0, np.nan]), 3)
+    assert nan_only[0] == 1 and sorted(nan_only[1:].tolist()) == [0, 2]

@@ -70,15 +70,17 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
     return out
 
 
-def _order_stats_f32(v: np.ndarray, ks: list[int]) -> dict[int, float]:
+def _order_stats_f32(v: np.ndarray, ks: list[int], hist: np.ndarray | None = None
+                     ) -> dict[int, float]:
     """``_order_stats`` of finite float32 values by radix selection on their 32-bit sort
     keys: one pass counts the keys' high 16 bits, a second the low 16 bits of the keys in
     the ranks' high bins. Two streaming passes whatever the distribution (the bin
     refinement above re-reads every value of a crowded bin, e.g. the ratio 1.0 of half
     the faces of a grid), and exact, so the values found are the same."""
     bits = np.ascontiguousarray(v).view(np.int32)
-    hist = np.zeros(1 << 16, np.int64)
-    _key_high_counts(bits, hist)
+    if hist is None:  # else counted already (``_fused_f32``)
+        hist = np.zeros(1 << 16, np.int64)
+        _key_high_counts(bits, hist)
     cum = np.cumsum(hist)
     kk = np.asarray(ks, np.int64)
     d1 = np.searchsorted(cum, kk, side="right")
@@ -143,6 +145,11 @@ def exact_sum(v: np.ndarray) -> int:
                   acc_hi, acc_lo)
     else:
         _exp_sums_numpy(v, f32, frac, n_exp, acc_hi, acc_lo)
+    return _joined(acc_hi, acc_lo, unit)
+
+
+def _joined(acc_hi: np.ndarray, acc_lo: np.ndarray, unit: int) -> int:
+    """The exact sum from the per-exponent mantissa totals (``exact_sum``'s units)."""
     total = 0
     for ex in np.flatnonzero(acc_hi | acc_lo).tolist():
         # a value is mantissa * 2**(max(ex, 1) - 1 - unit)
@@ -318,9 +325,60 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
         return {"count": 0}, {"counts": [], "edges": []}
     lo, hi = float(v.min()), float(v.max())
     hr = hist_range if hist_range is not None else (lo, hi)
+    from .._fast import use_fast
+
+    if v.dtype == np.float32 and n > 65536 and use_fast(n):
+        return statistics(n, lo, hi, *_fused_f32(v, needed_ranks(n, percentiles), lo, hi, hr,
+                                                 bins), hr, percentiles)
     return statistics(n, lo, hi, exact_sum(v), _order_stats(v, needed_ranks(n, percentiles),
                                                               lo, hi),
                       histogram_counts(v, hr[0], hr[1], bins), hr, percentiles)
+
+
+def _fused_f32(v: np.ndarray, ks: list[int], lo: float, hi: float,
+               hr: tuple[float, float], bins: int) -> tuple[int, dict[int, float], np.ndarray]:
+    """(exact sum, order statistics, histogram counts) of finite float32 values, as
+    ``exact_sum``, ``_order_stats`` and ``histogram_counts`` give them, with the sum, the
+    histogram and the sort keys' high-digit counts taken in one compiled pass."""
+    hlo, hhi = hr
+    if hhi <= hlo:
+        hhi = hlo + 1.0
+    v = np.ascontiguousarray(v)
+    counts = np.zeros(bins, np.int64)
+    acc_hi = np.zeros(256, np.int64)
+    acc_lo = np.zeros(256, np.int64)
+    keys = np.zeros(1 << 16 if hi > lo else 1, np.int64)
+    _fused_pass(v, v.view(np.int32), np.float32(hlo), np.float32(bins / (hhi - hlo)), counts,
+                acc_hi, acc_lo, keys, hi > lo)
+    order = _order_stats_f32(v, ks, keys) if hi > lo else {k: float(lo) for k in ks}
+    return _joined(acc_hi, acc_lo, 149), order, counts
+
+
+@njit(cache=True, nogil=True)
+def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys, with_keys
+                ):  # pragma: no cover - compiled; tested against the separate passes
+    """``_bin_counts``, ``_exp_sums`` (float32: 23 fraction bits, 256 exponents) and
+    ``_key_high_counts`` in one loop."""
+    top = counts.shape[0] - 1
+    for i in range(v.shape[0]):
+        t = (v[i] - lo) * scale
+        if t < 0:
+            counts[0] += 1
+        elif t > top:
+            counts[top] += 1
+        else:
+            counts[int(t)] += 1
+        b = np.int64(bits[i])
+        e = (b >> 23) & 255
+        m = b & 0x7FFFFF
+        if e != 0:
+            m |= 0x800000
+        if b < 0:
+            m = -m
+        acc_hi[e] += m >> 26
+        acc_lo[e] += m & 0x3FFFFFF
+        if with_keys:
+            keys[_f32_key(bits[i]) >> 16] += 1
 
 
 def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,
@@ -355,6 +413,12 @@ def smallest(key: np.ndarray, n: int) -> np.ndarray:
     n = min(n, len(key))
     if n == 0:
         return np.zeros(0, np.int64)
+    from .._fast import use_fast
+
+    if key.dtype in (np.float32, np.float64) and n <= 64 and use_fast(len(key)):
+        out = np.empty(n, np.int64)
+        _smallest_scan(np.ascontiguousarray(key), out)
+        return out
     idx = np.argpartition(key, n - 1)[:n] if len(key) > n else np.arange(len(key))
     kth = key[idx].max()
     if len(key) > n and not np.isnan(kth):
@@ -363,3 +427,37 @@ def smallest(key: np.ndarray, n: int) -> np.ndarray:
         beyond = np.flatnonzero(key < kth)
         idx = np.concatenate([beyond, np.flatnonzero(key == kth)[:n - len(beyond)]])
     return idx[np.lexsort((idx, key[idx]))]
+
+
+@njit(cache=True, nogil=True)
+def _smallest_scan(key, out):  # pragma: no cover - compiled; tested against the numpy path
+    """``smallest`` in one pass: the ``len(out)`` first positions in (key, position) order
+    kept sorted by insertion (a later position never displaces an equal key), NaNs after
+    the numbers by position."""
+    n = out.shape[0]
+    best = np.empty(n, key.dtype)
+    k = 0
+    n_nan = 0
+    for i in range(key.shape[0]):
+        x = key[i]
+        if x != x:
+            n_nan += 1
+            continue
+        if k == n and not x < best[n - 1]:
+            continue
+        j = k if k < n else n - 1
+        while j > 0 and best[j - 1] > x:
+            best[j] = best[j - 1]
+            out[j] = out[j - 1]
+            j -= 1
+        best[j] = x
+        out[j] = i
+        if k < n:
+            k += 1
+    if k < n:  # fewer numbers than wanted: NaNs by position
+        for i in range(key.shape[0]):
+            if k == n:
+                break
+            if key[i] != key[i]:
+                out[k] = i
+                k += 1
