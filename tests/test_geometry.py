@@ -432,3 +432,28 @@ def test_fold_search_is_confined_to_the_minority_faces_and_finds_every_overlap()
     assert r["G406"].finding_count == len(set(pa.tolist()) | set(pb.tolist()))
     cw = {x.index for x in r["G405"].findings}
     assert cw and cw <= set(pa.tolist()) | set(pb.tolist())
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+def test_interior_consistent_finds_one_reversed_face(monkeypatch, numba):
+    """G406's orientation test across interior edges: a consistently oriented grid passes,
+    the same grid with one face's corners swapped (three edges now run the same way) and
+    with a duplicated face (its edges run the same way as the original's) does not."""
+    from tinvalidate.geometry.neighbours import interior_consistent, twin_chunks
+    from tinvalidate.topology import edge_incidence
+    from tinvalidate.triangulate import grid_tin
+
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    n = 30
+    v, f = grid_tin(np.zeros((n, n)), np.arange(float(n)), np.arange(float(n)))
+
+    def consistent(faces):
+        inc = edge_incidence(faces, len(v))
+        return interior_consistent(faces.reshape(-1), twin_chunks(inc.face_count, inc.first,
+                                                                 inc.order, chunk=500))
+
+    assert consistent(f)
+    flipped = f.copy()
+    flipped[700] = flipped[700, ::-1]
+    assert not consistent(flipped)
+    assert not consistent(np.vstack([f, f[:1]]))  # a boundary face twice: edges of 2 faces

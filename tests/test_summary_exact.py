@@ -165,3 +165,15 @@ def test_smallest_on_ties_infinities_and_nans_is_the_same_on_both_paths(monkeypa
     assert sm.smallest(-np.arange(100_000.0), 3).tolist() == [99_999, 99_998, 99_997]
     nan_only = sm.smallest(np.array([np.nan, 2.0, np.nan]), 3)
     assert nan_only[0] == 1 and sorted(nan_only[1:].tolist()) == [0, 2]
+
+
+@pytest.mark.parametrize("value", [45.0, 1.0, -2.5, 0.0, 1e-40, 60.0, 75.0])
+def test_summary_of_one_repeated_float32_value_is_the_numpy_paths(monkeypatch, value):
+    v = np.full(100_000, value, np.float32)
+    if value == 0.0:
+        v[::3] = -0.0  # signed zeros: one value to min/max
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = sm.summarize(v, hist_range=(0.0, 60.0)), sm.summarize(v)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    assert (sm.summarize(v, hist_range=(0.0, 60.0)), sm.summarize(v)) == fast
+    assert fast[0][0]["mean"] == float(np.float32(value))

@@ -343,19 +343,22 @@ def _fused_f32(v: np.ndarray, ks: list[int], lo: float, hi: float,
     hlo, hhi = hr
     if hhi <= hlo:
         hhi = hlo + 1.0
+    if hi <= lo:  # one value n times (a grid's congruent faces): its sum and bin, n times
+        one = v[:1]
+        counts = histogram_counts(one, hlo, hhi, bins) * len(v)
+        return exact_sum(one) * len(v), {k: float(lo) for k in ks}, counts
     v = np.ascontiguousarray(v)
     counts = np.zeros(bins, np.int64)
     acc_hi = np.zeros(256, np.int64)
     acc_lo = np.zeros(256, np.int64)
-    keys = np.zeros(1 << 16 if hi > lo else 1, np.int64)
+    keys = np.zeros(1 << 16, np.int64)
     _fused_pass(v, v.view(np.int32), np.float32(hlo), np.float32(bins / (hhi - hlo)), counts,
-                acc_hi, acc_lo, keys, hi > lo)
-    order = _order_stats_f32(v, ks, keys) if hi > lo else {k: float(lo) for k in ks}
-    return _joined(acc_hi, acc_lo, 149), order, counts
+                acc_hi, acc_lo, keys)
+    return _joined(acc_hi, acc_lo, 149), _order_stats_f32(v, ks, keys), counts
 
 
 @njit(cache=True, nogil=True)
-def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys, with_keys
+def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys
                 ):  # pragma: no cover - compiled; tested against the separate passes
     """``_bin_counts``, ``_exp_sums`` (float32: 23 fraction bits, 256 exponents) and
     ``_key_high_counts`` in one loop."""
@@ -377,8 +380,7 @@ def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys, with_keys
             m = -m
         acc_hi[e] += m >> 26
         acc_lo[e] += m & 0x3FFFFFF
-        if with_keys:
-            keys[_f32_key(bits[i]) >> 16] += 1
+        keys[_f32_key(bits[i]) >> 16] += 1
 
 
 def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,
