@@ -242,8 +242,7 @@ def _face_geometry_local(vertices: np.ndarray, local: LocalOrder, frame: Frame,
     """The compiled pass on the locally numbered copy, its arrays scattered back."""
     n = len(local.perm)
     lon, lat = np.empty(n), np.empty(n)
-    _gather_xy(frozen(vertices[:, 0], np.float64), frozen(vertices[:, 1], np.float64),
-               frozen(local.perm, local.perm.dtype), lon, lat)
+    _gather_xy(frozen(vertices, np.float64), frozen(local.perm, local.perm.dtype), lon, lat)
     g = _face_geometry_numba(lon, lat, local.faces, frame, dtype)
     m = len(local.fperm)
     out = FaceGeometry(*(np.empty(m, dtype) for _ in range(5)), np.empty(m, np.int8),
@@ -255,11 +254,13 @@ def _face_geometry_local(vertices: np.ndarray, local: LocalOrder, frame: Frame,
 
 
 @njit(cache=True, nogil=True)
-def _gather_xy(x, y, perm, x_out, y_out):  # pragma: no cover - compiled
+def _gather_xy(xyz, perm, x_out, y_out):  # pragma: no cover - compiled
+    """x and y of the vertices ``perm`` from the rows of ``xyz``: one cache miss per
+    vertex in random order, not one per coordinate (nor two column copies first)."""
     for i in range(perm.shape[0]):
         p = perm[i]
-        x_out[i] = x[p]
-        y_out[i] = y[p]
+        x_out[i] = xyz[p, 0]
+        y_out[i] = xyz[p, 1]
 
 
 @njit(cache=True, nogil=True)
