@@ -177,3 +177,16 @@ def test_summary_of_one_repeated_float32_value_is_the_numpy_paths(monkeypatch, v
     monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
     assert (sm.summarize(v, hist_range=(0.0, 60.0)), sm.summarize(v)) == fast
     assert fast[0][0]["mean"] == float(np.float32(value))
+
+
+def test_histogram_precision_follows_numpy_promotion(monkeypatch):
+    """A float32 measure binned against a numpy float64 range is binned in float64 by the
+    numpy path (NEP 50: numpy scalars are not weak); the compiled paths do the same."""
+    v = (np.random.default_rng(9).random(2_000_000) * 60).astype(np.float32)
+    lo, hi = np.float64(1.0) / 3, np.float64(59.9)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    want = sm.histogram_counts(v, lo, hi), sm.summarize(v, hist_range=(lo, hi))
+    assert want[0].tolist() != sm.histogram_counts(v, float(lo), float(hi)).tolist()
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    assert sm.histogram_counts(v, lo, hi).tolist() == want[0].tolist()
+    assert sm.summarize(v, hist_range=(lo, hi)) == want[1]

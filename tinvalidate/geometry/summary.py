@@ -264,7 +264,7 @@ def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.
     from .._fast import use_fast
 
     if v.dtype in (np.float32, np.float64) and use_fast(len(v)):
-        t = v.dtype.type  # the numpy path's arithmetic: (v - lo) * scale in v's precision
+        t = np.result_type(v, lo).type  # the precision of ``_bins``'s (v - lo) * scale
         _bin_counts(np.ascontiguousarray(v), t(lo), t(bins / (hi - lo)), counts)
         return counts
     for c in range(0, len(v), _CHUNK):
@@ -352,8 +352,9 @@ def _fused_f32(v: np.ndarray, ks: list[int], lo: float, hi: float,
     acc_hi = np.zeros(256, np.int64)
     acc_lo = np.zeros(256, np.int64)
     keys = np.zeros(1 << 16, np.int64)
-    _fused_pass(v, v.view(np.int32), np.float32(hlo), np.float32(bins / (hhi - hlo)), counts,
-                acc_hi, acc_lo, keys)
+    t = np.result_type(v, hlo).type  # the precision of ``_bins``'s (v - lo) * scale
+    _fused_pass(v, v.view(np.int32), t(hlo), t(bins / (hhi - hlo)), counts, acc_hi, acc_lo,
+                keys)
     return _joined(acc_hi, acc_lo, 149), _order_stats_f32(v, ks, keys), counts
 
 
