@@ -118,3 +118,75 @@ def test_smallest_breaks_ties_by_position_and_merges_over_partitions():
     merged = merged[np.lexsort((merged, key[merged]))][:4]
     assert merged.tolist() == [4, 1, 3, 5]
     assert sm.smallest(key, 9)[-2:].tolist() == [8, 2]  # inf, then NaN last
+
+
+_F32 = {  # float32 measures above the compiled paths' 65536 values, crowded and spread
+    "spread": (_RNG.gamma(4.0, 10.0, 300_000)).astype(np.float32),
+    "two-values": np.where(np.arange(200_001) % 3, 45.0, 45.000004).astype(np.float32),
+    "crowded-ones": np.maximum(1.0, _RNG.lognormal(0.0, 0.05, 250_000)).astype(np.float32),
+    "signed": (_RNG.standard_normal(100_000) * 10.0 ** _RNG.integers(-40, 30, 100_000)
+               ).astype(np.float32),
+}
+
+
+@pytest.mark.parametrize("name", list(_F32))
+def test_compiled_float32_percentiles_and_histogram_equal_numpy(monkeypatch, name):
+    v = _F32[name]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = sm.summarize(v, hist_range=(0.0, 60.0))
+    fast_own = sm.summarize(v)
+    s = np.sort(v.astype(np.float64))
+    ks = sm.needed_ranks(len(v))
+    assert sm._order_stats(v, ks, float(v.min()), float(v.max())) == {k: float(s[k])
+                                                                        for k in ks}
+    assert {p: fast[0][f"p{p}"] for p in sm.PERCENTILES} == {
+        p: float(np.percentile(v.astype(np.float64), p)) for p in sm.PERCENTILES}
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    assert sm.summarize(v, hist_range=(0.0, 60.0)) == fast
+    assert sm.summarize(v) == fast_own
+    for lo, hi in ((0.0, 60.0), (180.0 / 7, 200.0 / 3), (45.0, 45.0), (-1e-3, 1e-3)):
+        want = sm.histogram_counts(v, lo, hi)
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        assert sm.histogram_counts(v, lo, hi).tolist() == want.tolist()
+        assert sm.histogram_counts(v.astype(np.float64), lo, hi).tolist() == \
+            np.bincount(sm._bins(v.astype(np.float64), lo, 64 / ((hi if hi > lo else lo + 1)
+                                                             - lo), 64), minlength=64).tolist()
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+def test_smallest_on_ties_infinities_and_nans_is_the_same_on_both_paths(monkeypatch, numba):
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    key = np.array([3.0, 1.0, np.nan, 1.0, 0.5, 1.0, 9.0, 1.0, np.inf, -np.inf, -0.0, 0.0])
+    assert sm.smallest(key, 6).tolist() == [9, 10, 11, 4, 1, 3]  # -inf, zeros, 0.5, 1.0s
+    assert sm.smallest(key, 12)[-3:].tolist() == [6, 8, 2]  # 9, inf, then NaN last
+    assert sm.smallest(key.astype(np.float32), 7).tolist() == [9, 10, 11, 4, 1, 3, 5]
+    assert sm.smallest(np.full(100_000, 45.0, np.float32), 10).tolist() == list(range(10))
+    assert sm.smallest(-np.arange(100_000.0), 3).tolist() == [99_999, 99_998, 99_997]
+    nan_only = sm.smallest(np.array([np.nan, 2.0, np.nan]), 3)
+    assert nan_only[0] == 1 and sorted(nan_only[1:].tolist()) == [0, 2]
+
+
+@pytest.mark.parametrize("value", [45.0, 1.0, -2.5, 0.0, 1e-40, 60.0, 75.0])
+def test_summary_of_one_repeated_float32_value_is_the_numpy_paths(monkeypatch, value):
+    v = np.full(100_000, value, np.float32)
+    if value == 0.0:
+        v[::3] = -0.0  # signed zeros: one value to min/max
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = sm.summarize(v, hist_range=(0.0, 60.0)), sm.summarize(v)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    assert (sm.summarize(v, hist_range=(0.0, 60.0)), sm.summarize(v)) == fast
+    assert fast[0][0]["mean"] == float(np.float32(value))
+
+
+def test_histogram_precision_follows_numpy_promotion(monkeypatch):
+    """A float32 measure binned against a numpy float64 range is binned in float64 by the
+    numpy path (NEP 50: numpy scalars are not weak); the compiled paths do the same."""
+    v = (np.random.default_rng(9).random(2_000_000) * 60).astype(np.float32)
+    lo, hi = np.float64(1.0) / 3, np.float64(59.9)
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    want = sm.histogram_counts(v, lo, hi), sm.summarize(v, hist_range=(lo, hi))
+    assert want[0].tolist() != sm.histogram_counts(v, float(lo), float(hi)).tolist()
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    assert sm.histogram_counts(v, lo, hi).tolist() == want[0].tolist()
+    assert sm.summarize(v, hist_range=(lo, hi)) == want[1]

@@ -35,6 +35,10 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
     """
     if hi <= lo:
         return {k: float(lo) for k in ks}
+    from .._fast import use_fast
+
+    if depth == 0 and v.dtype == np.float32 and len(v) > 65536 and use_fast(len(v)):
+        return _order_stats_f32(v, ks)
     if len(v) <= 65536 or depth >= 6:
         part = np.partition(v, ks)
         return {k: float(part[k]) for k in ks}
@@ -66,6 +70,57 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
     return out
 
 
+def _order_stats_f32(v: np.ndarray, ks: list[int], hist: np.ndarray | None = None
+                     ) -> dict[int, float]:
+    """``_order_stats`` of finite float32 values by radix selection on their 32-bit sort
+    keys: one pass counts the keys' high 16 bits, a second the low 16 bits of the keys in
+    the ranks' high bins. Two streaming passes whatever the distribution (the bin
+    refinement above re-reads every value of a crowded bin, e.g. the ratio 1.0 of half
+    the faces of a grid), and exact, so the values found are the same."""
+    bits = np.ascontiguousarray(v).view(np.int32)
+    if hist is None:  # else counted already (``_fused_f32``)
+        hist = np.zeros(1 << 16, np.int64)
+        _key_high_counts(bits, hist)
+    cum = np.cumsum(hist)
+    kk = np.asarray(ks, np.int64)
+    d1 = np.searchsorted(cum, kk, side="right")
+    rest = kk - np.where(d1 > 0, cum[np.maximum(d1 - 1, 0)], 0)
+    targets = np.unique(d1)
+    lut = np.full(1 << 16, -1, np.int64)
+    lut[targets] = np.arange(len(targets))
+    low = np.zeros((len(targets), 1 << 16), np.int64)
+    _key_low_counts(bits, lut, low)
+    keys = np.empty(len(kk), np.int64)
+    for i in range(len(kk)):
+        c2 = np.cumsum(low[lut[d1[i]]])
+        keys[i] = (int(d1[i]) << 16) | int(np.searchsorted(c2, rest[i], side="right"))
+    b = np.where(keys >= 1 << 31, keys & 0x7FFFFFFF, ~keys & 0xFFFFFFFF).astype(np.uint32)
+    vals = b.view(np.float32)
+    return {k: float(x) for k, x in zip(ks, vals.tolist(), strict=True)}
+
+
+@njit(cache=True, nogil=True)
+def _f32_key(b):  # pragma: no cover - compiled
+    """The 32-bit sort key (ordered as the float values) of float32 bits ``b``."""
+    u = np.int64(b)
+    return ~u if u < 0 else u | 0x80000000
+
+
+@njit(cache=True, nogil=True)
+def _key_high_counts(bits, hist):  # pragma: no cover - compiled; tested against sorting
+    for i in range(bits.shape[0]):
+        hist[_f32_key(bits[i]) >> 16] += 1
+
+
+@njit(cache=True, nogil=True)
+def _key_low_counts(bits, lut, low):  # pragma: no cover - compiled; tested against sorting
+    for i in range(bits.shape[0]):
+        k = _f32_key(bits[i])
+        s = lut[k >> 16]
+        if s >= 0:
+            low[s, k & 0xFFFF] += 1
+
+
 # sums are kept as integers in units of the smallest subnormal, 2**-1074
 _UNIT_EXP = 1074
 
@@ -90,6 +145,11 @@ def exact_sum(v: np.ndarray) -> int:
                   acc_hi, acc_lo)
     else:
         _exp_sums_numpy(v, f32, frac, n_exp, acc_hi, acc_lo)
+    return _joined(acc_hi, acc_lo, unit)
+
+
+def _joined(acc_hi: np.ndarray, acc_lo: np.ndarray, unit: int) -> int:
+    """The exact sum from the per-exponent mantissa totals (``exact_sum``'s units)."""
     total = 0
     for ex in np.flatnonzero(acc_hi | acc_lo).tolist():
         # a value is mantissa * 2**(max(ex, 1) - 1 - unit)
@@ -201,10 +261,30 @@ def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.
     if hi <= lo:
         hi = lo + 1.0
     counts = np.zeros(bins, np.int64)
+    from .._fast import use_fast
+
+    if v.dtype in (np.float32, np.float64) and use_fast(len(v)):
+        t = np.result_type(v, lo).type  # the precision of ``_bins``'s (v - lo) * scale
+        _bin_counts(np.ascontiguousarray(v), t(lo), t(bins / (hi - lo)), counts)
+        return counts
     for c in range(0, len(v), _CHUNK):
         counts += np.bincount(_bins(v[c:c + _CHUNK], lo, bins / (hi - lo), bins),
                               minlength=bins)
     return counts
+
+
+@njit(cache=True, nogil=True)
+def _bin_counts(v, lo, scale, counts):  # pragma: no cover - compiled; tested against numpy
+    """``histogram_counts`` in one loop: ``_bins``'s arithmetic, clip and truncation."""
+    top = counts.shape[0] - 1
+    for i in range(v.shape[0]):
+        t = (v[i] - lo) * scale
+        if t < 0:
+            counts[0] += 1
+        elif t > top:
+            counts[top] += 1
+        else:
+            counts[int(t)] += 1
 
 
 def statistics(n: int, lo: float, hi: float, total: int, order_stat: dict[int, float],
@@ -245,9 +325,63 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
         return {"count": 0}, {"counts": [], "edges": []}
     lo, hi = float(v.min()), float(v.max())
     hr = hist_range if hist_range is not None else (lo, hi)
+    from .._fast import use_fast
+
+    if v.dtype == np.float32 and n > 65536 and use_fast(n):
+        return statistics(n, lo, hi, *_fused_f32(v, needed_ranks(n, percentiles), lo, hi, hr,
+                                                 bins), hr, percentiles)
     return statistics(n, lo, hi, exact_sum(v), _order_stats(v, needed_ranks(n, percentiles),
                                                               lo, hi),
                       histogram_counts(v, hr[0], hr[1], bins), hr, percentiles)
+
+
+def _fused_f32(v: np.ndarray, ks: list[int], lo: float, hi: float,
+               hr: tuple[float, float], bins: int) -> tuple[int, dict[int, float], np.ndarray]:
+    """(exact sum, order statistics, histogram counts) of finite float32 values, as
+    ``exact_sum``, ``_order_stats`` and ``histogram_counts`` give them, with the sum, the
+    histogram and the sort keys' high-digit counts taken in one compiled pass."""
+    hlo, hhi = hr
+    if hhi <= hlo:
+        hhi = hlo + 1.0
+    if hi <= lo:  # one value n times (a grid's congruent faces): its sum and bin, n times
+        one = v[:1]
+        counts = histogram_counts(one, hlo, hhi, bins) * len(v)
+        return exact_sum(one) * len(v), {k: float(lo) for k in ks}, counts
+    v = np.ascontiguousarray(v)
+    counts = np.zeros(bins, np.int64)
+    acc_hi = np.zeros(256, np.int64)
+    acc_lo = np.zeros(256, np.int64)
+    keys = np.zeros(1 << 16, np.int64)
+    t = np.result_type(v, hlo).type  # the precision of ``_bins``'s (v - lo) * scale
+    _fused_pass(v, v.view(np.int32), t(hlo), t(bins / (hhi - hlo)), counts, acc_hi, acc_lo,
+                keys)
+    return _joined(acc_hi, acc_lo, 149), _order_stats_f32(v, ks, keys), counts
+
+
+@njit(cache=True, nogil=True)
+def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys
+                ):  # pragma: no cover - compiled; tested against the separate passes
+    """``_bin_counts``, ``_exp_sums`` (float32: 23 fraction bits, 256 exponents) and
+    ``_key_high_counts`` in one loop."""
+    top = counts.shape[0] - 1
+    for i in range(v.shape[0]):
+        t = (v[i] - lo) * scale
+        if t < 0:
+            counts[0] += 1
+        elif t > top:
+            counts[top] += 1
+        else:
+            counts[int(t)] += 1
+        b = np.int64(bits[i])
+        e = (b >> 23) & 255
+        m = b & 0x7FFFFF
+        if e != 0:
+            m |= 0x800000
+        if b < 0:
+            m = -m
+        acc_hi[e] += m >> 26
+        acc_lo[e] += m & 0x3FFFFFF
+        keys[_f32_key(bits[i]) >> 16] += 1
 
 
 def worst_first(candidates: np.ndarray, measure: np.ndarray, largest: bool = False,
@@ -282,6 +416,12 @@ def smallest(key: np.ndarray, n: int) -> np.ndarray:
     n = min(n, len(key))
     if n == 0:
         return np.zeros(0, np.int64)
+    from .._fast import use_fast
+
+    if key.dtype in (np.float32, np.float64) and n <= 64 and use_fast(len(key)):
+        out = np.empty(n, np.int64)
+        _smallest_scan(np.ascontiguousarray(key), out)
+        return out
     idx = np.argpartition(key, n - 1)[:n] if len(key) > n else np.arange(len(key))
     kth = key[idx].max()
     if len(key) > n and not np.isnan(kth):
@@ -290,3 +430,37 @@ def smallest(key: np.ndarray, n: int) -> np.ndarray:
         beyond = np.flatnonzero(key < kth)
         idx = np.concatenate([beyond, np.flatnonzero(key == kth)[:n - len(beyond)]])
     return idx[np.lexsort((idx, key[idx]))]
+
+
+@njit(cache=True, nogil=True)
+def _smallest_scan(key, out):  # pragma: no cover - compiled; tested against the numpy path
+    """``smallest`` in one pass: the ``len(out)`` first positions in (key, position) order
+    kept sorted by insertion (a later position never displaces an equal key), NaNs after
+    the numbers by position."""
+    n = out.shape[0]
+    best = np.empty(n, key.dtype)
+    k = 0
+    n_nan = 0
+    for i in range(key.shape[0]):
+        x = key[i]
+        if x != x:
+            n_nan += 1
+            continue
+        if k == n and not x < best[n - 1]:
+            continue
+        j = k if k < n else n - 1
+        while j > 0 and best[j - 1] > x:
+            best[j] = best[j - 1]
+            out[j] = out[j - 1]
+            j -= 1
+        best[j] = x
+        out[j] = i
+        if k < n:
+            k += 1
+    if k < n:  # fewer numbers than wanted: NaNs by position
+        for i in range(key.shape[0]):
+            if k == n:
+                break
+            if key[i] != key[i]:
+                out[k] = i
+                k += 1
