@@ -273,13 +273,49 @@ def _singletons(flat, n_vertices):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _corner_sum(flat, f):  # pragma: no cover - compiled
+    base = 3 * f
+    return np.int64(flat[base]) + np.int64(flat[base + 1]) + np.int64(flat[base + 2])
+
+
+@njit(cache=True, nogil=True)
+def _fin_copies(flat, hs, ids, a, b, dup):  # pragma: no cover - compiled
+    """Marks in ``dup`` the copies among the faces of half-edges ``hs`` (all on edge
+    (a, b)): each such face is {a, b, x} with x = its corner sum - a - b, so faces with
+    equal x are one vertex set; in each set every face but the least id (``ids[face]``,
+    or the face itself when ``ids`` is empty) is a copy."""
+    c = hs.shape[0]
+    key = np.empty(c, np.int64)
+    fid = np.empty(c, np.int64)
+    for m in range(c):
+        f = hs[m] // 3
+        key[m] = _corner_sum(flat, f) - a - b
+        fid[m] = f if ids.shape[0] == 0 else ids[f]
+    o = np.argsort(key)
+    k = 0
+    while k < c:
+        m = k
+        least = fid[o[k]]
+        while m + 1 < c and key[o[m + 1]] == key[o[k]]:
+            m += 1
+            least = min(least, fid[o[m]])
+        for j in range(k, m + 1):
+            if fid[o[j]] != least:
+                dup[fid[o[j]]] = True
+        k = m + 1
+
+
+@njit(cache=True, nogil=True)
 def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cover - compiled
     """One pass over the edge table for everything the manifold and topology layers need
     of the vertex links: (fans per vertex, corners at vertices with other than one fan
     (ascending) and their fan labels, the number of face components and each vertex's
     component (-1 for an unused one), the edges whose two faces traverse them the same way
-    (ascending)).
+    (ascending), the faces that repeat an earlier face's vertex set (S103, ascending)).
 
+    Copies: two faces with one vertex set share all their edges, and two faces on one edge
+    (a, b) are one set when their corner sums are equal (the third vertex is the sum less
+    a and b); on an edge with more faces, ``_fin_copies`` groups them by that vertex.
     Fans: union-find of corners across edges with exactly two faces, any orientation; a
     vertex's corners start as t(v) sets and every join of two of them removes one, so
     fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
@@ -290,10 +326,14 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
     parent, vparent, joins = _singletons(flat, n_vertices)
     same = np.empty(n_e, np.int64)
     n_same = 0
+    dup = np.zeros(n_c // 3, np.bool_)
+    no_ids = np.empty(0, np.int64)
     for e in range(n_e):
         a, b = edges[e, 0], edges[e, 1]
         _union(vparent, a, b)
         if counts[e] != 2:
+            if counts[e] > 2:
+                _fin_copies(flat, order[first[e]:first[e] + counts[e]], no_ids, a, b, dup)
             continue
         h1 = order[first[e]]
         h2 = order[first[e] + 1]
@@ -302,6 +342,8 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
             n_same += 1
         f1 = h1 // 3
         f2 = h2 // 3
+        if f1 != f2 and _corner_sum(flat, f1) == _corner_sum(flat, f2):
+            dup[max(f1, f2)] = True
         if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
             joins[a] += 1
         if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
@@ -330,7 +372,7 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
             corners[n_sp] = c
             labels[n_sp] = _find(parent, c)
             n_sp += 1
-    return fans, corners, labels, n_comp, comp, same[:n_same].copy()
+    return fans, corners, labels, n_comp, comp, same[:n_same].copy(), np.flatnonzero(dup)
 
 
 @njit(cache=True, nogil=True)
@@ -469,3 +511,63 @@ def inconsistent_edges(faces: np.ndarray, inc, n_vertices: int) -> np.ndarray:
     it = index_dtype(max(n_vertices, 3 * len(faces)))
     return _inconsistent_edges(frozen(faces, it).reshape(-1), frozen(inc.face_count, np.int64),
                                frozen(inc.order, it), frozen(inc.first, np.int64))
+
+
+@njit(cache=True, nogil=True)
+def _fmix(h):  # pragma: no cover - compiled
+    """MurmurHash3's 64-bit finaliser: every input bit reaches the low bits a table uses."""
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xFF51AFD7ED558CCD)
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xC4CEB9FE1A85EC53)
+    return h ^ (h >> np.uint64(33))
+
+
+@njit(cache=True, nogil=True)
+def _coincident(v, bits, table):  # pragma: no cover - compiled
+    """(positions, earlier): the points whose (x, y) equals an earlier point's, ascending,
+    and the first point at that place, by one pass through ``table`` (all -1, a power of
+    two long), an open-addressing hash table of first occurrences (``bits`` is ``v`` seen
+    as uint64; -0.0 hashes as 0.0, and float equality decides, so NaN never matches)."""
+    n = v.shape[0]
+    mask = np.uint64(table.shape[0] - 1)
+    neg0 = np.uint64(1) << np.uint64(63)
+    bad = np.empty(16, np.int64)
+    first = np.empty(16, np.int64)
+    n_bad = 0
+    for i in range(n):
+        bx, by = bits[i, 0], bits[i, 1]
+        if bx == neg0:
+            bx = np.uint64(0)
+        if by == neg0:
+            by = np.uint64(0)
+        x, y = v[i, 0], v[i, 1]
+        if x != x or y != y:  # NaN equals nothing: no entry (and no run of equal hashes)
+            continue
+        s = _fmix(_fmix(bx) ^ by) & mask
+        while True:
+            j = table[s]
+            if j < 0:
+                table[s] = i
+                break
+            if v[j, 0] == x and v[j, 1] == y:
+                if n_bad == bad.shape[0]:
+                    bad = np.concatenate((bad, np.empty(n_bad, np.int64)))
+                    first = np.concatenate((first, np.empty(n_bad, np.int64)))
+                bad[n_bad] = i
+                first[n_bad] = j
+                n_bad += 1
+                break
+            s = (s + np.uint64(1)) & mask
+    return bad[:n_bad].copy(), first[:n_bad].copy()
+
+
+def coincident_points(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, earlier position) of the vertices at the plan-view (x, y) of an earlier
+    vertex (S105), in linear time: what sorting 5M hashed rows costs 0.4 s for."""
+    v = frozen(vertices, np.float64)
+    size = 16
+    while size < len(v) + len(v) // 2:  # load at most 2/3
+        size <<= 1
+    table = np.full(size, -1, index_dtype(len(v)))
+    return _coincident(v, frozen(v.view(np.uint64), np.uint64), table)

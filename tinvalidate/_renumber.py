@@ -21,6 +21,8 @@ import numpy as np
 
 from ._fast import (
     _corner_of,
+    _corner_sum,
+    _fin_copies,
     _find,
     _half_edge_buckets,
     _join,
@@ -189,7 +191,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
       i-th fin, whose sorted old half-edge ids are ``fin_h[fin_start[i]:fin_start[i + 1]]``);
     - fans (union-find of corners across two-face edges, fans = t(v) - joins(v), as
       ``_fast._links``) and face components (union-find of vertices over every edge);
-    - t(v) and d(v);
+    - t(v) and d(v); the copies of S103 (old rows, ascending; as ``_fast._links``);
 
     all but the records mapped to the old numbering: per old vertex (fans, t, d,
     component numbered by first appearance in old order), and the old corner ids
@@ -202,6 +204,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
     fin_h = np.empty(16, np.int64)
     fin_start = np.zeros(16, np.int64)
     n_fin = 0
+    dup = np.zeros(n_c // 3, np.bool_)  # S103's copies, by old row (``_fast._links``)
     k = 0
     for v in range(n_vertices):
         e = cnt[v + 1]
@@ -228,12 +231,15 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
                     f2 = g // 3
                     h2 = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
                     same = flat[h] == flat[g]
+                    if f != f2 and _corner_sum(flat, f) == _corner_sum(flat, f2):
+                        dup[max(fperm[f], fperm[f2])] = True
                     if _join(parent, _corner_of(flat, f, v), _corner_of(flat, f2, v)):
                         joins[v] += 1
                     if _join(parent, _corner_of(flat, f, w), _corner_of(flat, f2, w)):
                         joins[w] += 1
                 rec[k, 1] = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
             else:  # a fin: its old half-edge ids, sorted, aside
+                _fin_copies(flat, hid[i:j], fperm, v, w, dup)
                 if n_fin + 2 > fin_start.shape[0]:
                     grown = np.zeros(2 * fin_start.shape[0], np.int64)
                     grown[:fin_start.shape[0]] = fin_start
@@ -304,7 +310,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
             n_seen += 1
         comp[v] = new_id[cu]
     return (rec, fin_h[:fin_start[n_fin]].copy(), fin_start[:n_fin + 1].copy(), fans,
-            corners[o], labels[o], n_comp, comp, t, d)
+            corners[o], labels[o], n_comp, comp, t, d, np.flatnonzero(dup))
 
 
 @njit(cache=True, nogil=True)
@@ -418,6 +424,10 @@ class Renumbering:
         components) in the file's numbering, as ``_fast._links`` gives them."""
         fans, corners, labels, n_comp, comp = self._walked[1][:5]
         return fans, corners, labels, int(n_comp), comp
+
+    def duplicate_faces(self) -> np.ndarray:
+        """S103's copies (file rows, ascending), as ``_fast._links`` finds them."""
+        return self._walked[1][7]
 
     def vertex_counts(self) -> tuple[np.ndarray, np.ndarray]:
         """(t(v), d(v)) in the file's numbering."""

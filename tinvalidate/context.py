@@ -181,6 +181,19 @@ class MeshContext:
         return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[:5]
 
     @cached_property
+    def duplicate_faces(self) -> np.ndarray | None:
+        """S103's copies (positions, ascending) as the compiled fans pass finds them on its
+        way (``_fast._links``); None on the numpy path."""
+        if not self.n_faces:
+            return None
+        r = self.renumbering
+        if r is not None:
+            return r.duplicate_faces()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[6]
+
+    @cached_property
     def fans(self) -> topo.Fans:
         links = self._links
         if links is not None:

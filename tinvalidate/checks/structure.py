@@ -175,6 +175,10 @@ class DuplicateFace(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
+        if _derives_edges(ctx):  # the fans pass finds the copies on its way
+            bad = ctx.duplicate_faces
+            if bad is not None:
+                return self.outcome(bad)
         if _fast.use_fast(len(f)):
             r = ctx.renumbering
             bad = (_fast.duplicate_faces(f, ctx.n_vertices) if r is None else
@@ -189,6 +193,15 @@ class DuplicateFace(Check):
     def outcome(cls, bad: np.ndarray) -> Outcome:
         """The outcome of faces ``bad`` (positions of the copies after the first)."""
         return cls.count_outcome(FindingSet("face", bad), "duplicate faces")
+
+
+def _derives_edges(ctx: MeshContext) -> bool:
+    """Whether the run computes the edge table (S104 does, on the compiled path) and the
+    fans pass (M202, M204, T302, T303) anyway: only then does S103 take its copies from
+    that pass, so a run without them neither pays for it nor reports edge counts."""
+    plan = ctx.cached("engine.plan", lambda: None)
+    return plan is not None and "S104" in plan[0] and bool(
+        plan[0] & {"M202", "M204", "T302", "T303"})
 
 
 class OrphanVertex(Check):
