@@ -571,3 +571,67 @@ def coincident_points(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         size <<= 1
     table = np.full(size, -1, index_dtype(len(v)))
     return _coincident(v, frozen(v.view(np.uint64), np.uint64), table)
+
+
+@njit(cache=True, nogil=True)
+def _xy_words(bits, ibits):  # pragma: no cover - compiled
+    """Per point one uint64: a hash of its (x, y) bits (``bits``, the coordinates seen as
+    uint64; -0.0 taken as 0.0) in the high bits, its row in the low ``ibits``, so one plain
+    sort puts rows whose hashes tie next to each other (MurmurHash3's finaliser mixes)."""
+    n = bits.shape[0]
+    out = np.empty(n, np.uint64)
+    neg0 = np.uint64(1) << np.uint64(63)
+    sh = np.uint64(ibits)
+    for i in range(n):
+        bx, by = bits[i, 0], bits[i, 1]
+        if bx == neg0:
+            bx = np.uint64(0)
+        if by == neg0:
+            by = np.uint64(0)
+        h = _fmix(_fmix(bx) ^ by)
+        out[i] = ((h >> sh) << sh) | np.uint64(i)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _fmix(h):  # pragma: no cover - compiled
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xFF51AFD7ED558CCD)
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xC4CEB9FE1A85EC53)
+    return h ^ (h >> np.uint64(33))
+
+
+@njit(cache=True, nogil=True)
+def _tied_rows(words, ibits):  # pragma: no cover - compiled
+    """The rows (ascending) of sorted ``words`` whose high bits tie with a neighbour's."""
+    sh = np.uint64(ibits)
+    low = (np.uint64(1) << sh) - np.uint64(1)
+    n = words.shape[0]
+    tied = np.zeros(n, np.bool_)
+    n_t = 0
+    for p in range(1, n):
+        if (words[p] >> sh) == (words[p - 1] >> sh):
+            for q in (p - 1, p):
+                r = words[q] & low
+                if not tied[r]:
+                    tied[r] = True
+                    n_t += 1
+    out = np.empty(n_t, np.int64)
+    k = 0
+    for r in range(n if n_t else 0):
+        if tied[r]:
+            out[k] = r
+            k += 1
+    return out
+
+
+def xy_candidates(vertices: np.ndarray) -> np.ndarray:
+    """Rows (ascending) that may share their plan-view (x, y) with another row: a superset
+    of S105's coincident vertices (equal points hash equal), by one compiled hashing pass
+    and one uint64 sort, without the (N, 2) copies and hash temporaries of numpy."""
+    v = frozen(vertices, np.float64)
+    ibits = max(1, (len(v) - 1).bit_length())
+    words = _xy_words(frozen(v.view(np.uint64), np.uint64), ibits)
+    words.sort()
+    return _tied_rows(frozen(words, np.uint64), ibits)

@@ -34,7 +34,14 @@ def _duplicate_rows(keys: np.ndarray) -> np.ndarray:
     if len(cand) == 0:
         return np.zeros(0, np.int64)
     # exact check only inside runs of equal hashes, small by construction
-    idx = np.unique(np.concatenate([order[cand], order[cand + 1]]))
+    return _exact_duplicates(keys, np.unique(np.concatenate([order[cand], order[cand + 1]])))
+
+
+def _exact_duplicates(keys: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Positions among rows ``idx`` of ``keys`` (ascending, a superset of every row that
+    has an equal one) of the rows equal to an earlier row."""
+    if len(idx) < 2:
+        return np.zeros(0, np.int64)
     sub = keys[idx]
     o = np.lexsort(sub.T[::-1])
     ss = sub[o]
@@ -275,11 +282,16 @@ class CoincidentVertices(Check):
     requires = ("S106",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        xy = ctx.mesh.vertices[:, :2] + 0.0  # -0.0 and 0.0 are the same place
-        bad = _duplicate_rows(np.ascontiguousarray(xy))
+        v = ctx.mesh.vertices
+        if _fast.use_fast(ctx.n_faces):  # hash and sort without (N, 2) temporaries
+            idx = _fast.xy_candidates(v)
+            bad = idx[_exact_duplicates(v[idx, :2] + 0.0, np.arange(len(idx)))]
+        else:
+            bad = _duplicate_rows(np.ascontiguousarray(v[:, :2] + 0.0))  # -0.0 is 0.0
         if len(bad) == 0:
             return self.count_outcome(FindingSet("vertex", bad), "coincident vertices")
         # the earlier vertex each duplicate coincides with
+        xy = v[:, :2] + 0.0
         o = np.lexsort((np.arange(len(xy)), xy[:, 1], xy[:, 0]))
         s = xy[o]
         same = np.append(False, np.all(s[1:] == s[:-1], axis=1))
