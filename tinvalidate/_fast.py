@@ -237,12 +237,13 @@ def _union(parent, a, b):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _corner_of(flat, f, v):  # pragma: no cover - compiled
+    """The first corner of face ``f`` at vertex ``v`` (its last when none is), in
+    arithmetic rather than branches: on a mesh in no regular order the branches were a
+    misprediction per call."""
     base = 3 * f
-    if flat[base] == v:
-        return base
-    if flat[base + 1] == v:
-        return base + 1
-    return base + 2
+    c0 = np.int64(flat[base] != v)
+    c1 = np.int64(flat[base + 1] != v)
+    return base + c0 * (1 + c1)
 
 
 @njit(cache=True, nogil=True)
