@@ -155,8 +155,12 @@ class MeshContext:
     # --- Euler accounting (exact) -------------------------------------------------------
     @cached_property
     def six_k(self) -> np.ndarray:
-        """6 k(v) = 6 - 3 d(v) + 2 t(v), exact integers."""
-        return 6 - 3 * self.degree + 2 * self.face_count
+        """6 k(v) = 6 - 3 d(v) + 2 t(v), exact integers (one array, updated in place)."""
+        k = self.degree * -3
+        k += 6
+        k += self.face_count
+        k += self.face_count
+        return k
 
     @cached_property
     def sum_k(self) -> Fraction:
