@@ -349,9 +349,8 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
             joins[a] += 1
         if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
             joins[b] += 1
-    fans = np.empty(n_vertices, np.int64)
+    fans = joins  # fans = t - joins, in place (40 MB fewer at 5M vertices)
     comp = np.full(n_vertices, -1, np.int64)
-    root_id = np.full(n_vertices, -1, np.int64)
     n_comp = 0
     n_sp = 0  # corners at vertices with other than one fan (none on a clean mesh)
     for v in range(n_vertices):
@@ -360,11 +359,14 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
             continue
         if fans[v] != 1:
             n_sp += t[v]
+        # a set's root is its least vertex (_union), a used one, numbered before v unless
+        # it is v: no table of root ids
         r = _find(vparent, v)
-        if root_id[r] < 0:
-            root_id[r] = n_comp
+        if r == v:
+            comp[v] = n_comp
             n_comp += 1
-        comp[v] = root_id[r]
+        else:
+            comp[v] = comp[r]
     corners = np.empty(n_sp, np.int64)
     labels = np.empty(n_sp, flat.dtype)
     n_sp = 0

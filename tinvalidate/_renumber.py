@@ -264,7 +264,7 @@ def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
             k += 1
             i = j
     # per new vertex: fans and components; then per old vertex through inv
-    fans_n = np.empty(n_vertices, np.int64)
+    fans_n = joins  # fans = t - joins, in place
     root_id = np.full(n_vertices, -1, np.int64)
     n_comp = 0
     n_sp = 0  # corners at vertices with other than one fan (none on a clean mesh)
