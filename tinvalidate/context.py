@@ -155,8 +155,12 @@ class MeshContext:
     # --- Euler accounting (exact) -------------------------------------------------------
     @cached_property
     def six_k(self) -> np.ndarray:
-        """6 k(v) = 6 - 3 d(v) + 2 t(v), exact integers."""
-        return 6 - 3 * self.degree + 2 * self.face_count
+        """6 k(v) = 6 - 3 d(v) + 2 t(v), exact integers (one array, updated in place)."""
+        k = self.degree * -3
+        k += 6
+        k += self.face_count
+        k += self.face_count
+        return k
 
     @cached_property
     def sum_k(self) -> Fraction:
@@ -179,6 +183,19 @@ class MeshContext:
         if not _fast.use_fast(self.n_faces):
             return None
         return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[:5]
+
+    @cached_property
+    def duplicate_faces(self) -> np.ndarray | None:
+        """S103's copies (positions, ascending) as the compiled fans pass finds them on its
+        way (``_fast._links``); None on the numpy path."""
+        if not self.n_faces:
+            return None
+        r = self.renumbering
+        if r is not None:
+            return r.duplicate_faces()
+        if not _fast.use_fast(self.n_faces):
+            return None
+        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[6]
 
     @cached_property
     def fans(self) -> topo.Fans:

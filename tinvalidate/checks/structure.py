@@ -34,7 +34,14 @@ def _duplicate_rows(keys: np.ndarray) -> np.ndarray:
     if len(cand) == 0:
         return np.zeros(0, np.int64)
     # exact check only inside runs of equal hashes, small by construction
-    idx = np.unique(np.concatenate([order[cand], order[cand + 1]]))
+    return _exact_duplicates(keys, np.unique(np.concatenate([order[cand], order[cand + 1]])))
+
+
+def _exact_duplicates(keys: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Positions among rows ``idx`` of ``keys`` (ascending, a superset of every row that
+    has an equal one) of the rows equal to an earlier row."""
+    if len(idx) < 2:
+        return np.zeros(0, np.int64)
     sub = keys[idx]
     o = np.lexsort(sub.T[::-1])
     ss = sub[o]
@@ -175,6 +182,10 @@ class DuplicateFace(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         f = ctx.faces
+        if _derives_edges(ctx):  # the fans pass finds the copies on its way
+            bad = ctx.duplicate_faces
+            if bad is not None:
+                return self.outcome(bad)
         if _fast.use_fast(len(f)):
             r = ctx.renumbering
             bad = (_fast.duplicate_faces(f, ctx.n_vertices) if r is None else
@@ -189,6 +200,15 @@ class DuplicateFace(Check):
     def outcome(cls, bad: np.ndarray) -> Outcome:
         """The outcome of faces ``bad`` (positions of the copies after the first)."""
         return cls.count_outcome(FindingSet("face", bad), "duplicate faces")
+
+
+def _derives_edges(ctx: MeshContext) -> bool:
+    """Whether the run computes the edge table (S104 does, on the compiled path) and the
+    fans pass (M202, M204, T302, T303) anyway: only then does S103 take its copies from
+    that pass, so a run without them neither pays for it nor reports edge counts."""
+    plan = ctx.cached("engine.plan", lambda: None)
+    return plan is not None and "S104" in plan[0] and bool(
+        plan[0] & {"M202", "M204", "T302", "T303"})
 
 
 class OrphanVertex(Check):
@@ -262,11 +282,16 @@ class CoincidentVertices(Check):
     requires = ("S106",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        xy = ctx.mesh.vertices[:, :2] + 0.0  # -0.0 and 0.0 are the same place
-        bad = _duplicate_rows(np.ascontiguousarray(xy))
+        v = ctx.mesh.vertices
+        if _fast.use_fast(ctx.n_faces):  # hash and sort without (N, 2) temporaries
+            idx = _fast.xy_candidates(v)
+            bad = idx[_exact_duplicates(v[idx, :2] + 0.0, np.arange(len(idx)))]
+        else:
+            bad = _duplicate_rows(np.ascontiguousarray(v[:, :2] + 0.0))  # -0.0 is 0.0
         if len(bad) == 0:
             return self.count_outcome(FindingSet("vertex", bad), "coincident vertices")
         # the earlier vertex each duplicate coincides with
+        xy = v[:, :2] + 0.0
         o = np.lexsort((np.arange(len(xy)), xy[:, 1], xy[:, 0]))
         s = xy[o]
         same = np.append(False, np.all(s[1:] == s[:-1], axis=1))
