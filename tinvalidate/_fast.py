@@ -527,56 +527,6 @@ def _fmix(h):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _coincident(v, bits, table):  # pragma: no cover - compiled
-    """(positions, earlier): the points whose (x, y) equals an earlier point's, ascending,
-    and the first point at that place, by one pass through ``table`` (all -1, a power of
-    two long), an open-addressing hash table of first occurrences (``bits`` is ``v`` seen
-    as uint64; -0.0 hashes as 0.0, and float equality decides, so NaN never matches)."""
-    n = v.shape[0]
-    mask = np.uint64(table.shape[0] - 1)
-    neg0 = np.uint64(1) << np.uint64(63)
-    bad = np.empty(16, np.int64)
-    first = np.empty(16, np.int64)
-    n_bad = 0
-    for i in range(n):
-        bx, by = bits[i, 0], bits[i, 1]
-        if bx == neg0:
-            bx = np.uint64(0)
-        if by == neg0:
-            by = np.uint64(0)
-        x, y = v[i, 0], v[i, 1]
-        if x != x or y != y:  # NaN equals nothing: no entry (and no run of equal hashes)
-            continue
-        s = _fmix(_fmix(bx) ^ by) & mask
-        while True:
-            j = table[s]
-            if j < 0:
-                table[s] = i
-                break
-            if v[j, 0] == x and v[j, 1] == y:
-                if n_bad == bad.shape[0]:
-                    bad = np.concatenate((bad, np.empty(n_bad, np.int64)))
-                    first = np.concatenate((first, np.empty(n_bad, np.int64)))
-                bad[n_bad] = i
-                first[n_bad] = j
-                n_bad += 1
-                break
-            s = (s + np.uint64(1)) & mask
-    return bad[:n_bad].copy(), first[:n_bad].copy()
-
-
-def coincident_points(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(positions, earlier position) of the vertices at the plan-view (x, y) of an earlier
-    vertex (S105), in linear time: what sorting 5M hashed rows costs 0.4 s for."""
-    v = frozen(vertices, np.float64)
-    size = 16
-    while size < len(v) + len(v) // 2:  # load at most 2/3
-        size <<= 1
-    table = np.full(size, -1, index_dtype(len(v)))
-    return _coincident(v, frozen(v.view(np.uint64), np.uint64), table)
-
-
-@njit(cache=True, nogil=True)
 def _xy_words(bits, ibits):  # pragma: no cover - compiled
     """Per point one uint64: a hash of its (x, y) bits (``bits``, the coordinates seen as
     uint64; -0.0 taken as 0.0) in the high bits, its row in the low ``ibits``, so one plain
@@ -594,15 +544,6 @@ def _xy_words(bits, ibits):  # pragma: no cover - compiled
         h = _fmix(_fmix(bx) ^ by)
         out[i] = ((h >> sh) << sh) | np.uint64(i)
     return out
-
-
-@njit(cache=True, nogil=True)
-def _fmix(h):  # pragma: no cover - compiled
-    h ^= h >> np.uint64(33)
-    h *= np.uint64(0xFF51AFD7ED558CCD)
-    h ^= h >> np.uint64(33)
-    h *= np.uint64(0xC4CEB9FE1A85EC53)
-    return h ^ (h >> np.uint64(33))
 
 
 @njit(cache=True, nogil=True)

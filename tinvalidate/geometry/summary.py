@@ -273,18 +273,23 @@ def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.
     return counts
 
 
+@njit(inline="always")
+def _count_bin(counts, t, top):  # pragma: no cover - compiled
+    """One value at bin position ``t``: ``_bins``'s clip to the end bins and truncation."""
+    if t < 0:
+        counts[0] += 1
+    elif t > top:
+        counts[top] += 1
+    else:
+        counts[int(t)] += 1
+
+
 @njit(cache=True, nogil=True)
 def _bin_counts(v, lo, scale, counts):  # pragma: no cover - compiled; tested against numpy
     """``histogram_counts`` in one loop: ``_bins``'s arithmetic, clip and truncation."""
     top = counts.shape[0] - 1
     for i in range(v.shape[0]):
-        t = (v[i] - lo) * scale
-        if t < 0:
-            counts[0] += 1
-        elif t > top:
-            counts[top] += 1
-        else:
-            counts[int(t)] += 1
+        _count_bin(counts, (v[i] - lo) * scale, top)
 
 
 def statistics(n: int, lo: float, hi: float, total: int, order_stat: dict[int, float],
@@ -365,13 +370,7 @@ def _fused_pass(v, bits, lo, scale, counts, acc_hi, acc_lo, keys
     ``_key_high_counts`` in one loop."""
     top = counts.shape[0] - 1
     for i in range(v.shape[0]):
-        t = (v[i] - lo) * scale
-        if t < 0:
-            counts[0] += 1
-        elif t > top:
-            counts[top] += 1
-        else:
-            counts[int(t)] += 1
+        _count_bin(counts, (v[i] - lo) * scale, top)
         b = np.int64(bits[i])
         e = (b >> 23) & 255
         m = b & 0x7FFFFF
