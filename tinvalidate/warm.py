@@ -50,6 +50,21 @@ def _kernels() -> None:
     mesh = TriMesh(v, f, coordinates="projected")
     for rules in ("strict", "adcirc"):
         validate(mesh, rules)
+    # a mesh this small takes the renumbered path (its locality measure is above 0.01), a
+    # large well-ordered one the plain kernels (``_fast._links`` ...): compile those too
+    saved = os.environ.get("TINVALIDATE_RENUMBER")
+    os.environ["TINVALIDATE_RENUMBER"] = "0"
+    try:
+        validate(mesh, "default")
+    finally:
+        if saved is None:
+            del os.environ["TINVALIDATE_RENUMBER"]
+        else:
+            os.environ["TINVALIDATE_RENUMBER"] = saved
+    from .geometry.summary import summarize
+
+    # the fused float32 statistics pass runs from 65,537 values only: not on the mesh above
+    summarize(np.linspace(0.0, 1.0, 70_000, dtype=np.float32))
 
 
 def main(argv: list[str] | None = None) -> int:
