@@ -79,6 +79,9 @@ def main() -> None:
     ap.add_argument("--meshes", default="grid,unstructured")
     ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     a = ap.parse_args()
+    from tinvalidate import keep_freed_memory
+
+    keep_freed_memory()  # as the command line does (README: Performance, Memory)
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')} "
           f"MALLOC_TRIM_THRESHOLD_={os.environ.get('MALLOC_TRIM_THRESHOLD_', '(unset)')}; "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
