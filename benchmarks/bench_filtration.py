@@ -87,7 +87,7 @@ def bench_tin(n_faces: float, gudhi_faces: float, kind: str) -> None:
         return cur, np.diff(np.reshape(t, (-1, 2)), axis=0)
 
     (cur, stages), t_ours = timed(ours)
-    names = ("exact ECC (ranks + bincount)", "beta0 (basin-contracted spanning forest)",
+    names = ("exact ECC (radix order + Euler deltas)", "beta0 (basin-contracted spanning forest)",
              "H2 refusal test (standalone: face components)", "sampling at 401 thresholds")
     for name, (w, cpu) in zip(names, stages, strict=True):
         print(f"    {name:<48} {w:6.2f} s wall {cpu:6.2f} s cpu")

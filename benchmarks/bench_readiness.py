@@ -128,6 +128,7 @@ def main() -> None:
     keep_freed_memory()  # as the command line does (README: Performance, Memory)
     print(f"MALLOC_MMAP_MAX_={os.environ.get('MALLOC_MMAP_MAX_', '(unset)')}; "
           f"TINVALIDATE_NUMBA={os.environ.get('TINVALIDATE_NUMBA', '(unset)')}; "
+          f"freed memory kept (keep_freed_memory); "
           f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     rules = load_rules({"extends": "default", "select": ["G", "R"],
                         "readiness": {"dt": 1.0}})
