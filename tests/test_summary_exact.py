@@ -186,7 +186,8 @@ def test_histogram_precision_follows_numpy_promotion(monkeypatch):
     lo, hi = np.float64(1.0) / 3, np.float64(59.9)
     monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
     want = sm.histogram_counts(v, lo, hi), sm.summarize(v, hist_range=(lo, hi))
-    assert want[0].tolist() != sm.histogram_counts(v, float(lo), float(hi)).tolist()
+    if np.result_type(v, lo) != np.result_type(v, float(lo)):  # numpy >= 2 (NEP 50)
+        assert want[0].tolist() != sm.histogram_counts(v, float(lo), float(hi)).tolist()
     monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
     assert sm.histogram_counts(v, lo, hi).tolist() == want[0].tolist()
     assert sm.summarize(v, hist_range=(lo, hi)) == want[1]
