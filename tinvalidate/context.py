@@ -171,31 +171,29 @@ class MeshContext:
         return self.n_vertices - self.n_edges + self.n_faces
 
     # --- fans, boundary, components ----------------------------------------------------
-    @cached_property
-    def _links(self) -> tuple | None:
-        """The compiled fans-and-components pass (``_fast._links``), None on the numpy path:
-        (fans, special corners, their labels, component count, vertex components)."""
+    def _fans_pass(self, renumbered: Callable[[Any], Any], part: slice | int) -> Any:
+        """One result of the compiled fans pass (``_fast._links``; on the renumbered copy
+        ``renumbered(self.renumbering)``), None on the numpy path or without faces."""
         if not self.n_faces:
             return None
         r = self.renumbering
         if r is not None:
-            return r.links()
+            return renumbered(r)
         if not _fast.use_fast(self.n_faces):
             return None
-        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[:5]
+        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[part]
+
+    @cached_property
+    def _links(self) -> tuple | None:
+        """The compiled fans-and-components pass (``_fast._links``), None on the numpy path:
+        (fans, special corners, their labels, component count, vertex components)."""
+        return self._fans_pass(lambda r: r.links(), slice(0, 5))
 
     @cached_property
     def duplicate_faces(self) -> np.ndarray | None:
         """S103's copies (positions, ascending) as the compiled fans pass finds them on its
         way (``_fast._links``); None on the numpy path."""
-        if not self.n_faces:
-            return None
-        r = self.renumbering
-        if r is not None:
-            return r.duplicate_faces()
-        if not _fast.use_fast(self.n_faces):
-            return None
-        return topo.kernel_links(self.faces, self.incidence, self.n_vertices)[6]
+        return self._fans_pass(lambda r: r.duplicate_faces(), 6)
 
     @cached_property
     def fans(self) -> topo.Fans:

@@ -192,7 +192,8 @@ def _v41_binary(data: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def read_tags(path: Path) -> Tags | None:
     """(node tags in file order, triangle element tags and their node tags in file order,
     0-based lines of the nodes and of the triangles, None for binary files) of a .msh 2.2 or
-    4.1 (ASCII, or binary little-endian with 8-byte sizes), else None."""
+    4.1 (ASCII, or binary little-endian with 8-byte sizes), else None; InputError at a 4.1
+    triangle line too short for its tag and nodes (meshio misreads every triangle after it)."""
     try:
         with open(path, "rb") as fh:
             data = fh.read()
