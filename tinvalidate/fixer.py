@@ -19,7 +19,7 @@ import numpy as np
 from . import repair as rp
 from .boundaries import PAIRED_TYPES, BoundaryDeclarations, BoundarySegment, declarations
 from .fix_report import Repair, RepairItem
-from .mesh import TriMesh
+from .mesh import BoundaryLines, GmshGroups, TriMesh
 
 #: repair codes in the order they run; "M203" also answers G405.
 ORDER = ("S102", "S103", "S105", "M201", "M202", "T302", "M203", "S104")
@@ -416,13 +416,41 @@ def _assemble(st: _State) -> FixResult:
         ns = [s for s in out if len(s)]
     vl = None if mesh.vertex_labels is None else st.vlabel(np.flatnonzero(keep))
     fl = None if mesh.face_labels is None else np.asarray(mesh.face_labels)[st.fsrc]
+    bl = None if mesh.boundary_lines is None else _rewrite_lines(mesh.boundary_lines, red,
+                                                                 copies, bedge)
+    gg = mesh.gmsh_groups
+    if gg is not None:
+        gg = GmshGroups(gg.face_physical[st.fsrc], gg.face_entity[st.fsrc], gg.names)
     out = replace(mesh, vertices=st.verts[keep], faces=faces, vertex_labels=vl, face_labels=fl,
-                  extras=dict(mesh.extras), boundaries=boundaries, nodestrings=ns)
+                  extras=dict(mesh.extras), boundaries=boundaries, nodestrings=ns,
+                  boundary_lines=bl, gmsh_groups=gg)
     fmap = np.full(mesh.n_faces, -1, np.int64)
     fmap[st.fsrc] = np.arange(len(st.fsrc))
     cp = np.flatnonzero(newpos[n0:] >= 0)
     copies = np.column_stack([st.vsrc[n0 + cp], newpos[n0 + cp]]).astype(np.int64)
     return FixResult(out, st.repairs, True, red[:n0].copy(), fmap, copies)
+
+
+def _rewrite_lines(bl: BoundaryLines, red: np.ndarray, copies: dict[int, list[int]],
+                   bedge: set) -> BoundaryLines | None:
+    """The file's boundary line elements on the repaired mesh: ends redirected (merged or
+    removed nodes), lines that lost an end or collapsed to a point dropped, and an end that
+    M202 split moved to the copy whose boundary edge the line is."""
+    a, b = red[bl.edges[:, 0]], red[bl.edges[:, 1]]
+    ok = (a >= 0) & (b >= 0) & (a != b)
+    edges = np.column_stack([a[ok], b[ok]])
+    if copies and len(edges):
+        for i in np.flatnonzero(np.isin(edges, list(copies)).any(axis=1)).tolist():
+            u, v = (int(x) for x in edges[i])
+            pairs = [(p, q) for p in [u, *copies.get(u, [])] for q in [v, *copies.get(v, [])]]
+            edges[i] = next(((p, q) for p, q in pairs if (min(p, q), max(p, q)) in bedge),
+                            (u, v))
+    if not len(edges):
+        return None
+
+    def pick(x: np.ndarray | None) -> np.ndarray | None:
+        return None if x is None else x[ok]
+    return BoundaryLines(edges, bl.what, pick(bl.tags), pick(bl.entities))
 
 
 def _rewrite_decl(decl: BoundaryDeclarations, red: np.ndarray, copies: dict[int, list[int]],

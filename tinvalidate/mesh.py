@@ -61,6 +61,21 @@ class BoundaryLines:
     edges: np.ndarray
     what: str
     tags: np.ndarray | None = None
+    #: gmsh's elementary (geometrical) entity of each line, written back by ``fix``
+    entities: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class GmshGroups:
+    """A gmsh mesh's physical groups on its triangles: each triangle's physical and
+    elementary tag, and the file's ``$PhysicalNames`` as ``(dim, tag, name)``. A model's
+    subdomains and (with the line elements' tags in :class:`BoundaryLines`) its boundary
+    conditions are named by them (Thetis/Firedrake ``ds(tag)``, ``dx(tag)``), so ``fix``
+    writes them back."""
+
+    face_physical: np.ndarray
+    face_entity: np.ndarray
+    names: tuple[tuple[int, int, str], ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +89,8 @@ class TriMesh:
     obvious. ``coordinates`` and ``crs`` are what the file declares (the run decides, see
     :mod:`tinvalidate.coordinates`), ``coordinate_evidence`` what the reader found the kind
     from (it sets ``coordinates``). ``boundaries`` (fort.14/gr3 boundary sections),
-    ``boundary_lines`` (gmsh, UGRID), ``nodestrings`` (2dm), ``expected_topology`` (a raster's
+    ``boundary_lines`` (gmsh, UGRID), ``nodestrings`` (2dm), ``gmsh_groups`` (gmsh physical
+    groups of the triangles), ``expected_topology`` (a raster's
     nodata layout, ``{"components": C, "holes": H}``) are the file's declarations; ``raster``
     the source raster of a grid TIN; ``title`` the file's title line; ``elevation`` how z
     was derived (``"-depth"``: fort.14/gr3 depth, positive down, negated). ``extras`` keeps
@@ -94,6 +110,7 @@ class TriMesh:
     boundaries: BoundaryDeclarations | None = None
     boundary_lines: BoundaryLines | None = None
     nodestrings: list[np.ndarray] | None = None
+    gmsh_groups: GmshGroups | None = None
     expected_topology: dict[str, int] | None = None
     raster: SourceRaster | None = None
     labels: str | None = None
@@ -188,7 +205,7 @@ class TriMesh:
 
     def with_faces(self, faces: np.ndarray, face_labels: np.ndarray | None = None) -> TriMesh:
         """Same vertices and declarations, new connectivity (``face_labels`` for it); the
-        file lines of the faces no longer hold."""
+        file lines of the faces and the faces' gmsh groups no longer hold."""
         lines = None if self.lines is None else SourceLines(self.lines.vertices)
         return replace(self, faces=faces, face_labels=face_labels, extras=dict(self.extras),
-                       lines=lines)
+                       lines=lines, gmsh_groups=None)

@@ -119,7 +119,8 @@ def output_format(fmt: str | None, out: Path) -> str:
     """The format fix writes ``out`` in for an input of format ``fmt``: the input's own where
     tinvalidate has a writer for it (fort.14/.grd and gr3 as fort.14 text, 2dm: only these
     carry the input's labels and boundary sections); from any other input the meshio format
-    ``out``'s suffix names (vertices and triangles; PLY by tinvalidate's writer), or with a
+    ``out``'s suffix names (vertices and triangles; PLY by tinvalidate's writer; gmsh .msh
+    by tinvalidate's MSH 2.2 writer with the tags and physical groups), or with a
     name of no format the input's own meshio format, else PLY. An ``out`` named for a format
     that is not written (a fort.14 to ``out.ply``) is refused."""
     from ..io.formats import BY_NAME, FORMATS, MESHIO_SUFFIXES, SUFFIX_FORMAT, name_format

@@ -106,12 +106,16 @@ def _write_2dm(mesh: TriMesh, suffix: str) -> bytes:
 
 
 def _write_meshio(mesh: TriMesh, suffix: str) -> bytes:
-    """PLY by tinvalidate's own (ASCII) writer, the others by meshio: vertices and
-    triangles only."""
+    """PLY and gmsh .msh by tinvalidate's own writers (.msh with its labels, physical groups
+    and boundary line elements), the others by meshio: vertices and triangles only."""
     if suffix == ".ply":
         from .writers import ply_bytes
 
         return ply_bytes(mesh, f"tinvalidate fix of {Path(mesh.source or 'mesh').name}")
+    if suffix == ".msh":
+        from .writers import gmsh22_text
+
+        return gmsh22_text(mesh).encode("utf-8")
     import contextlib
     import io
     import tempfile

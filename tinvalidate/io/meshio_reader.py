@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..mesh import BoundaryLines, TriMesh
+from ..mesh import BoundaryLines, GmshGroups, TriMesh
 from ..source_lines import RecordLines, SourceLines
 from ._guard import check_off_header, check_ply_header, require_regular
 from .surface_lines import PLAIN_TEXT, plain_text_lines
@@ -69,7 +69,36 @@ def read_meshio(path: Path) -> TriMesh:
         src_lines = plain_text_lines(path, suffix, len(pts), len(faces))
     return TriMesh(pts, faces, vlab, flab, source=str(path),
                    format=path.suffix.lstrip(".").lower(), coordinates="unknown",
-                   labels=labels, boundary_lines=_boundary_lines(m, len(pts)), lines=src_lines)
+                   labels=labels, boundary_lines=_boundary_lines(m, len(pts)), lines=src_lines,
+                   gmsh_groups=_gmsh_groups(m, len(faces)) if suffix == ".msh" else None)
+
+
+def _block_tags(m, key: str, kind: str) -> np.ndarray | None:
+    """meshio's per-block ``gmsh:physical``/``gmsh:geometrical`` of the ``kind`` cells, in
+    the order the reader concatenates them (None when absent)."""
+    data = m.cell_data.get(key)
+    idx = [i for i, c in enumerate(m.cells) if c.type == kind]
+    if data is None or not idx:
+        return None
+    return np.concatenate([np.asarray(data[i]).ravel() for i in idx]).astype(np.int64)
+
+
+def _gmsh_groups(m, n_faces: int) -> GmshGroups | None:
+    """The triangles' physical and elementary tags and the physical names (gmsh only)."""
+    phys = _block_tags(m, "gmsh:physical", "triangle")
+    ent = _block_tags(m, "gmsh:geometrical", "triangle")
+    names = []
+    for k, v in (m.field_data or {}).items():  # meshio: name -> [tag, dim]
+        a = np.asarray(v).ravel()
+        if a.size == 2 and a.dtype.kind in "iu":
+            names.append((int(a[1]), int(a[0]), str(k)))
+    names.sort()
+    if phys is None and ent is None and not names:
+        return None
+    zero = np.zeros(n_faces, np.int64)
+    phys = zero if phys is None or len(phys) != n_faces else phys
+    ent = zero if ent is None or len(ent) != n_faces else ent
+    return GmshGroups(phys, ent, tuple(names))
 
 
 def _boundary_lines(m, n_points: int) -> BoundaryLines | None:
@@ -81,7 +110,5 @@ def _boundary_lines(m, n_points: int) -> BoundaryLines | None:
     edges = np.concatenate([np.asarray(m.cells[i].data, np.int64) for i in idx])
     if edges.ndim != 2 or edges.shape[1] != 2 or edges.min() < 0 or edges.max() >= n_points:
         return None
-    phys = m.cell_data.get("gmsh:physical")
-    tags = (np.concatenate([np.asarray(phys[i]).ravel() for i in idx]).astype(np.int64)
-            if phys is not None else None)
-    return BoundaryLines(edges, "gmsh line elements", tags)
+    return BoundaryLines(edges, "gmsh line elements", _block_tags(m, "gmsh:physical", "line"),
+                         _block_tags(m, "gmsh:geometrical", "line"))

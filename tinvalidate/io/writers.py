@@ -128,6 +128,51 @@ def twodm_text(mesh: TriMesh) -> str:
     return "".join(parts)
 
 
+def gmsh22_text(mesh: TriMesh) -> str:
+    """A gmsh MSH 2.2 ASCII file (gmsh reference manual, "MSH file format version 2"):
+    ``$PhysicalNames`` from ``mesh.gmsh_groups``, ``$Nodes`` with the mesh's node labels as
+    tags, ``$Elements`` with the triangles (type 2) under their own labels and the boundary
+    line elements (type 1) numbered after them, each with its physical and elementary tag
+    (physical 0, entity 1 where the mesh has none). Version 2.2 whatever the input's: every
+    gmsh reader (gmsh, meshio, PETSc/Firedrake, qmesh) reads it, and meshio's 4.1 writer
+    needs per-node entities that a repaired mesh does not have."""
+    vl, fl = _labels(mesh)
+    if len(np.unique(vl)) != len(vl) or (len(vl) and int(vl.min()) < 1):
+        vl = np.arange(1, mesh.n_vertices + 1)
+    if len(np.unique(fl)) != len(fl) or (len(fl) and int(fl.min()) < 1):
+        fl = np.arange(1, mesh.n_faces + 1)
+    g = mesh.gmsh_groups
+    m = mesh.n_faces
+    fphys = np.zeros(m, np.int64) if g is None else g.face_physical
+    fent = np.ones(m, np.int64) if g is None else g.face_entity
+    v = mesh.vertices
+    parts = ["$MeshFormat\n2.2 0 8\n$EndMeshFormat\n"]
+    names = [] if g is None else list(g.names)
+    if names:
+        parts.append(f"$PhysicalNames\n{len(names)}\n")
+        for dim, tag, name in names:
+            clean = name.replace('"', "'").replace("\n", " ").replace("\r", " ")
+            parts.append(f'{dim} {tag} "{clean}"\n')
+        parts.append("$EndPhysicalNames\n")
+    bl = mesh.boundary_lines
+    lines = np.zeros((0, 2), np.int64) if bl is None else np.asarray(bl.edges, np.int64)
+    nl = len(lines)
+    parts += [f"$Nodes\n{mesh.n_vertices}\n",
+              _rows(f"%d {G17} {G17} {G17}", vl, v[:, 0], v[:, 1], v[:, 2] + 0.0),
+              f"$EndNodes\n$Elements\n{m + nl}\n",
+              _rows("%d 2 2 %d %d %d %d %d", fl, fphys, fent,
+                    *(vl[mesh.faces[:, k]] for k in range(3)))]
+    if nl:
+        top = int(fl.max(initial=0))
+        lphys = np.zeros(nl, np.int64) if bl.tags is None else np.asarray(bl.tags, np.int64)
+        lent = np.ones(nl, np.int64) if bl.entities is None else np.asarray(bl.entities,
+                                                                            np.int64)
+        parts.append(_rows("%d 1 2 %d %d %d %d", top + 1 + np.arange(nl), lphys, lent,
+                           vl[lines[:, 0]], vl[lines[:, 1]]))
+    parts.append("$EndElements\n")
+    return "".join(parts)
+
+
 def ply_bytes(mesh: TriMesh, comment: str) -> bytes:
     """Binary little-endian PLY by meshio, deterministic: its timestamped comment line
     replaced by ``comment``."""
