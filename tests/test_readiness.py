@@ -536,6 +536,89 @@ def test_readiness_numba_and_numpy_kernels_agree_exactly(geographic):
                                        columns=2) == rd.written_decimals(w, fast=False) <= d
 
 
+def _scattered_mesh(seed: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """A 30 x 40 grid TIN with vertices and faces shuffled (random file order), a NaN depth,
+    a face with a repeated index, an exactly collinear face and duplicate coordinates."""
+    rng = np.random.default_rng(seed)
+    v, f = grid_tin(-rng.uniform(1, 80, (30, 40)), np.arange(40) * 10.0,
+                    np.arange(30) * 10.0, "main")
+    v[17, 2] = np.nan
+    p = rng.permutation(len(v))
+    inv = np.empty_like(p)
+    inv[p] = np.arange(len(p))
+    v, f = v[p], inv[f][rng.permutation(len(f))]
+    f = np.vstack([f, [[f[0, 0], f[0, 0], f[0, 1]]]])  # repeated index
+    v = np.vstack([v, [[1.0, 1.0, -3.0], [2.0, 2.0, -3.0], [3.0, 3.0, -3.0]]])
+    f = np.vstack([f, [[len(v) - 3, len(v) - 2, len(v) - 1]]])  # exactly collinear
+    v = np.vstack([v, v[:1]])  # an orphan coinciding with node 0
+    return v, f.astype(np.int32)
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_face_pass_on_the_local_copy_is_the_file_order_pass(monkeypatch, seed):
+    """The compiled face pass run on the renumbered copy (``local``) gives the plain pass's
+    arrays bit for bit, its shortest edges per node and its float32 candidates; and both
+    equal the numpy path's."""
+    from tinvalidate import readiness as rd
+    from tinvalidate._renumber import Renumbering
+
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    v, f = _scattered_mesh(seed)
+    r = Renumbering(v, f, len(v))
+    local = rd.LocalOrder(r.perm, r.faces, r.fperm)
+    grid = rd.MapGrid.of(v)
+    want = rd.face_pass(v, f, None, False, grid, fast=False)
+    plain = rd.face_pass(v, f, None, False, grid, fast=True)
+    got = rd.face_pass(v, f, None, False, grid, fast=True, local=local)
+    for name in ("depth", "gradient", "longest", "cell"):
+        a, b = getattr(plain.field, name), getattr(got.field, name)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name  # bit for bit
+        assert np.array_equal(getattr(want.field, name), b, equal_nan=True), name
+    assert np.isnan(got.field.depth).sum() == np.isnan(v[f, 2]).any(axis=1).sum() == 3
+    for fp in (plain, got):
+        assert want.node_dx.tobytes() == fp.node_dx.tobytes()
+        assert fp.float32_candidates.dtype == np.int64
+        assert fp.float32_candidates.tolist() == want.float32_candidates.tolist()
+    assert np.isinf(got.node_dx[-1])  # the orphan: no edge
+    # the shortest edge at a node, brute force over the faces' sides
+    dx = np.full(len(v), np.inf)
+    for a, b, c in f.tolist():
+        for i, j in ((a, b), (b, c), (c, a)):
+            d = math.hypot(v[i, 0] - v[j, 0], v[i, 1] - v[j, 1])
+            dx[i], dx[j] = min(dx[i], d), min(dx[j], d)
+    assert got.node_dx.tolist() == dx.tolist()
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+def test_map_grid_and_float32_bound_extremes_match_numpy(monkeypatch, numba):
+    """MapGrid.of's and float32_error_bound's compiled extremes (meshes of 100000+ nodes)
+    against numpy's: NaN and inf nodes, signed zero extremes, all non-finite."""
+    from tinvalidate import readiness as rd
+
+    rng = np.random.default_rng(1)
+    base = rng.normal(size=(150_000, 3)) * 1000
+    cases = [base, np.vstack([base, [[np.nan, 1, 0], [5, np.inf, 0], [-np.inf, 3, 0]]]),
+             np.full((150_000, 3), np.nan),
+             np.vstack([np.zeros((80_000, 3)), -np.ones((80_000, 3))]),
+             np.vstack([-np.zeros((80_000, 3)), np.ones((80_000, 3))])]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    for v in cases:
+        got = rd.MapGrid.of(v), rd.float32_error_bound(v)
+        x, y = v[:, 0], v[:, 1]
+        fin = np.isfinite(x) & np.isfinite(y)
+        if fin.any():
+            x0, y0 = float(x[fin].min()), float(y[fin].min())
+            want = rd.MapGrid(x0, y0, (float(x[fin].max()) - x0) or 1.0,
+                              (float(y[fin].max()) - y0) or 1.0)
+        else:
+            want = rd.MapGrid(0.0, 0.0, 1.0, 1.0)
+        assert repr(got[0]) == repr(want)
+        big = max(float(np.abs(x).max()), float(np.abs(y).max()))
+        bound = math.inf if not big < float(np.finfo(np.float32).max) else \
+            math.ldexp(1.0, math.frexp(big)[1] - 25)
+        assert got[1] == bound
+
+
 def test_float32_error_bound_covers_every_rounding_error():
     """The bound that lets the face pass skip the exact float32 test is never below a
     node's actual float32 rounding error (brute force over scales, subnormals included)."""

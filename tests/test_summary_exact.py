@@ -191,3 +191,43 @@ def test_histogram_precision_follows_numpy_promotion(monkeypatch):
     monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
     assert sm.histogram_counts(v, lo, hi).tolist() == want[0].tolist()
     assert sm.summarize(v, hist_range=(lo, hi)) == want[1]
+
+
+_F64 = {
+    "normal": _RNG.standard_normal(200_000),
+    "nan-and-inf": np.where(_RNG.random(200_000) < 0.1, np.nan,
+                            np.where(_RNG.random(200_000) < 0.01, -np.inf,
+                                     _RNG.standard_normal(200_000))),
+    "crowded-ones": np.concatenate([np.ones(300_000), _RNG.random(1000) + 1.0]),
+    "wide": np.exp(_RNG.standard_normal(100_000) * 50),
+    "subnormal-and-one": np.concatenate([_RNG.random(100_000) * 1e-310, [1.0]]),
+    "ties": np.repeat(_RNG.random(700), 100),
+    "one-value": np.full(100_000, 2.5),
+    "signed-zeros": np.concatenate([np.zeros(50_000), -np.zeros(50_000), _RNG.random(50_000)]),
+    "all-nan": np.full(70_000, np.nan),
+}
+
+
+@pytest.mark.parametrize("name", list(_F64))
+def test_compiled_float64_summary_equals_numpy_and_sorting(monkeypatch, name):
+    """The two-pass compiled float64 summary (``_summarize_f64``) against the numpy path and
+    np.percentile / np.sort / the exact rational mean of the finite values."""
+    v = _F64[name]
+    finite = v[np.isfinite(v)]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    fast = [sm.summarize(v, hist_range=hr) for hr in (None, (0.0, 1.0), (5.0, 5.0))]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+    assert [sm.summarize(v, hist_range=hr) for hr in (None, (0.0, 1.0), (5.0, 5.0))] == fast
+    compiled = sm._summarize_f64(v, 64, sm.PERCENTILES, (0.0, 1.0))
+    assert (compiled is None) == (name == "signed-zeros")  # -0.0: the numpy path's
+    if compiled is not None:
+        assert compiled == fast[1]
+    stats = fast[1][0]
+    assert stats["count"] == len(finite)
+    if len(finite):
+        assert {p: stats[f"p{p}"] for p in sm.PERCENTILES} == {
+            p: float(np.percentile(finite, p)) for p in sm.PERCENTILES}
+        assert stats["mean"] == _mean_oracle(finite.tolist())
+        assert (stats["min"], stats["max"]) == (float(finite.min()), float(finite.max()))
+        t = np.clip((finite - 0.0) * 64.0, 0, 63).astype(np.int64)
+        assert fast[1][1]["counts"] == np.bincount(t, minlength=64).tolist()

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._fast import frozen, index_dtype, njit, use_fast
-from .geometry.measures import _CCW_ERRBOUND_A, _det_exact
+from .geometry.measures import _CCW_ERRBOUND_A, LocalOrder, _det_exact
+from .geometry.neighbours import bucket_shift
 
 # ADCIRC's Earth radius: the CPP projection of its fort.14 coordinates uses R = 6378206.4 m
 # (the Clarke 1866 equatorial radius): ADCIRC's own MATLAB utility AdcircCppForward, the
@@ -408,14 +409,20 @@ class FacePass:
 
 
 def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
-              geographic: bool, grid: MapGrid | None = None, fast: bool | None = None
-              ) -> FacePass:
+              geographic: bool, grid: MapGrid | None = None, fast: bool | None = None,
+              local: LocalOrder | None = None) -> FacePass:
     """``face_field``, ``node_dx`` and (projected meshes) the float32 candidates of
     ``orientation_changes`` in one pass over the faces, so the corners are gathered once.
 
     The shortest edge at a node is the minimum over its faces' sides (every edge is a side;
     ``sqrt`` is monotone and correctly rounded, so the minimum of the squared lengths gives
-    the same value); lon/lat meshes keep the per-edge haversine of ``node_dx`` (``edges``)."""
+    the same value); lon/lat meshes keep the per-edge haversine of ``node_dx`` (``edges``).
+
+    ``local`` (the compiled projected path only): the same faces in a spatially ordered
+    vertex numbering (``_renumber.Renumbering``), as for ``geometry.face_geometry``: the
+    pass runs on that copy, whose corner gathers and shortest-edge updates hit the cache,
+    and its arrays go back to the file's order. Each face reads the same coordinates in
+    the same corner order and a minimum does not depend on the order: the same values."""
     m = len(faces)
     grid = grid or MapGrid.of(vertices)
     if fast is None:
@@ -427,6 +434,8 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
     out = FaceField(*(np.empty(m) for _ in range(3)), np.empty(m, np.int16))
     dx = np.full(len(vertices), np.inf)
     emax = float32_error_bound(vertices)
+    if fast and local is not None:
+        return _face_pass_local(vertices, local, grid, emax, out, dx)
     if fast:
         cand = np.empty(m, np.bool_)
         _face_pass_kernel(frozen(vertices, np.float64), frozen(faces, index_dtype(len(vertices))),
@@ -446,6 +455,76 @@ def face_pass(vertices: np.ndarray, faces: np.ndarray, edges: np.ndarray | None,
     return FacePass(out, dx, np.concatenate(found))
 
 
+def _face_pass_local(vertices: np.ndarray, local: LocalOrder, grid: MapGrid, emax: float,
+                     out: FaceField, dx: np.ndarray) -> FacePass:
+    """``face_pass``'s compiled loop on the locally numbered copy ``local``; its per-face
+    arrays scattered to the file's face order (``out``), the shortest edges to the file's
+    vertex numbers (``dx``), the candidates mapped to file rows and sorted."""
+    m = len(local.fperm)
+    perm = frozen(local.perm, local.perm.dtype)
+    v_local = np.empty((len(perm), 3))
+    _gather_rows(frozen(vertices, np.float64), perm, v_local)
+    loc = FaceField(*(np.empty(m) for _ in range(3)), np.empty(m, np.int16))
+    dx_local = np.full(len(perm), np.inf)
+    cand = np.empty(m, np.bool_)
+    _face_pass_kernel(frozen(v_local, np.float64),
+                      frozen(local.faces, index_dtype(len(vertices))),
+                      float(grid.x0), float(grid.y0), float(grid.bins / grid.sx),
+                      float(grid.bins / grid.sy), grid.bins, _CCW_ERRBOUND_A, _EPS4, emax,
+                      loc.depth, loc.gradient, loc.longest, loc.cell, dx_local, cand)
+    del v_local
+    fperm = frozen(local.fperm, local.fperm.dtype)
+    src, dst = _bucket_order(fperm)
+    for a, b in ((loc.depth, out.depth), (loc.gradient, out.gradient),
+                 (loc.longest, out.longest)):
+        _scatter_in_order(src, dst, a, b)
+    _scatter_in_order(src, dst, loc.cell, out.cell)
+    del src, dst
+    dx[local.perm] = dx_local
+    np.sqrt(dx, out=dx)
+    return FacePass(out, dx, np.sort(local.fperm[np.flatnonzero(cand)]).astype(np.int64))
+
+
+@njit(cache=True, nogil=True)
+def _gather_rows(v, perm, out):  # pragma: no cover - compiled
+    """``out[i] = v[perm[i]]`` for rows of three."""
+    for i in range(perm.shape[0]):
+        p = perm[i]
+        out[i, 0], out[i, 1], out[i, 2] = v[p, 0], v[p, 1], v[p, 2]
+
+
+@njit(cache=True, nogil=True)
+def _bucket_order(fperm):  # pragma: no cover - compiled
+    """(src, dst): the rows ``j`` of a scatter ``b[fperm[j]] = a[j]`` dealt into about 256
+    buckets of destination ranges (``src`` the rows, ``dst`` their destinations, bucket by
+    bucket), so that each array's scatter (``_scatter_in_order``) reads 256 sequential
+    streams and writes within one cache-sized range at a time instead of missing the cache
+    once per row (as ``geometry.measures._scatter_rows``)."""
+    m = fperm.shape[0]
+    shift, n_b = bucket_shift(m)
+    cnt = np.zeros(n_b + 1, np.int64)
+    for j in range(m):
+        cnt[(fperm[j] >> shift) + 1] += 1
+    for k in range(n_b):
+        cnt[k + 1] += cnt[k]
+    src = np.empty(m, np.int32)
+    dst = np.empty(m, np.int32)
+    for j in range(m):
+        r = fperm[j]
+        p = cnt[r >> shift]
+        cnt[r >> shift] = p + 1
+        src[p] = j
+        dst[p] = r
+    return src, dst
+
+
+@njit(cache=True, nogil=True)
+def _scatter_in_order(src, dst, a, b):  # pragma: no cover - compiled; tested vs numpy
+    """``b[dst[p]] = a[src[p]]`` in ``_bucket_order``'s order."""
+    for p in range(src.shape[0]):
+        b[dst[p]] = a[src[p]]
+
+
 _EPS4 = 4.0 * float(np.finfo(np.float64).eps)
 
 
@@ -454,7 +533,10 @@ def float32_error_bound(vertices: np.ndarray) -> float:
     step at the largest magnitude; inf when that is not finite, so nothing is ruled out)."""
     if not len(vertices):
         return 0.0
-    bx, by = float(np.abs(vertices[:, 0]).max()), float(np.abs(vertices[:, 1]).max())
+    if use_fast(len(vertices) // 2):
+        bx, by = (float(b) for b in _abs_max_xy(frozen(vertices, np.float64)))
+    else:
+        bx, by = float(np.abs(vertices[:, 0]).max()), float(np.abs(vertices[:, 1]).max())
     top = float(np.finfo(np.float32).max)
     if not (bx < top and by < top):  # NaN too
         return math.inf
@@ -1037,6 +1119,13 @@ class MapGrid:
 
     @classmethod
     def of(cls, vertices: np.ndarray, bins: int = 64) -> MapGrid:
+        if use_fast(len(vertices) // 2):  # the same extremes in one compiled pass
+            ok, x0, x1, y0, y1 = _finite_extent(frozen(vertices, np.float64))
+            if not ok:
+                return cls(0.0, 0.0, 1.0, 1.0, bins)
+            if 0.0 not in (x0, x1, y0, y1):  # a zero extreme: numpy's choice of its sign
+                return cls(float(x0), float(y0), (float(x1) - x0) or 1.0,
+                           (float(y1) - y0) or 1.0, bins)
         x, y = vertices[:, 0], vertices[:, 1]
         fin = np.isfinite(x) & np.isfinite(y)
         if not fin.any():
@@ -1091,6 +1180,33 @@ class MapGrid:
         return {"x_edges": np.linspace(self.x0, self.x0 + self.sx, b + 1).tolist(),
                 "y_edges": np.linspace(self.y0, self.y0 + self.sy, b + 1).tolist(),
                 "max": [[c if np.isfinite(c) else None for c in row] for row in rows]}
+
+
+@njit(cache=True, nogil=True)
+def _finite_extent(v):  # pragma: no cover - compiled; tested against MapGrid's numpy path
+    """(any point with finite x and y, min x, max x, min y, max y over those points)."""
+    x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
+    ok = False
+    for i in range(v.shape[0]):
+        x, y = v[i, 0], v[i, 1]
+        if np.isfinite(x) and np.isfinite(y):
+            ok = True
+            x0, x1 = min(x0, x), max(x1, x)
+            y0, y1 = min(y0, y), max(y1, y)
+    return ok, x0, x1, y0, y1
+
+
+@njit(cache=True, nogil=True)
+def _abs_max_xy(v):  # pragma: no cover - compiled; tested against numpy
+    """(max |x|, max |y|) over the rows of ``v``; NaN when one is NaN (as np.max)."""
+    bx, by = 0.0, 0.0
+    for i in range(v.shape[0]):
+        ax, ay = abs(v[i, 0]), abs(v[i, 1])
+        if not ax <= bx:  # larger, or NaN
+            bx = ax if bx == bx else bx
+        if not ay <= by:
+            by = ay if by == by else by
+    return bx, by
 
 
 @njit(cache=True, nogil=True)

@@ -51,8 +51,10 @@ def _pass(ctx: MeshContext) -> rd.FacePass:
     """The one pass over the faces that R801, R803, R804 and R806 share (cached)."""
     def compute() -> rd.FacePass:
         geographic, _, _ = _frame(ctx)
+        r = None if geographic else ctx.renumbering  # the S/M/T layers' local copy
+        local = None if r is None else rd.LocalOrder(r.perm, r.faces, r.fperm)
         return rd.face_pass(ctx.mesh.vertices, ctx.faces, ctx.edges if geographic else None,
-                            geographic, _map_grid(ctx))
+                            geographic, _map_grid(ctx), local=local)
     return ctx.cached("readiness.pass", compute)
 
 
@@ -197,12 +199,13 @@ class Courant(Check["Courant.Params"]):
                 "map": {"measure": "courant number", "unit": "", "of": "nodes (max per cell)",
                         **grid.map_of(cf.cell_max, cf.map_any)}}
         h = np.maximum(-np.asarray(ctx.mesh.vertices[bad, 2], np.float64), p.min_depth_m)
-        fs = FindingSet("vertex", bad, c[bad],
+        c_bad, dx_bad = c[bad], dx[bad]
+        fs = FindingSet("vertex", bad, c_bad,
                         note=[f"C = {_fmt(ci)} (dt {dt:g} s, dx {_fmt(d, units.length)}, "
                               f"h {_fmt(hh, units.elevation)})" for ci, d, hh in zip(
-                                  c[bad][:1000].tolist(), dx[bad][:1000].tolist(),
+                                  c_bad[:1000].tolist(), dx_bad[:1000].tolist(),
                                   h[:1000].tolist(), strict=True)],
-                        extra={"courant": c[bad], f"dx_{unit.replace(' ', '_')}": dx[bad],
+                        extra={"courant": c_bad, f"dx_{unit.replace(' ', '_')}": dx_bad,
                                "depth_used_m": h})
         parts = []
         if len(too_high):

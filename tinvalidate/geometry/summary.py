@@ -39,10 +39,10 @@ def _order_stats(v: np.ndarray, ks: list[int], lo: float, hi: float, fine: int =
 
     if depth == 0 and v.dtype == np.float32 and len(v) > 65536 and use_fast(len(v)):
         return _order_stats_f32(v, ks)
-    if len(v) <= 65536 or depth >= 6:
+    scale = fine / (hi - lo)  # inf for a range of a few subnormals: partition those
+    if len(v) <= 65536 or depth >= 6 or not np.isfinite(scale):
         part = np.partition(v, ks)
         return {k: float(part[k]) for k in ks}
-    scale = fine / (hi - lo)
     counts = np.zeros(fine, np.int64)
     for c in range(0, len(v), _CHUNK):
         counts += np.bincount(_bins(v[c:c + _CHUNK], lo, scale, fine), minlength=fine)
@@ -322,7 +322,13 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
     10 M values. Histogram: ``bins`` counts and ``bins + 1`` edges over ``hist_range``
     (default min..max); values outside the range are counted in the end bins.
     """
+    from .._fast import use_fast
+
     v = values
+    if v.dtype == np.float64 and v.size > 65536 and use_fast(v.size):
+        fused = _summarize_f64(v, bins, percentiles, hist_range)
+        if fused is not None:
+            return fused
     if v.size and not np.isfinite(float(v.min()) + float(v.max())):
         v = v[np.isfinite(v)]
     n = int(v.size)
@@ -330,14 +336,123 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
         return {"count": 0}, {"counts": [], "edges": []}
     lo, hi = float(v.min()), float(v.max())
     hr = hist_range if hist_range is not None else (lo, hi)
-    from .._fast import use_fast
-
     if v.dtype == np.float32 and n > 65536 and use_fast(n):
         return statistics(n, lo, hi, *_fused_f32(v, needed_ranks(n, percentiles), lo, hi, hr,
                                                  bins), hr, percentiles)
     return statistics(n, lo, hi, exact_sum(v), _order_stats(v, needed_ranks(n, percentiles),
                                                               lo, hi),
                       histogram_counts(v, hr[0], hr[1], bins), hr, percentiles)
+
+
+def _summarize_f64(values: np.ndarray, bins: int, percentiles: tuple[int, ...],
+                   hist_range: tuple[float, float] | None) -> tuple[dict, dict] | None:
+    """``summarize`` of float64 values in two compiled streaming passes (the numpy path
+    makes a finite copy, two reductions, a sum pass, a histogram pass and several order
+    statistics passes): the finite count and range, the exact sum and the counts of the
+    sort keys' high 16 bits, then the histogram and the values in the ranks' high bins,
+    whose order statistics are found as ``_order_stats`` finds them (exact, so the same
+    values). None (the numpy path) when the values hold a -0.0, whose key sorts it apart
+    from 0.0 where the numpy path's partitions do not, or span too little for bins."""
+    v = np.ascontiguousarray(values)
+    bits = v.view(np.int64)
+    acc_hi = np.zeros(2048, np.int64)
+    acc_lo = np.zeros(2048, np.int64)
+    high = np.zeros(1 << 16, np.int64)
+    n, lo, hi, neg_zero = _range_sums_keys(v, bits, acc_hi, acc_lo, high)
+    if neg_zero:
+        return None
+    if n == 0:
+        return {"count": 0}, {"counts": [], "edges": []}
+    lo, hi = float(lo), float(hi)
+    hr = hist_range if hist_range is not None else (lo, hi)
+    hlo, hhi = hr
+    if hhi <= hlo:
+        hhi = hlo + 1.0
+    scale = bins / (hhi - hlo)
+    if not np.isfinite(scale):  # a range of a few subnormals: the numpy path's business
+        return None
+    ks = needed_ranks(n, percentiles)
+    total = _joined(acc_hi, acc_lo, _UNIT_EXP)
+    counts = np.zeros(bins, np.int64)
+    t = np.result_type(v, hlo).type  # the precision of ``_bins``'s (v - lo) * scale
+    if hi <= lo:  # one value n times: its bin, n times
+        _bin_counts(np.array([lo]), t(hlo), t(scale), counts)
+        return statistics(n, lo, hi, total, {k: lo for k in ks}, counts * n, hr, percentiles)
+    cum = np.cumsum(high)
+    kk = np.asarray(ks, np.int64)
+    d1 = np.searchsorted(cum, kk, side="right")
+    targets = np.unique(d1)
+    lut = np.full(1 << 16, -1, np.int64)
+    lut[targets] = np.arange(len(targets))
+    starts = np.zeros(len(targets) + 1, np.int64)
+    np.cumsum(high[targets], out=starts[1:])
+    gathered = np.empty(int(starts[-1]))
+    _bins_and_gather(v, bits, t(hlo), t(scale), counts, lut, starts[:-1].copy(), gathered)
+    order_stat: dict[int, float] = {}
+    for t_i, b in enumerate(targets.tolist()):
+        sub = gathered[starts[t_i]:starts[t_i + 1]]
+        before = int(cum[b - 1]) if b > 0 else 0
+        sub_ks = [k - before for k, kb in zip(ks, d1.tolist(), strict=True) if kb == b]
+        res = _order_stats(sub, sub_ks, float(sub.min()), float(sub.max()), depth=1)
+        order_stat.update({k + before: val for k, val in res.items()})
+    return statistics(n, lo, hi, total, order_stat, counts, hr, percentiles)
+
+
+@njit(cache=True, nogil=True)
+def _f64_key_high(b):  # pragma: no cover - compiled
+    """The high 16 bits of ``sort_keys``'s 64-bit key of float64 bits ``b``."""
+    k = ~b if b < 0 else b | np.int64(-0x8000000000000000)
+    return (k >> 48) & 0xFFFF
+
+
+@njit(cache=True, nogil=True)
+def _range_sums_keys(v, bits, acc_hi, acc_lo, high
+                     ):  # pragma: no cover - compiled; tested against the numpy path
+    """Over the finite values: their count, min and max, whether a -0.0 occurs,
+    ``_exp_sums`` (float64: 52 fraction bits, 2048 exponents) and the counts of the sort
+    keys' high 16 bits, in one loop."""
+    n = 0
+    lo, hi = np.inf, -np.inf
+    neg_zero = False
+    nz = np.int64(-0x8000000000000000)  # the bits of -0.0
+    mask = (np.int64(1) << 52) - 1
+    for i in range(v.shape[0]):
+        x = v[i]
+        if not np.isfinite(x):
+            continue
+        n += 1
+        lo = min(lo, x)
+        hi = max(hi, x)
+        b = bits[i]
+        if b == nz:
+            neg_zero = True
+        e = (b >> 52) & 2047
+        m = b & mask
+        if e != 0:
+            m |= np.int64(1) << 52
+        if b < 0:
+            m = -m
+        acc_hi[e] += m >> 26
+        acc_lo[e] += m & 0x3FFFFFF
+        high[_f64_key_high(b)] += 1
+    return n, lo, hi, neg_zero
+
+
+@njit(cache=True, nogil=True)
+def _bins_and_gather(v, bits, lo, scale, counts, lut, pos, out
+                     ):  # pragma: no cover - compiled; tested against the numpy path
+    """``_bin_counts`` of the finite values, and those whose key's high bits ``lut`` maps
+    to a group gathered (in position order) at ``pos[group]`` onwards, in one loop."""
+    top = counts.shape[0] - 1
+    for i in range(v.shape[0]):
+        x = v[i]
+        if not np.isfinite(x):
+            continue
+        _count_bin(counts, (x - lo) * scale, top)
+        g = lut[_f64_key_high(bits[i])]
+        if g >= 0:
+            out[pos[g]] = x
+            pos[g] += 1
 
 
 def _fused_f32(v: np.ndarray, ks: list[int], lo: float, hi: float,
