@@ -231,19 +231,3 @@ def test_compiled_float64_summary_equals_numpy_and_sorting(monkeypatch, name):
         assert (stats["min"], stats["max"]) == (float(finite.min()), float(finite.max()))
         t = np.clip((finite - 0.0) * 64.0, 0, 63).astype(np.int64)
         assert fast[1][1]["counts"] == np.bincount(t, minlength=64).tolist()
-
-
-def test_compiled_float32_extremes_are_numpys_or_declined():
-    """``_extremes_f32`` (one pass for min and max): numpy's values, None (numpy's own
-    reductions) with a NaN, an infinity or a zero extreme (whose sign numpy picks)."""
-    rng = np.random.default_rng(2)
-    v = (rng.random(100_000) * 60 + 1e-3).astype(np.float32)
-    assert sm._extremes_f32(v) == (float(v.min()), float(v.max()))
-    neg = -v
-    assert sm._extremes_f32(neg) == (float(neg.min()), float(neg.max()))
-    for bad in (np.nan, np.inf, -np.inf, 0.0, -0.0):
-        w = v.copy()
-        w[777] = bad
-        if bad == 0.0:
-            w = np.abs(w) if math.copysign(1, bad) > 0 else w  # a zero minimum
-        assert sm._extremes_f32(w) is None

@@ -329,15 +329,12 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
         fused = _summarize_f64(v, bins, percentiles, hist_range)
         if fused is not None:
             return fused
-    extremes = None
-    if v.dtype == np.float32 and v.size > 65536 and use_fast(v.size):
-        extremes = _extremes_f32(v)  # one compiled pass for min and max
-    if extremes is None and v.size and not np.isfinite(float(v.min()) + float(v.max())):
+    if v.size and not np.isfinite(float(v.min()) + float(v.max())):
         v = v[np.isfinite(v)]
     n = int(v.size)
     if n == 0:
         return {"count": 0}, {"counts": [], "edges": []}
-    lo, hi = (float(v.min()), float(v.max())) if extremes is None else extremes
+    lo, hi = float(v.min()), float(v.max())
     hr = hist_range if hist_range is not None else (lo, hi)
     if v.dtype == np.float32 and n > 65536 and use_fast(n):
         return statistics(n, lo, hi, *_fused_f32(v, needed_ranks(n, percentiles), lo, hi, hr,
@@ -345,29 +342,6 @@ def summarize(values: np.ndarray, bins: int = 64, percentiles: tuple[int, ...] =
     return statistics(n, lo, hi, exact_sum(v), _order_stats(v, needed_ranks(n, percentiles),
                                                               lo, hi),
                       histogram_counts(v, hr[0], hr[1], bins), hr, percentiles)
-
-
-def _extremes_f32(v: np.ndarray) -> tuple[float, float] | None:
-    """(min, max) of float32 values in one compiled pass, None (numpy's reductions) when
-    a value is not finite or an extreme is zero (numpy's choice of its sign is kept)."""
-    n, lo, hi = _finite_min_max(np.ascontiguousarray(v))
-    if n != v.size or lo == 0 or hi == 0:
-        return None
-    return float(lo), float(hi)
-
-
-@njit(cache=True, nogil=True)
-def _finite_min_max(v):  # pragma: no cover - compiled; tested against numpy
-    """(finite count, min, max of the finite values)."""
-    n = 0
-    lo, hi = np.inf, -np.inf
-    for i in range(v.shape[0]):
-        x = v[i]
-        if np.isfinite(x):
-            n += 1
-            lo = min(lo, x)
-            hi = max(hi, x)
-    return n, lo, hi
 
 
 def _summarize_f64(values: np.ndarray, bins: int, percentiles: tuple[int, ...],
