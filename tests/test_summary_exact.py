@@ -231,3 +231,18 @@ def test_compiled_float64_summary_equals_numpy_and_sorting(monkeypatch, name):
         assert (stats["min"], stats["max"]) == (float(finite.min()), float(finite.max()))
         t = np.clip((finite - 0.0) * 64.0, 0, 63).astype(np.int64)
         assert fast[1][1]["counts"] == np.bincount(t, minlength=64).tolist()
+
+
+@pytest.mark.parametrize("numba", ["0", "1"])
+def test_histogram_over_a_range_of_a_few_subnormals(monkeypatch, numba):
+    """``bins / (hi - lo)`` overflows to inf when the range is a few subnormals, and
+    ``(lo - lo) * inf`` is NaN: the values at ``lo`` go to the first bin, those above it to
+    the last (the limit of ever narrower bins), on both paths. It raised ValueError on the
+    numpy path and indexed ``counts[int(NaN)]`` in the compiled one."""
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    v = np.array([0.0, 5e-324, 1e-323, 0.0] * 20000)  # 80,000 values: the compiled path too
+    counts = sm.histogram_counts(v, 0.0, 1e-323)
+    assert counts[0] == 40000 and counts[63] == 40000 and counts.sum() == len(v)
+    stats, hist = sm.summarize(v)
+    assert (stats["count"], stats["min"], stats["max"]) == (80000, 0.0, 1e-323)
+    assert sum(hist["counts"]) == 80000

@@ -19,8 +19,15 @@ PERCENTILES = (1, 5, 50, 95, 99)
 
 
 def _bins(v: np.ndarray, lo: float, scale: float, n: int) -> np.ndarray:
+    """Bin of each value; ``scale`` is inf for a range of a few subnormals, where
+    ``(lo - lo) * inf`` is NaN: such a position is the first bin (as in ``_count_bin``)."""
     t = v - lo
-    t *= scale
+    if np.isfinite(scale):
+        t *= scale
+    else:
+        with np.errstate(invalid="ignore"):
+            t *= scale
+        t[np.isnan(t)] = 0
     np.clip(t, 0, n - 1, out=t)
     return t.astype(np.int32)
 
@@ -275,13 +282,15 @@ def histogram_counts(v: np.ndarray, lo: float, hi: float, bins: int = 64) -> np.
 
 @njit(inline="always")
 def _count_bin(counts, t, top):  # pragma: no cover - compiled
-    """One value at bin position ``t``: ``_bins``'s clip to the end bins and truncation."""
-    if t < 0:
-        counts[0] += 1
-    elif t > top:
+    """One value at bin position ``t``: ``_bins``'s clip to the end bins and truncation; a
+    NaN position (``0 * inf`` on a range of a few subnormals) is the first bin, never an
+    index."""
+    if t > top:
         counts[top] += 1
-    else:
+    elif t >= 0:
         counts[int(t)] += 1
+    else:
+        counts[0] += 1
 
 
 @njit(cache=True, nogil=True)
