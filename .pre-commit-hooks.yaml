@@ -14,7 +14,7 @@
   entry: tinvalidate run
   language: python
   # generated from the format registry (tinvalidate/io/formats.py: precommit_pattern)
-  files: '(?i)(^|/)((fort\.14|fort\.grd)[^/]*|[^/]+\.(14|2dm|gr3|grd|inp|med|mesh|msh|nc|nc4|node|obj|off|ply|stl|vtk|vtu|xdmf|xmf))$'
+  files: '(?i)(^|/)((fort\.14|fort\.grd)[^/]*|[^/]+\.(14|2dm|gr3|grd|inp|med|mesh|msh|nc|nc4|node|obj|off|ply|selafin|slf|srf|stl|vtk|vtu|xdmf|xmf))$'
   types: [file]
   pass_filenames: true
   require_serial: true

@@ -60,16 +60,17 @@ def test_precommit_pattern_folds_case_as_the_folder_search_does(tmp_path):
 
 def test_folder_search_takes_exactly_the_registry_names(tmp_path):
     names = ["a.14", "b.gr3", "c.2dm", "d.node", "d.ele", "e.nc", "f.ply", "g.msh", "fort.14",
-             "h.tif", "i.asc", "j.npz", "hgrid.ll", "k.txt"]
+             "h.tif", "i.asc", "j.npz", "hgrid.ll", "k.txt", "l.slf", "m.selafin", "n.srf"]
     for n in names:
         (tmp_path / n).write_text("x")
     got = sorted(Path(p).name for p in expand_inputs([str(tmp_path)]))
-    assert got == ["a.14", "b.gr3", "c.2dm", "d.node", "e.nc", "f.ply", "fort.14", "g.msh"]
+    assert got == ["a.14", "b.gr3", "c.2dm", "d.node", "e.nc", "f.ply", "fort.14", "g.msh",
+                   "l.slf", "m.selafin", "n.srf"]
 
 
 def test_format_in_names_are_the_registry_rows():
-    assert FORMATS == reg.NAMES == ("adcirc", "schism", "2dm", "triangle", "ugrid", "npz",
-                                    "asc", "geotiff", "meshio")
+    assert FORMATS == reg.NAMES == ("adcirc", "schism", "2dm", "triangle", "ugrid", "selafin",
+                                    "npz", "asc", "geotiff", "meshio")
     assert all(reg.BY_NAME[n].reader is not None for n in reg.NAMES)
     assert {n for n in reg.NAMES if reg.BY_NAME[n].writer} == {"adcirc", "schism", "2dm",
                                                                 "meshio"}
@@ -80,6 +81,9 @@ def test_format_in_names_are_the_registry_rows():
     ("grid.dat", b"\x89HDF\r\n\x1a\nrest", "ugrid"),
     ("dem.bin", b"II*\x00rest", "geotiff"),
     ("arrays", b"PK\x03\x04rest", "npz"),
+    # SELAFIN by structure: title record (marker 80, 80 bytes, marker 80), then marker 8
+    ("geo.dat", b"\0\0\0P" + b" " * 80 + b"\0\0\0P\0\0\0\x08" + bytes(8), "selafin"),
+    ("geo", b"P\0\0\0" + b" " * 80 + b"P\0\0\0\x08\0\0\0" + bytes(8), "selafin"),
     ("fort.14.old", b"title\n2 4\n", "adcirc"),    # by name
     ("hgrid.ll", b"title\n2 4\n", "schism"),
     ("mesh.txt", b"MESH2D\nE3T 1 1 2 3 1\n", "2dm"),  # by content
@@ -105,7 +109,7 @@ def test_unknown_content_names_every_format(tmp_path):
 def test_readers_share_helpers_through_one_module_only():
     """No reader imports a sibling reader's names; shared parsing is io/_cells.py, _text.py."""
     readers = {"adcirc", "sms2dm", "triangle", "ugrid", "raster", "meshio_reader",
-               "gmsh_labels"}
+               "gmsh_labels", "selafin"}
     for path in (ROOT / "tinvalidate" / "io").glob("*.py"):
         text = path.read_text(encoding="utf-8")
         for m in re.finditer(r"from \.(\w+) import", text):

@@ -116,9 +116,28 @@ def _ugrid() -> bytes:
         return p.read_bytes()
 
 
+def _selafin() -> bytes:
+    """TELEMAC SELAFIN, big-endian single precision, with a DATE record and the BOTTOM
+    variable at one time step (the record layout of tinvalidate/io/selafin.py)."""
+    def rec(payload: bytes) -> bytes:
+        return struct.pack(">i", len(payload)) + payload + struct.pack(">i", len(payload))
+
+    n = len(_V)
+    out = [rec(b"seed grid".ljust(72) + b"SERAFIN "), rec(struct.pack(">2i", 1, 0)),
+           rec(b"BOTTOM".ljust(16) + b"M".ljust(16)),
+           rec(struct.pack(">10i", 1, 0, 0, 0, 0, 0, 0, 0, 0, 1)),
+           rec(struct.pack(">6i", 2000, 1, 1, 0, 0, 0)),
+           rec(struct.pack(">4i", len(_F), n, 3, 1)),
+           rec(struct.pack(f">{_F.size}i", *(_F.reshape(-1) + 1))),
+           rec(struct.pack(f">{n}i", *range(1, n + 1))),
+           rec(struct.pack(f">{n}f", *_V[:, 0])), rec(struct.pack(f">{n}f", *_V[:, 1])),
+           rec(struct.pack(">f", 0.0)), rec(struct.pack(f">{n}f", *_V[:, 2]))]
+    return b"".join(out)
+
+
 SEEDS: dict[str, Callable[[], bytes]] = {
     "seed.14": _fort14, "hgrid.gr3": _fort14, "seed.2dm": _2dm, "seed.node": _node,
-    "seed.asc": _asc, "seed.npz": _npz, "seed.nc": _ugrid,
+    "seed.asc": _asc, "seed.npz": _npz, "seed.nc": _ugrid, "seed.slf": _selafin,
     "seed.ply": _meshio(".ply", binary=False), "bin.ply": _meshio(".ply", binary=True),
     "seed.obj": _meshio(".obj"), "seed.off": _meshio(".off"),
     "seed.stl": _meshio(".stl", binary=False), "bin.stl": _meshio(".stl", binary=True),

@@ -50,6 +50,7 @@ class Format:
     prefixes: tuple[str, ...] = ()
     magic: tuple[bytes, ...] = ()
     sniff: Callable[[list[str]], bool] | None = None
+    binary_sniff: Callable[[bytes], bool] | None = None  # the first bytes' structure
     writer: Writer | None = None
     raster: bool = False
     folder: tuple[str, ...] | None = None  # None: all of ``suffixes``
@@ -88,6 +89,16 @@ def _ugrid(path: Path, fmt: str, o: ReadOptions) -> TriMesh:
 def _raster(path: Path, fmt: str, o: ReadOptions) -> TriMesh:
     from .raster import read_raster
     return read_raster(path, fmt, o.rule, o.stride)
+
+
+def _selafin(path: Path, fmt: str, o: ReadOptions) -> TriMesh:
+    from .selafin import read_selafin
+    return read_selafin(path, o.split_quads)
+
+
+def _selafin_like(head: bytes) -> bool:
+    from .selafin import looks_like_selafin
+    return looks_like_selafin(head)
 
 
 def _meshio(path: Path, fmt: str, o: ReadOptions) -> TriMesh:
@@ -168,6 +179,10 @@ FORMATS: tuple[Format, ...] = (
            magic=(b"CDF", b"\x89HDF\r\n\x1a\n"), extra="`tinvalidate[netcdf]` for netCDF-4",
            labels="start_index numbering", boundaries="boundary_node_connectivity",
            elevations="altitude or depth node variable"),
+    Format("selafin", "TELEMAC SELAFIN / Serafin geometry", _selafin,
+           (".slf", ".selafin", ".srf"), binary_sniff=_selafin_like,
+           labels="node and element positions (TELEMAC numbers by position)",
+           boundaries=None, elevations="BOTTOM / FOND variable, first time step"),
     Format("npz", "raster .npz (numpy arrays)", _raster, (".npz",), magic=(b"PK\x03\x04",),
            raster=True, boundaries="nodata mask", elevations="z"),
     Format("asc", "raster ESRI ASCII grid", _raster, (".asc",),
@@ -199,7 +214,8 @@ _SNIFF_ORDER = ("2dm", "asc", "meshio", "adcirc")
 def magic_format(raw: bytes) -> str | None:
     """The format whose magic bytes ``raw`` starts with (a GMT ``.grd`` is netCDF)."""
     for f in FORMATS:
-        if any(raw.startswith(m) for m in f.magic):
+        if any(raw.startswith(m) for m in f.magic) or (
+                f.binary_sniff is not None and f.binary_sniff(raw)):
             return f.name
     return None
 
