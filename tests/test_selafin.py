@@ -261,3 +261,65 @@ def test_bottom_declared_but_no_time_step(tmp_path):
     with pytest.raises(InputError) as exc:
         read_mesh(write(tmp_path, slf(steps=0)))
     assert "declares the variable BOTTOM but has no time step holding it" in str(exc.value)
+
+
+# --- the boundary conditions file (.cli) beside the .slf ----------------------------------
+def cli_line(n: int, k: int, lihbor: int = 2) -> str:
+    """A CONLIM line: LIHBOR LIUBOR LIVBOR HBOR UBOR VBOR AUBOR LITBOR TBOR ATBOR BTBOR N K
+    (a wall: 2 2 2; an open boundary with prescribed depth: 5 4 4)."""
+    li = "2 2 2" if lihbor == 2 else "5 4 4"
+    return f"{li} 0.000 0.000 0.000 0.000 2 0.000 0.000 0.000 {n} {k}"
+
+
+def pair(tmp_path: Path, cli: list[str]) -> Path:
+    p = write(tmp_path, slf())
+    (tmp_path / "mesh.cli").write_text("\n".join(cli) + "\n")
+    return p
+
+
+# all five nodes are on the boundary (IPOBO 1..5); nodes 1, 2 open, the rest walls
+GOOD_CLI = [cli_line(1, 1, 5), cli_line(2, 2, 5), cli_line(5, 3), cli_line(3, 4),
+            cli_line(4, 5)]
+
+
+def test_cli_beside_the_mesh_is_read_and_counted(tmp_path):
+    m = read_mesh(pair(tmp_path, [*GOOD_CLI, "", cli_line(1, 6)]))
+    assert m.extras["cli"] == {"file": "mesh.cli", "boundary_nodes": 5, "solid_nodes": 3,
+                               "liquid_nodes": 2, "ignored_lines": 1}
+    assert "cli" not in read_mesh(write(tmp_path, slf(), "other.slf")).extras  # no other.cli
+
+
+def test_cli_with_fewer_lines_than_nptfr_is_what_telemac_stops_on(tmp_path):
+    rc, _, err = run_cli("run", str(pair(tmp_path, GOOD_CLI[:4])), "-q")
+    assert rc == 2 and err.count("\n") == 1
+    assert "mesh.cli:4: 4 boundary node lines, the mesh has NPTFR = 5 boundary nodes" in err
+    assert "4 LINES INSTEAD OF 5 REQUESTED" in err
+
+
+@pytest.mark.parametrize(("k", "line", "message"), [
+    (2, cli_line(9, 3), "mesh.cli:3: boundary node 9 (column N) is not a node of the mesh "
+                        "(1..5)"),
+    (0, cli_line(2, 1), "mesh.cli:2: node 2 (column N) is listed twice (first at line 1)"),
+    (4, "2 2 2 0 0 0 0 2 0 0 0 4.5 5", "mesh.cli:5: column N is not an integer"),
+    (1, "2 2 2 0 0 0 0 2 0 0 0 2", "mesh.cli:2: boundary node line has 12 fields, expected 13"),
+])
+def test_cli_bad_lines_are_one_line_errors_at_the_line(tmp_path, k, line, message):
+    cli = list(GOOD_CLI)
+    cli[k] = line
+    rc, _, err = run_cli("run", str(pair(tmp_path, cli)), "-q")
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert message in err, err
+
+
+def test_cli_node_inside_the_mesh_is_refused(tmp_path):
+    # node 5 made an interior node in IPOBO (0): the .cli still lists it
+    data = slf()
+    ipobo = struct.pack(">5i", 1, 2, 3, 4, 5)
+    data = data.replace(ipobo, struct.pack(">5i", 1, 2, 3, 4, 0), 1)
+    p = write(tmp_path, data)
+    (tmp_path / "mesh.cli").write_text("\n".join([*GOOD_CLI[:4], cli_line(5, 5)]) + "\n")
+    with pytest.raises(InputError) as exc:
+        read_mesh(p)
+    assert str(exc.value).endswith("mesh.cli:3: node 5 (column N) is not on the mesh boundary "
+                                   "(IPOBO = 0): TELEMAC would impose this line's boundary "
+                                   "conditions on an interior node")

@@ -27,6 +27,9 @@ likewise. Coordinates are used as stored (TELEMAC computes on them; the origin I
 is only noted in ``extras``). Every count is checked against the file's size before
 anything is read, and every record's two markers against each other and the count: a bad
 record is an input error naming the record and its byte offset.
+
+The boundary conditions file (``.cli``, TELEMAC's CONLIM) beside the ``.slf`` with the same
+stem is read with it; see :func:`read_cli`.
 """
 
 from __future__ import annotations
@@ -39,8 +42,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..mesh import TriMesh
-from ._cells import split_quads
+from ._cells import integral, split_quads
 from ._guard import require_regular
+from ._text import LineFile
 
 BOTTOM_NAMES = ("BOTTOM", "FOND", "BOTTOM LEVEL")
 DOUBLE_TAGS = ("SERAFIND", "SELAFIND")
@@ -196,6 +200,12 @@ def read_selafin(path: Path, want_split: bool = False) -> TriMesh:
         extras["subdomain"] = "IPARAM(8)/(9) set: a parallel sub-domain (IPOBO holds KNOLG)"
     if date is not None:
         extras["date"] = date
+    cli = path.with_suffix(".cli")
+    if cli.is_file():
+        if "subdomain" in extras:
+            extras["cli"] = f"{cli.name} not read: a sub-domain's CONLIM has parallel parts"
+        else:
+            extras["cli"] = read_cli(cli, ipobo)
     return TriMesh(verts, faces, np.arange(1, npoin + 1, dtype=np.int64), labels, source=sp,
                    format="selafin", title=_text(title_raw[:72]), elevation=elevation,
                    extras=extras)
@@ -233,3 +243,70 @@ def _bottom(r: _Records, names: list[str], npoin: int, fsize: int,
     if z is None:
         return np.zeros(npoin), "none: no BOTTOM/FOND variable, z = 0"
     return z, f"{names[which]} (first time step)"
+
+
+CLI_COLUMNS = ("LIHBOR", "LIUBOR", "LIVBOR", "HBOR", "UBOR", "VBOR", "AUBOR", "LITBOR",
+               "TBOR", "ATBOR", "BTBOR", "N", "K")
+_CLI_INTS = (0, 1, 2, 7, 11, 12)  # read as integers by LECLIM's list-directed READ
+
+
+def read_cli(path: Path, ipobo: np.ndarray) -> dict:
+    """Check a TELEMAC boundary conditions file against its mesh, as TELEMAC reads it.
+
+    One line per boundary node, 13 columns LIHBOR LIUBOR LIVBOR HBOR UBOR VBOR AUBOR LITBOR
+    TBOR ATBOR BTBOR N K (N the node number in the mesh, K its boundary rank; more columns,
+    the parallel ones, are ignored). TELEMAC takes the number of boundary nodes NPTFR from the
+    geometry (the non-zero entries of IPOBO) and reads exactly NPTFR lines: a line it cannot
+    read or fewer lines than NPTFR make it stop (bief ``LECLIM``: "READING ERROR IN THE
+    BOUNDARY CONDITIONS FILE AT LINE n", "ERROR IN THE BOUNDARY CONDITIONS FILE, n LINES
+    INSTEAD OF m REQUESTED", ``CALL PLANTE(1)``); lines after the NPTFR-th are not read
+    (counted in ``ignored_lines``). Column N becomes the mesh's boundary node numbering
+    (``MESH%NBOR``): a node number outside 1..NPOIN, or a node IPOBO does not put on the
+    boundary, gives TELEMAC boundary conditions on a node that has no boundary, and a node
+    listed twice leaves another boundary node without a line (NPTFR distinct boundary nodes
+    are then exactly the mesh's boundary nodes; the boundary is IPOBO's). So all of
+    these are input errors of the file pair, at the ``.cli`` line (as a Triangle ``.ele``
+    naming a vertex its ``.node`` lacks is), not findings: TELEMAC does not run on them.
+    """
+    sp = str(path)
+    nptfr = int(np.count_nonzero(ipobo))
+    with LineFile(path) as lf:
+        length = lf.ends - lf.starts
+        maybe_blank = np.flatnonzero(length <= 2)
+        blank = np.zeros(lf.n_lines, bool)
+        blank[maybe_blank] = [not lf.text(int(i)).strip() for i in maybe_blank]
+        rows = np.flatnonzero(~blank)
+        if len(rows) < nptfr:
+            raise InputError(f"{len(rows)} boundary node lines, the mesh has NPTFR = {nptfr} "
+                             "boundary nodes (IPOBO): TELEMAC stops (LECLIM: 'ERROR IN THE "
+                             f"BOUNDARY CONDITIONS FILE, {len(rows)} LINES INSTEAD OF {nptfr} "
+                             "REQUESTED')", sp, max(lf.n_lines, 1))
+        vals, _ = lf.table(0, 0, 13, 13, "boundary node", b"", lines=rows[:nptfr])
+    ints = vals[:, _CLI_INTS]
+    bad = np.flatnonzero(~integral(ints).all(axis=1))
+    if len(bad):
+        col = CLI_COLUMNS[_CLI_INTS[int(np.argmin(integral(ints[bad[0]])))]]
+        raise InputError(f"column {col} is not an integer: TELEMAC stops (LECLIM: 'READING "
+                         "ERROR IN THE BOUNDARY CONDITIONS FILE')", sp, int(rows[bad[0]]) + 1)
+    node = vals[:, 11].astype(np.int64)
+    off = np.flatnonzero((node < 1) | (node > len(ipobo)))
+    if len(off):
+        raise InputError(f"boundary node {int(node[off[0]])} (column N) is not a node of the "
+                         f"mesh (1..{len(ipobo)})", sp, int(rows[off[0]]) + 1)
+    inside = np.flatnonzero(ipobo[node - 1] == 0)
+    if len(inside):
+        raise InputError(f"node {int(node[inside[0]])} (column N) is not on the mesh "
+                         "boundary (IPOBO = 0): TELEMAC would impose this line's boundary "
+                         "conditions on an interior node", sp, int(rows[inside[0]]) + 1)
+    _, first = np.unique(node, return_index=True)
+    if len(first) < len(node):
+        dup = int(np.setdiff1d(np.arange(len(node)), first)[0])
+        raise InputError(f"node {int(node[dup])} (column N) is listed twice (first at line "
+                         f"{int(rows[int(np.flatnonzero(node == node[dup])[0])]) + 1}): "
+                         f"then some of the {nptfr} boundary nodes have no line", sp,
+                         int(rows[dup]) + 1)
+    lihbor = vals[:, 0].astype(np.int64)
+    return {"file": path.name, "boundary_nodes": nptfr,
+            "solid_nodes": int(np.count_nonzero(lihbor == 2)),
+            "liquid_nodes": int(np.count_nonzero(lihbor != 2)),
+            "ignored_lines": int(len(rows) - nptfr)}
