@@ -116,6 +116,17 @@ def _ugrid() -> bytes:
         return p.read_bytes()
 
 
+# boundary rank of each node of the 3 x 3 grid, counterclockwise from node 1; 0 inside
+_IPOBO = [1, 2, 3, 8, 0, 4, 7, 6, 5]
+
+
+def _cli() -> bytes:
+    """The TELEMAC boundary conditions file of the SELAFIN seed: one wall line per boundary
+    node, LIHBOR LIUBOR LIVBOR HBOR UBOR VBOR AUBOR LITBOR TBOR ATBOR BTBOR N K."""
+    nodes = sorted((k, i + 1) for i, k in enumerate(_IPOBO) if k)
+    return "".join(f"2 2 2 0.0 0.0 0.0 0.0 2 0.0 0.0 0.0 {n} {k}\n" for k, n in nodes).encode()
+
+
 def _selafin() -> bytes:
     """TELEMAC SELAFIN, big-endian single precision, with a DATE record and the BOTTOM
     variable at one time step (the record layout of tinvalidate/io/selafin.py)."""
@@ -129,7 +140,7 @@ def _selafin() -> bytes:
            rec(struct.pack(">6i", 2000, 1, 1, 0, 0, 0)),
            rec(struct.pack(">4i", len(_F), n, 3, 1)),
            rec(struct.pack(f">{_F.size}i", *(_F.reshape(-1) + 1))),
-           rec(struct.pack(f">{n}i", *range(1, n + 1))),
+           rec(struct.pack(f">{n}i", *_IPOBO)),
            rec(struct.pack(f">{n}f", *_V[:, 0])), rec(struct.pack(f">{n}f", *_V[:, 1])),
            rec(struct.pack(">f", 0.0)), rec(struct.pack(f">{n}f", *_V[:, 2]))]
     return b"".join(out)
@@ -322,6 +333,9 @@ def fuzz(root: Path, n_cases: int, seed: int, runner: Runner,
         if name == "seed.node":
             (folder / "seed.ele").write_bytes(mutate(_ele(), rng) if rng.random() < .5
                                               else _ele())
+        if name == "seed.slf":
+            (folder / "seed.cli").write_bytes(mutate(_cli(), rng) if rng.random() < .5
+                                              else _cli())
         outcome, err = runner.run("run", str(path), "-q", "--rules", "strict")
         counts[outcome] = counts.get(outcome, 0) + 1
         if on_case is not None:
