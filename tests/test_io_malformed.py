@@ -176,3 +176,17 @@ def test_every_truncation_and_byte_corruption_is_a_mesh_or_an_input_error(
             assert m.faces.min() >= 0 and m.faces.max() < m.n_vertices
             outcomes["mesh"] += 1
     assert outcomes["error"] > 0 and outcomes["mesh"] > 0
+
+
+def test_ply_face_shorter_than_its_count_is_an_input_error(tmp_path: Path) -> None:
+    """The long fuzz run's case: an ASCII PLY whose first face says 3 vertices but lists 2
+    (the line ends in '\\r'); meshio returns a (1, 2) triangle block beside the (7, 3) one,
+    which was an internal error (exit 3) when the blocks were concatenated."""
+    head = ("ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\n"
+            "property double z\nelement face 2\nproperty list uint8 int32 vertex_indices\n"
+            "end_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n")
+    p = tmp_path / "short.ply"
+    p.write_bytes((head + "3 0 1 \r\n3 0 2 3\n").encode())
+    rc, _out, err = run_cli("run", str(p), "-q")
+    assert rc == 2 and "internal error" not in err, err
+    assert len(err.strip().splitlines()) == 1 and "not (n, 3)" in err, err

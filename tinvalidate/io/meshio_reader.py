@@ -44,6 +44,9 @@ def read_meshio(path: Path) -> TriMesh:
                          f"{', '.join(others)}", str(path))
     tris = [np.asarray(c.data) for c in m.cells if c.type == "triangle"]
     for t in tris:  # OBJ indices past int64 arrive as floats (or objects): not indices
+        if t.ndim != 2 or t.shape[1] != 3:  # a PLY face list shorter than its count says
+            raise InputError(f"a triangle block has shape {t.shape}, not (n, 3): a face "
+                             "lists fewer or more vertices than its count", str(path))
         if t.dtype.kind not in "iu" and not (
                 t.dtype.kind == "f" and np.all(np.abs(t) < 2**62) and np.all(t == np.trunc(t))):
             raise InputError("face vertex indices are not integers in range", str(path))
