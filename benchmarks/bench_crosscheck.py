@@ -30,7 +30,12 @@ import numpy as np
 from tinvalidate import TriMesh, validate
 from tinvalidate.context import MeshContext
 from tinvalidate.crosscheck.manifold import manifold3d_model, manifold3d_verdict
-from tinvalidate.crosscheck.meshlab import compare_measures, meshlab_model, pymeshlab_measures
+from tinvalidate.crosscheck.meshlab import (
+    compare_measures,
+    meshlab_model,
+    pymeshlab_measures,
+    start_pymeshlab,
+)
 from tinvalidate.crosscheck.proxy import skirted_proxy
 from tinvalidate.triangulate import grid_tin
 
@@ -49,13 +54,20 @@ def timed_run(mesh: TriMesh, ignore: list[str]) -> tuple[float, dict[str, float]
     return time.perf_counter() - t0, dict(r.timings), r.verdict
 
 
+#: Largest peak RSS of a pymeshlab child seen by :func:`parts` (the child's own figure: a
+#: forkserver's children are not this process's, so ``RUSAGE_CHILDREN`` never sees them).
+CHILD_PEAK = [0]
+
+
 def parts(mesh: TriMesh) -> dict[str, float]:
     """The pieces of X601/X602 timed one by one on a fresh context."""
     ctx = MeshContext(mesh)
     out = {}
     t = time.perf_counter()
-    theirs = pymeshlab_measures(mesh.vertices, ctx.faces)
+    pending = start_pymeshlab(mesh.vertices, ctx.faces)
+    theirs = pending.result()
     out["pymeshlab child"] = time.perf_counter() - t
+    CHILD_PEAK[0] = max(CHILD_PEAK[0], pending.child_peak_rss_bytes)
     t = time.perf_counter()
     ours = meshlab_model(ctx)
     out["meshlab model (incl. shared ctx data)"] = time.perf_counter() - t
@@ -144,7 +156,7 @@ def main() -> int:
             print(f"    {k:40s} {v:7.2f} s")
         del mesh
     self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    child_kb = max(CHILD_PEAK[0] / 1024, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
     print(f"\npeak RSS: this process {self_kb / 2**20:.2f} GiB, largest pymeshlab child "
           f"{child_kb / 2**20:.2f} GiB")
     return 0

@@ -80,6 +80,8 @@ def main() -> None:
     ap.add_argument("--vertices", type=int, default=50_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
+    ap.add_argument("--timings", type=float, metavar="S",
+                    help="also print every timing of the last strict report above S seconds")
     a = ap.parse_args()
     _subreaper()
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
@@ -116,6 +118,9 @@ def main() -> None:
     print(f"strict / default: {med['strict'] / med['default']:.1f}x wall, "
           f"{cpu['strict'] / cpu['default']:.1f}x CPU")
     print(f"strict verdict line: {LAST_LINE['strict']}")
+    if a.timings is not None:
+        print("strict timings: " + ", ".join(
+            f"{k} {s:.2f}" for k, s in timings["strict"].items() if s > a.timings))
     for code, why in skipped["strict"].items():
         print(f"strict skipped {code}: {why}")
 

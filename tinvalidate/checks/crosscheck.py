@@ -18,11 +18,13 @@ from ..crosscheck import manifold, meshlab, raster
 from ..crosscheck.common import (
     ChildCall,
     ChildTimeoutError,
+    SharedArrays,
     can_fork,
     child_time_limit,
     fresh_children,
+    shared_mesh,
 )
-from ..crosscheck.proxy import SkirtedProxy, skirted_proxy
+from ..crosscheck.proxy import Skirt, SkirtedProxy, skirt_of, skirted_proxy
 from .base import CannotRun, Check, CheckParams, FindingSet, Layer, Outcome, SkipCheck
 
 _HINT = "pip install tinvalidate[crosscheck]"
@@ -205,8 +207,11 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
             return False
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):
-            if fresh_children(ctx.n_faces):  # the proxy is built here, the child is sent it
-                _early(ctx)["X602"] = ChildCall(_verdict_on, (skirted_proxy(ctx),),
+            if fresh_children(ctx.n_faces):  # the child closes the patch with our skirt
+                mesh = getattr(_early(ctx).get("X601"), "shared", None)  # X601's copy
+                if mesh is None:
+                    mesh = shared_mesh(ctx.mesh.vertices, ctx.faces)
+                _early(ctx)["X602"] = ChildCall(_verdict_on_shared, (mesh, skirt_of(ctx)),
                                                 "manifold3d", fresh=True,
                                                 time_limit=child_time_limit(ctx.n_faces))
             else:
@@ -280,6 +285,13 @@ def _verdict_on(proxy: SkirtedProxy) -> tuple[manifold.Manifold3dVerdict, dict]:
                   "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
                   "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
                   "ends_paired_by_vertex": proxy.unresolved_ends}
+
+
+def _verdict_on_shared(mesh: SharedArrays, skirt: Skirt
+                       ) -> tuple[manifold.Manifold3dVerdict, dict]:
+    """:func:`_verdict_on` the proxy a fresh child closes from the :func:`shared_mesh` and
+    the :class:`Skirt` it is sent (a few arrays per boundary edge, not the whole proxy)."""
+    return _verdict_on(skirt.close(mesh["vertices"], mesh["faces"]))
 
 
 def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:

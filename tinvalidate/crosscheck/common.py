@@ -69,26 +69,33 @@ def spatial_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
     return v[perm], nf.astype(f.dtype, copy=False)
 
 
-def _minor_faults() -> int:
-    """Page faults of this process so far (0 where ``resource`` is missing)."""
+def _usage() -> tuple[int, float, float, int]:
+    """(minor page faults, user s, system s, peak RSS bytes) of this process so far (zeros
+    where ``resource`` is missing)."""
     try:
         import resource
     except ImportError:
-        return 0
-    return int(resource.getrusage(resource.RUSAGE_SELF).ru_minflt)
+        return 0, 0.0, 0.0, 0
+    import sys
+
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    peak = ru.ru_maxrss * (1 if sys.platform == "darwin" else 1024)  # bytes on macOS, else KiB
+    return int(ru.ru_minflt), ru.ru_utime, ru.ru_stime, int(peak)
 
 
 def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
     from .._memory import keep_freed_memory
 
     keep_freed_memory()  # the child ends with the call: its freed memory is reused, not returned
-    wall, cpu, faults = time.perf_counter(), time.process_time(), _minor_faults()
+    wall, cpu, before = time.perf_counter(), time.process_time(), _usage()
     try:
         out = fn(*args)
+        after = _usage()
         conn.send(("ok", out, time.process_time() - cpu, time.perf_counter() - wall,
-                   _minor_faults() - faults))
+                   {"page_faults": after[0] - before[0], "user_seconds": after[1] - before[1],
+                    "system_seconds": after[2] - before[2], "peak_rss_bytes": after[3]}))
     except BaseException as exc:  # reported to the parent, whatever it is
-        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0, 0))
+        conn.send(("error", f"{type(exc).__name__}: {exc}", 0.0, 0.0, {}))
     finally:
         conn.close()
 
@@ -112,6 +119,43 @@ def fresh_children(n_faces: int) -> bool:
     if os.environ.get("TINVALIDATE_CHILDREN", "").strip().lower() == "fork":
         return False
     return n_faces >= FRESH_CHILD_MIN_FACES and "forkserver" in mp.get_all_start_methods()
+
+
+class SharedArrays:
+    """Arrays copied once into shared memory (one ``multiprocessing.RawArray``), for fresh
+    children: pickled as a file descriptor, not as bytes, so every child maps the same
+    pages instead of unpickling its own copy. Only while a child is being started (as a
+    ``Process`` argument); index by name for the arrays.
+
+    Why: pickled, 10M faces of vertices and faces are 480 MB written by this process and
+    read into fresh memory by each child (X601 and X602 both took them), and fresh memory
+    costs up to ~11 s per GiB on this project's VM (``tinvalidate._memory``).
+    """
+
+    def __init__(self, **arrays: np.ndarray):
+        import multiprocessing as mp
+
+        self._where: dict[str, tuple[str, tuple[int, ...], int]] = {}
+        end = 0
+        for name, a in arrays.items():
+            self._where[name] = (a.dtype.str, a.shape, end)
+            end += -(-a.nbytes // 64) * 64
+        self._raw = mp.get_context().RawArray("B", max(end, 1))
+        for name, a in arrays.items():
+            self[name][...] = a
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        dtype, shape, at = self._where[name]
+        n = int(np.prod(shape, dtype=np.int64))
+        return np.frombuffer(self._raw, dtype, count=n, offset=at).reshape(shape)
+
+
+def shared_mesh(vertices: np.ndarray, faces: np.ndarray) -> SharedArrays:
+    """A mesh's ``vertices`` (float64) and ``faces`` (int32 where the vertex count allows:
+    what pymeshlab takes, half the bytes) as :class:`SharedArrays`."""
+    it = np.int32 if len(vertices) < 2**31 else np.int64
+    return SharedArrays(vertices=np.asarray(vertices, np.float64),
+                        faces=np.asarray(faces).reshape(-1, 3).astype(it, copy=False))
 
 
 class ChildTimeoutError(RuntimeError):
@@ -154,11 +198,15 @@ class ChildCall:
         self._recv, send = mpc.Pipe(duplex=False)
         self._proc = mpc.Process(target=_child_main, args=(fn, args, send), daemon=True)
         self._proc.start()
+        self._args = args  # alive until the answer (shared memory the child maps, see above)
         send.close()
         self.seconds: float | None = None  # wall time seen from here, start to result
         self.child_cpu_seconds = 0.0  # CPU and wall time of the call inside the child
         self.child_seconds = 0.0
         self.child_page_faults = 0  # minor page faults of the call inside the child
+        self.child_user_seconds = 0.0  # its CPU split: user vs system (page faults are system)
+        self.child_system_seconds = 0.0
+        self.child_peak_rss_bytes = 0  # the child's peak RSS (its own, whoever its parent is)
 
     def result(self) -> Any:
         """The call's return value; RuntimeError (with the child's exit code) when it raised
@@ -170,11 +218,16 @@ class ChildCall:
                     self._proc.kill()
                     raise ChildTimeoutError(f"{self.what} gave no answer within "
                                        f"{self.time_limit:.0f} s (its process was killed)")
-            (kind, payload, self.child_cpu_seconds, self.child_seconds,
-             self.child_page_faults) = self._recv.recv()
+            kind, payload, self.child_cpu_seconds, self.child_seconds, usage = (
+                self._recv.recv())
+            self.child_page_faults = int(usage.get("page_faults", 0))
+            self.child_user_seconds = float(usage.get("user_seconds", 0.0))
+            self.child_system_seconds = float(usage.get("system_seconds", 0.0))
+            self.child_peak_rss_bytes = int(usage.get("peak_rss_bytes", 0))
         except EOFError:
             kind, payload = "error", f"the {self.what} process died"
         finally:
+            self._args = ()
             self._recv.close()
             self._proc.join()
             self.seconds = time.perf_counter() - self.started

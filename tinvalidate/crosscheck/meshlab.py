@@ -11,10 +11,12 @@ from ..context import MeshContext
 from ..mesh import TriMesh
 from .common import (
     ChildCall,
+    SharedArrays,
     as_context,
     child_time_limit,
     degenerate_face_mask,
     fresh_children,
+    shared_mesh,
     spatial_order,
 )
 
@@ -133,19 +135,30 @@ def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
     return {k: _py(val) for k, val in sorted(d.items())}
 
 
+def _pymeshlab_on_shared(mesh: SharedArrays) -> dict[str, Any]:
+    """:func:`_pymeshlab_here` on a :func:`shared_mesh` (what a fresh child is sent)."""
+    return _pymeshlab_here(mesh["vertices"], mesh["faces"])
+
+
 class PendingMeasures(ChildCall):
     """A pymeshlab call running in a child process; :meth:`result` waits for it.
 
     Starting it first and computing our own counts meanwhile overlaps the two on a
-    multi-core machine.
+    multi-core machine. A fresh child is sent the mesh as :attr:`shared` (X602's child
+    maps the same copy).
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
         import pymeshlab  # noqa: F401 - fail here, fast, when missing; loaded once for forks
 
-        super().__init__(_pymeshlab_here, (vertices, faces), "pymeshlab",
-                         fresh=fresh_children(len(faces)),
-                         time_limit=child_time_limit(len(faces)))
+        n = len(np.asarray(faces).reshape(-1, 3))
+        fresh = fresh_children(n)
+        self.shared = shared_mesh(vertices, faces) if fresh else None
+        if self.shared is not None:
+            fn, args = _pymeshlab_on_shared, (self.shared,)
+        else:
+            fn, args = _pymeshlab_here, (vertices, faces)
+        super().__init__(fn, args, "pymeshlab", fresh=fresh, time_limit=child_time_limit(n))
 
 
 def pymeshlab_measures(vertices: np.ndarray, faces: np.ndarray,

@@ -129,6 +129,50 @@ def _group_rank_keys(vertex: np.ndarray, nb: int) -> tuple[np.ndarray, np.ndarra
     return o, v * (nb + 1) + rank
 
 
+@dataclass(frozen=True)
+class Skirt:
+    """Everything of a skirted proxy but the patch's own arrays: the base vertices and the
+    wall and cap faces (a few per boundary edge), so a fresh child can be sent these and
+    the patch's shared vertices and faces, and close the patch itself
+    (:meth:`close`), instead of being sent the whole proxy as bytes."""
+
+    offset: np.ndarray
+    base_z: float
+    base_vertices: np.ndarray  # (B + L, 3) float64, recentred: one per boundary edge end, caps
+    skirt_faces: np.ndarray  # (3B, 3) uint64: walls (b, a, a'), (b, a', b'), caps (c, b', a')
+    used: np.ndarray | None  # vertices some face uses, None when every one is
+    n_top_faces: int
+    n_boundary_edges: int
+    n_loops: int
+    unresolved_ends: int = 0
+    drops_degenerate: bool = False  # the patch's faces that repeat a vertex are left out
+
+    def close(self, points: np.ndarray, faces: np.ndarray) -> SkirtedProxy:
+        """The proxy of the patch (``points``, ``faces``: the mesh's vertices and faces,
+        those that repeat a vertex still in when ``drops_degenerate``)."""
+        if self.drops_degenerate:
+            faces = faces[~degenerate_face_mask(faces)]
+        if self.used is not None and not self.used.any():
+            return SkirtedProxy(np.zeros((0, 3)), np.zeros((0, 3), np.uint64), np.zeros(3),
+                                0.0, 0, 0, 0)
+        nv, nf, nb = len(points), len(faces), self.n_boundary_edges
+        verts = np.empty((nv + len(self.base_vertices), 3), np.float64)
+        np.subtract(points, self.offset, out=verts[:nv])
+        verts[nv:] = self.base_vertices
+        allf = np.empty((nf + 3 * nb, 3), np.uint64)
+        allf[:nf] = faces
+        allf[nf:] = self.skirt_faces
+        if self.used is not None:
+            # drop stray vertices (manifold3d refuses them on an otherwise empty mesh)
+            keep = np.ones(len(verts), bool)
+            keep[:nv] = self.used
+            remap = (np.cumsum(keep) - 1).astype(np.uint64)
+            allf = remap[allf]
+            verts = verts[keep]
+        return SkirtedProxy(verts, allf, self.offset, self.base_z, nf, nb, self.n_loops,
+                            self.unresolved_ends)
+
+
 def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> SkirtedProxy:
     """Close a patch into a solid: walls down from every boundary edge to a flat base below
     the lowest vertex, each boundary loop capped there by a fan from its centroid.
@@ -144,13 +188,19 @@ def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> Sk
     recentred on the bounding box of the used vertices; ``depth`` (default a tenth of the
     largest extent, 1 where that is 0) is the base's distance below the lowest vertex.
     """
-    ctx, _ = _reduced_context(as_context(mesh))
+    ctx = as_context(mesh)
+    return skirt_of(ctx, depth).close(ctx.mesh.vertices, ctx.faces)
+
+
+def skirt_of(mesh: TriMesh | MeshContext, depth: float | None = None) -> Skirt:
+    """The :class:`Skirt` that :func:`skirted_proxy` closes the patch with."""
+    ctx, k = _reduced_context(as_context(mesh))
     faces = ctx.faces
     pts = ctx.mesh.vertices
     used = ctx.face_count > 0
     if not used.any():
-        return SkirtedProxy(np.zeros((0, 3)), np.zeros((0, 3), np.uint64), np.zeros(3), 0.0,
-                            0, 0, 0)
+        return Skirt(np.zeros(3), 0.0, np.zeros((0, 3)), np.zeros((0, 3), np.uint64), used,
+                     0, 0, 0, 0, k > 0)
     all_used = bool(used.all())
     up = pts if all_used else pts[used]
     lo, hi = up.min(axis=0), up.max(axis=0)
@@ -189,23 +239,14 @@ def skirted_proxy(mesh: TriMesh | MeshContext, depth: float | None = None) -> Sk
     cnt = np.bincount(loop, minlength=n_loops).astype(np.float64)
     cx = np.bincount(loop, weights=base_xy[:, 0], minlength=n_loops) / np.maximum(cnt, 1)
     cy = np.bincount(loop, weights=base_xy[:, 1], minlength=n_loops) / np.maximum(cnt, 1)
-    verts = np.empty((nv + nb + n_loops, 3), np.float64)
-    np.subtract(pts, offset, out=verts[:nv])
-    verts[nv:nv + nb, :2] = base_xy
-    verts[nv:nv + nb, 2] = base_z
-    verts[nv + nb:, 0], verts[nv + nb:, 1], verts[nv + nb:, 2] = cx, cy, base_z
-    nf = len(faces)
-    allf = np.empty((nf + 3 * nb, 3), np.uint64)
-    allf[:nf] = faces
-    w1, w2, cap = allf[nf:nf + nb], allf[nf + nb:nf + 2 * nb], allf[nf + 2 * nb:]
+    base = np.empty((nb + n_loops, 3), np.float64)
+    base[:nb, :2] = base_xy
+    base[:nb, 2] = base_z
+    base[nb:, 0], base[nb:, 1], base[nb:, 2] = cx, cy, base_z
+    skirt = np.empty((3 * nb, 3), np.uint64)
+    w1, w2, cap = skirt[:nb], skirt[nb:2 * nb], skirt[2 * nb:]
     w1[:, 0], w1[:, 1], w1[:, 2] = b_v, a_v, a_base  # wall (b, a, a')
     w2[:, 0], w2[:, 1], w2[:, 2] = b_v, a_base, b_base  # wall (b, a', b')
     cap[:, 0], cap[:, 1], cap[:, 2] = c_v, b_base, a_base  # cap (c, b', a')
-    if not all_used:
-        # drop stray vertices (manifold3d refuses them on an otherwise empty mesh)
-        keep = np.ones(len(verts), bool)
-        keep[:nv] = used
-        remap = (np.cumsum(keep) - 1).astype(np.uint64)
-        allf = remap[allf]
-        verts = verts[keep]
-    return SkirtedProxy(verts, allf, offset, base_z, nf, nb, int(n_loops), int(n_left))
+    return Skirt(offset, base_z, base, skirt, None if all_used else used, len(faces), nb,
+                 int(n_loops), int(n_left), k > 0)
