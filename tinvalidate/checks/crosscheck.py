@@ -138,7 +138,10 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
         timings = {"pymeshlab_seconds": seconds,
                    "pymeshlab_child_seconds": float(getattr(pending, "child_seconds", 0.0)),
                    "pymeshlab_child_cpu_seconds": float(getattr(pending, "child_cpu_seconds",
-                                                                0.0))}
+                                                                0.0)),
+                   # of which in the kernel: mostly first touches of fresh memory
+                   "pymeshlab_child_system_seconds": float(getattr(
+                       pending, "child_system_seconds", 0.0))}
         if not mism:
             msg = f"pymeshlab agrees on all {units.count(len(compared), 'compared measure')}"
             if skipped:
