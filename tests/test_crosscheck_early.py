@@ -98,8 +98,9 @@ def test_early_children_say_what_sequential_calls_say(monkeypatch, early_manifol
 
 @pytest.mark.parametrize("make", [holed_grid, _fin])
 def test_fresh_children_say_what_sequential_calls_say(monkeypatch, early_manifold3d, make):
-    """Above FRESH_CHILD_MIN_FACES the libraries run in forkserver children (their arrays
-    pickled, X602's proxy built here): the same reports, each child really a fresh one."""
+    """Above FRESH_CHILD_MIN_FACES the libraries run in forkserver children (the mesh in
+    shared memory, X602's skirt built here and its proxy closed there): the same reports,
+    each child really a fresh one."""
     if not common.fresh_children(common.FRESH_CHILD_MIN_FACES):
         pytest.skip("no forkserver start method here")
     mesh = make()

@@ -101,8 +101,9 @@ def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
 
 
 #: From this size on a library call runs in a fresh process (forked from a small
-#: ``multiprocessing`` forkserver, its arguments pickled), not in a fork of this one: while a
-#: fork lives, every page this process writes again is copied first (copy-on-write), and on
+#: ``multiprocessing`` forkserver, its arguments pickled, the mesh as :class:`SharedArrays`),
+#: not in a fork of this one: while a fork lives, every page this process writes again is
+#: copied first (copy-on-write), and on
 #: this project's VM a fresh page costs up to ~7 s per GiB (``tinvalidate._memory``). Measured
 #: on a 1M-face unstructured strict run (load 5): page faults 322k -> 285k, CPU 11.5-13.1 s
 #: -> 10.4-10.6 s with the children counted. Below it a fork's start (milliseconds, against a
@@ -127,9 +128,10 @@ class SharedArrays:
     pages instead of unpickling its own copy. Only while a child is being started (as a
     ``Process`` argument); index by name for the arrays.
 
-    Why: pickled, 10M faces of vertices and faces are 480 MB written by this process and
-    read into fresh memory by each child (X601 and X602 both took them), and fresh memory
-    costs up to ~11 s per GiB on this project's VM (``tinvalidate._memory``).
+    Why: pickled, a 10M-face mesh is ~360 MB (float64 vertices, int64 faces) that this
+    process writes and each child reads into fresh memory (X601's the mesh, X602's the
+    proxy, its copy), and fresh memory costs up to ~11 s per GiB on this project's VM
+    (``tinvalidate._memory``); shared, it is 240 MB written once (int32 faces).
     """
 
     def __init__(self, **arrays: np.ndarray):
