@@ -9,8 +9,12 @@ check, the report), the slowest checks from the report's timings, and the strict
 ratio, and the verdict line of the last strict run (it says when the strict set was not run
 in full) with the checks that did not run. ``--cache DIR`` takes the unstructured mesh from
 (or builds it into) that folder as bench_core and bench_readiness do (``--vertices 5000000
---cache /tmp/order/cache``: the shared 10M-face mesh).
-Run: ``python benchmarks/bench_strict.py [--vertices 50000] [--repeat 3] [--cache DIR]``
+--cache /tmp/order/cache``: the shared 10M-face mesh). ``--base TREE`` adds a third run to
+each round, strict from another source tree (``git archive COMMIT | tar -x -C TREE``, put
+first on ``PYTHONPATH``; warm its numba cache first, ``python -m tinvalidate.warm``), and
+prints this tree's strict over it pair by pair.
+Run: ``python benchmarks/bench_strict.py [--vertices 50000] [--repeat 3] [--cache DIR]
+[--base TREE]``
 """
 
 from __future__ import annotations
@@ -43,18 +47,23 @@ def _subreaper() -> None:
         ctypes.CDLL(None).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER
 
 
-def fresh(argv: list[str]) -> tuple[float, float, float]:
+def fresh(argv: list[str], tree: str | None = None) -> tuple[float, float, float]:
     """(wall s, CPU s, peak RSS GiB) of one ``python -m tinvalidate ARGV`` process and all
-    its descendants (CPU: their user + system seconds; peak: the largest single one)."""
+    its descendants (CPU: their user + system seconds; peak: the largest single one);
+    ``tree``: the tinvalidate of that source tree."""
+    env = None
+    if tree is not None:
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [tree, *filter(None, [os.environ.get("PYTHONPATH")])]))
     t0 = time.perf_counter()
-    p = subprocess.Popen([sys.executable, "-m", "tinvalidate", *argv],
+    p = subprocess.Popen([sys.executable, "-m", "tinvalidate", *argv], env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     out = p.stdout.read()
     _, status, ru = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
     if os.waitstatus_to_exitcode(status) not in (0, 1):
         raise RuntimeError(f"tinvalidate {' '.join(argv)} exited {status}")
-    LAST_LINE[argv[3]] = out.strip()
+    LAST_LINE["last"] = out.strip()
     cpu, peak = ru.ru_utime + ru.ru_stime, ru.ru_maxrss
     while True:  # descendants the run left behind (reparented here by _subreaper)
         try:
@@ -80,6 +89,8 @@ def main() -> None:
     ap.add_argument("--vertices", type=int, default=50_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
+    ap.add_argument("--base", metavar="TREE",
+                    help="also run strict from this source tree, paired with this one's")
     ap.add_argument("--timings", type=float, metavar="S",
                     help="also print every timing of the last strict report above S seconds")
     a = ap.parse_args()
@@ -94,13 +105,17 @@ def main() -> None:
         print(f"mesh: {nv:,} vertices, {nf:,} faces, {size / 1e6:.1f} MB fort.14; "
               f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
         runs: dict[str, list[tuple[float, float, float]]] = {"default": [], "strict": []}
+        if a.base:
+            runs["base strict"] = []
         timings: dict[str, dict[str, float]] = {}
         skipped: dict[str, dict[str, str]] = {}
         for _ in range(a.repeat):
             for rules in runs:
-                out = Path(d) / f"{rules}.json"
-                runs[rules].append(fresh(["run", str(path), "--rules", rules, "-q",
-                                          "-o", str(out)]))
+                out = Path(d) / f"{rules.replace(' ', '-')}.json"
+                runs[rules].append(fresh(["run", str(path), "--rules", rules.split()[-1],
+                                          "-q", "-o", str(out)],
+                                         a.base if rules == "base strict" else None))
+                LAST_LINE[rules] = LAST_LINE.pop("last")
                 report = json.loads(out.read_text())
                 timings[rules] = report["timings"]
                 skipped[rules] = {c["code"]: c["reason"] for layer in report["layers"]
@@ -117,6 +132,11 @@ def main() -> None:
               f"slowest: {', '.join(f'{k} {s:.2f} s' for k, s in slow)}")
     print(f"strict / default: {med['strict'] / med['default']:.1f}x wall, "
           f"{cpu['strict'] / cpu['default']:.1f}x CPU")
+    if a.base:
+        pairs = list(zip(runs["strict"], runs["base strict"], strict=True))
+        print("strict / base strict, pair by pair: wall "
+              + ", ".join(f"{n[0] / b[0]:.2f}" for n, b in pairs) + "; CPU "
+              + ", ".join(f"{n[1] / b[1]:.2f}" for n, b in pairs))
     print(f"strict verdict line: {LAST_LINE['strict']}")
     if a.timings is not None:
         print("strict timings: " + ", ".join(
