@@ -307,7 +307,7 @@ def _fin_copies(flat, hs, ids, a, b, dup):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cover - compiled
+def _links(flat, edges, counts, order, first, t, n_vertices, ids):  # pragma: no cover
     """One pass over the edge table for everything the manifold and topology layers need
     of the vertex links: (fans per vertex, corners at vertices with other than one fan
     (ascending) and their fan labels, the number of face components and each vertex's
@@ -321,20 +321,22 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
     vertex's corners start as t(v) sets and every join of two of them removes one, so
     fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
     union-find of vertices across every edge, numbered by first appearance in vertex
-    order among vertices with a face."""
+    order among vertices with a face. ``ids`` numbers the faces for S103 when they are a
+    reordering of the file's (``ids[row]`` = file row; empty: the rows are the file's), so
+    the least file row of a set is the one kept."""
     n_c = flat.shape[0]
     n_e = edges.shape[0]
     parent, vparent, joins = _singletons(flat, n_vertices)
     same = np.empty(n_e, np.int64)
     n_same = 0
     dup = np.zeros(n_c // 3, np.bool_)
-    no_ids = np.empty(0, np.int64)
+    renumbered = ids.shape[0] != 0
     for e in range(n_e):
         a, b = edges[e, 0], edges[e, 1]
         _union(vparent, a, b)
         if counts[e] != 2:
             if counts[e] > 2:
-                _fin_copies(flat, order[first[e]:first[e] + counts[e]], no_ids, a, b, dup)
+                _fin_copies(flat, order[first[e]:first[e] + counts[e]], ids, a, b, dup)
             continue
         h1 = order[first[e]]
         h2 = order[first[e] + 1]
@@ -344,7 +346,10 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
         f1 = h1 // 3
         f2 = h2 // 3
         if f1 != f2 and _corner_sum(flat, f1) == _corner_sum(flat, f2):
-            dup[max(f1, f2)] = True
+            if renumbered:
+                dup[max(ids[f1], ids[f2])] = True
+            else:
+                dup[max(f1, f2)] = True
         if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
             joins[a] += 1
         if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
@@ -409,7 +414,7 @@ def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):
     it = index_dtype(max(n_vertices, 3 * len(faces)))
     return _links(frozen(faces, it).reshape(-1), frozen(edges, np.int64),
                   frozen(counts, np.int64), frozen(order, it), frozen(first, np.int64),
-                  frozen(t, np.int64), n_vertices)
+                  frozen(t, np.int64), n_vertices, frozen(np.zeros(0, it), it))
 
 
 def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):

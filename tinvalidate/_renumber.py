@@ -5,9 +5,12 @@ makes every gather and scatter of the topology kernels a cache miss: on a 10M-fa
 coastal-like mesh the edge table, fans and duplicate search ran 3-7x slower than on the same
 mesh in Z-order. When a cheap test says the numbering is scattered, MeshContext renumbers the
 vertices once along a Z-order (Morton) curve of their plan position and the faces by their
-lowest new vertex (two counting sorts, linear time), runs the kernels on that copy and maps
-every result back to the file's numbering and order, so reports are the same byte for byte
-(tests/test_renumber.py compares both paths on broken meshes and on permuted copies).
+lowest new vertex (two counting sorts, linear time) and runs the kernels on that copy. The
+results stay in the new numbering; what a check reports is mapped back to the file's numbering
+and order when asked for (counts need nothing, findings are few vertices or faces, the
+file-order edge table is built only for edge findings and other layers), so reports are the
+same byte for byte (tests/test_renumber.py compares both paths on broken meshes and on
+permuted copies).
 numba only: the numpy kernels never take this path (a numpy renumbering costs more than it
 saves).
 """
@@ -20,14 +23,8 @@ from functools import cached_property
 import numpy as np
 
 from ._fast import (
-    _corner_of,
-    _corner_sum,
-    _fin_copies,
-    _find,
-    _half_edge_buckets,
-    _join,
-    _singletons,
-    _union,
+    _edge_table,
+    _links,
     frozen,
     index_dtype,
     njit,
@@ -181,136 +178,78 @@ def _radix_pass(src, dst, shift, bits):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _walk(flat, perm, fperm, inv, n_vertices):  # pragma: no cover - compiled
-    """Everything the S, M and T layers need from the renumbered faces ``flat``, in one walk
-    over its half-edges grouped by edge (``_fast._half_edge_buckets``), with no edge table
-    of the new numbering ever written out:
-
-    - a 16-byte record per edge for ``_edges_back`` (key ``lo << 32 | hi`` in old numbers;
-      its two old half-edge ids and whether they run the same way, or ``-1 - i`` for the
-      i-th fin, whose sorted old half-edge ids are ``fin_h[fin_start[i]:fin_start[i + 1]]``);
-    - fans (union-find of corners across two-face edges, fans = t(v) - joins(v), as
-      ``_fast._links``) and face components (union-find of vertices over every edge);
-    - t(v) and d(v); the copies of S103 (old rows, ascending; as ``_fast._links``);
-
-    all but the records mapped to the old numbering: per old vertex (fans, t, d,
-    component numbered by first appearance in old order), and the old corner ids
-    (ascending) at vertices with other than one fan with their fan labels."""
-    cnt, hi, hid, t_n, n_e = _half_edge_buckets(flat, n_vertices)
-    n_c = flat.shape[0]
-    parent, vparent, joins = _singletons(flat, n_vertices)
-    d_n = np.zeros(n_vertices, np.int64)
+def _records(edges, counts, order, first, flat, perm, fperm):  # pragma: no cover - compiled
+    """The renumbered edge table as ``_edges_back``'s records, in the file's numbering: a
+    16-byte record per edge (key ``lo << 32 | hi`` in old numbers; its two old half-edge
+    ids and whether they run the same way, or ``-1 - i`` for the i-th fin, whose sorted old
+    half-edge ids are ``fin_h[fin_start[i]:fin_start[i + 1]]``)."""
+    n_e = edges.shape[0]
     rec = np.empty((n_e, 2), np.int64)
-    fin_h = np.empty(16, np.int64)
-    fin_start = np.zeros(16, np.int64)
     n_fin = 0
-    dup = np.zeros(n_c // 3, np.bool_)  # S103's copies, by old row (``_fast._links``)
-    k = 0
-    for v in range(n_vertices):
-        e = cnt[v + 1]
-        i = cnt[v]
-        while i < e:
-            w = hi[i]
-            j = i + 1
-            while j < e and hi[j] == w:
-                j += 1
-            c = j - i
-            d_n[v] += 1
-            d_n[w] += 1
-            _union(vparent, v, w)
-            a, b = perm[v], perm[w]
-            rec[k, 0] = (np.int64(min(a, b)) << 32) | max(a, b)
-            h = hid[i]
-            f = h // 3
-            h1 = 3 * np.int64(fperm[f]) + (h - 3 * f)
-            if c <= 2:
-                h2 = h1
-                same = 0
-                if c == 2:
-                    g = hid[i + 1]
-                    f2 = g // 3
-                    h2 = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
-                    same = flat[h] == flat[g]
-                    if f != f2 and _corner_sum(flat, f) == _corner_sum(flat, f2):
-                        dup[max(fperm[f], fperm[f2])] = True
-                    if _join(parent, _corner_of(flat, f, v), _corner_of(flat, f2, v)):
-                        joins[v] += 1
-                    if _join(parent, _corner_of(flat, f, w), _corner_of(flat, f2, w)):
-                        joins[w] += 1
-                rec[k, 1] = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
-            else:  # a fin: its old half-edge ids, sorted, aside
-                _fin_copies(flat, hid[i:j], fperm, v, w, dup)
-                if n_fin + 2 > fin_start.shape[0]:
-                    grown = np.zeros(2 * fin_start.shape[0], np.int64)
-                    grown[:fin_start.shape[0]] = fin_start
-                    fin_start = grown
-                s0 = fin_start[n_fin]
-                if s0 + c > fin_h.shape[0]:
-                    grown = np.empty(2 * (s0 + c), np.int64)
-                    grown[:s0] = fin_h[:s0]
-                    fin_h = grown
-                for m in range(c):
-                    g = hid[i + m]
-                    f2 = g // 3
-                    x = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
-                    q = s0 + m - 1
-                    while q >= s0 and fin_h[q] > x:
-                        fin_h[q + 1] = fin_h[q]
-                        q -= 1
-                    fin_h[q + 1] = x
-                fin_start[n_fin + 1] = s0 + c
-                rec[k, 1] = -1 - n_fin
-                n_fin += 1
-            k += 1
-            i = j
-    # per new vertex: fans and components; then per old vertex through inv
-    fans_n = joins  # fans = t - joins, in place
-    root_id = np.full(n_vertices, -1, np.int64)
-    n_comp = 0
-    n_sp = 0  # corners at vertices with other than one fan (none on a clean mesh)
-    # per new vertex (fans, t, d, component) in one row: one cache miss per old vertex below
-    per = np.empty((n_vertices, 4), np.int64)
-    for v in range(n_vertices):
-        fans_n[v] = t_n[v] - joins[v]
-        per[v, 0], per[v, 1], per[v, 2], per[v, 3] = fans_n[v], t_n[v], d_n[v], -1
-        if t_n[v] == 0:
+    n_fin_h = 0
+    for k in range(n_e):
+        if counts[k] > 2:
+            n_fin += 1
+            n_fin_h += counts[k]
+    fin_h = np.empty(n_fin_h, np.int64)
+    fin_start = np.zeros(n_fin + 1, np.int64)
+    n_fin = 0
+    for k in range(n_e):
+        a, b = perm[edges[k, 0]], perm[edges[k, 1]]
+        rec[k, 0] = (np.int64(min(a, b)) << 32) | max(a, b)
+        c = counts[k]
+        i = first[k]
+        h = order[i]
+        f = h // 3
+        h1 = 3 * np.int64(fperm[f]) + (h - 3 * f)
+        if c <= 2:
+            h2 = h1
+            same = 0
+            if c == 2:
+                g = order[i + 1]
+                f2 = g // 3
+                h2 = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
+                same = flat[h] == flat[g]
+            rec[k, 1] = (min(h1, h2) << 32) | max(h1, h2) | (np.int64(same) << 31)
             continue
-        if fans_n[v] != 1:
-            n_sp += t_n[v]
-        r = _find(vparent, v)
-        if root_id[r] < 0:
-            root_id[r] = n_comp
-            n_comp += 1
-        per[v, 3] = root_id[r]
-    corners = np.empty(n_sp, np.int64)
-    labels = np.empty(n_sp, flat.dtype)
-    n_sp = 0
-    for c in range(n_c if corners.shape[0] else 0):
-        if fans_n[flat[c]] != 1:
-            f = c // 3
-            corners[n_sp] = 3 * np.int64(fperm[f]) + (c - 3 * f)
-            labels[n_sp] = _find(parent, c)
-            n_sp += 1
-    o = np.argsort(corners)
-    fans = np.empty(n_vertices, np.int64)
-    t = np.empty(n_vertices, np.int64)
-    d = np.empty(n_vertices, np.int64)
-    comp = np.empty(n_vertices, np.int64)
-    new_id = root_id  # reused: component ids in old vertex order
-    new_id[:] = -1
+        s0 = fin_start[n_fin]  # a fin: its old half-edge ids, sorted, aside
+        for m in range(c):
+            g = order[i + m]
+            f2 = g // 3
+            x = 3 * np.int64(fperm[f2]) + (g - 3 * f2)
+            q = s0 + m - 1
+            while q >= s0 and fin_h[q] > x:
+                fin_h[q + 1] = fin_h[q]
+                q -= 1
+            fin_h[q + 1] = x
+        fin_start[n_fin + 1] = s0 + c
+        rec[k, 1] = -1 - n_fin
+        n_fin += 1
+    return rec, fin_h, fin_start
+
+
+@njit(cache=True, nogil=True)
+def _per_vertex_back(inv, fans, t, d, comp):  # pragma: no cover - compiled
+    """fans, t(v), d(v) and the vertex components in the file's vertex order, components
+    renumbered by first appearance in that order (as ``_fast._links`` numbers them)."""
+    n = inv.shape[0]
+    fo = np.empty(n, np.int64)
+    to = np.empty(n, np.int64)
+    do = np.empty(n, np.int64)
+    co = np.empty(n, np.int64)
+    new_id = np.full(n, -1, np.int64)
     n_seen = 0
-    for v in range(n_vertices):
+    for v in range(n):
         u = inv[v]
-        fans[v], t[v], d[v], cu = per[u, 0], per[u, 1], per[u, 2], per[u, 3]
+        fo[v], to[v], do[v], cu = fans[u], t[u], d[u], comp[u]
         if cu < 0:
-            comp[v] = -1
+            co[v] = -1
             continue
         if new_id[cu] < 0:
             new_id[cu] = n_seen
             n_seen += 1
-        comp[v] = new_id[cu]
-    return (rec, fin_h[:fin_start[n_fin]].copy(), fin_start[:n_fin + 1].copy(), fans,
-            corners[o], labels[o], n_comp, comp, t, d, np.flatnonzero(dup))
+        co[v] = new_id[cu]
+    return fo, to, do, co
 
 
 @njit(cache=True, nogil=True)
@@ -385,10 +324,14 @@ def _edges_back(rec, fin_h, fin_start, flat, n_vertices):  # pragma: no cover - 
 
 
 class Renumbering:
-    """A mesh's faces in Z-order vertex numbers, and the kernels' results mapped back.
+    """A mesh's faces in Z-order vertex numbers, the compiled kernels' results on them, and
+    those results in the file's numbering, each mapped back only when asked for.
 
     ``perm[new] = old`` and ``inv[old] = new`` for vertices, ``fperm[new row] = old row`` for
     faces (corner order within a row kept, so corner ``3 r + s`` is old ``3 fperm[r] + s``).
+    What the S, M and T layers report needs little of the mapping: counts are the same in
+    either numbering, and findings are few vertices or faces (``to_file``); only the edge
+    table in the file's order (edge ids, for edge findings and other layers) costs a sort.
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, n_vertices: int):
@@ -403,32 +346,89 @@ class Renumbering:
         self.faces, self.fperm = _renumber_faces(frozen(faces, it), frozen(self.inv, np.int32))
         self.flat = frozen(self.faces.reshape(-1), it)
 
+    # --- in the new numbering ------------------------------------------------------------
     @cached_property
-    def _walked(self) -> tuple:
-        """``_walk``'s products, the records turned into the file-order edge table."""
-        rec, fin_h, fin_start, *rest = _walk(self.flat, frozen(self.perm, np.int32),
-                                             frozen(self.fperm, self.itype),
-                                             frozen(self.inv, np.int32), self.n_vertices)
-        table = _edges_back(rec, fin_h, fin_start, self.flat, self.n_vertices)
-        del rec
-        return table, rest
+    def table(self) -> tuple:
+        """``_fast._edge_table`` of the renumbered faces: (edges, counts, order, first, t, d)."""
+        return _edge_table(self.flat, self.n_vertices)
+
+    @cached_property
+    def kernel_links(self) -> tuple:
+        """``_fast._links`` of the renumbered faces (S103's copies as file rows)."""
+        edges, counts, order, first, t, _ = self.table
+        return _links(self.flat, edges, counts, order, first, t, self.n_vertices,
+                      frozen(self.fperm, self.itype))
+
+    def kernel_incidence(self):
+        """The renumbered edge table as ``topology.EdgeIncidence`` arguments."""
+        return self.table[:4]
+
+    def to_file(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(file vertex numbers of new vertices ``ids``, ascending; the order that sorts
+        them, to carry values along)."""
+        old = self.perm[ids].astype(np.int64)
+        o = np.argsort(old, kind="stable")
+        return old[o], o
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.table[0])
+
+    def sum_6k(self) -> int:
+        """Sum of 6 k(v) = 6 - 3 d(v) + 2 t(v) over all vertices (the same in any numbering)."""
+        t, d = self.table[4], self.table[5]
+        return 6 * self.n_vertices - 3 * int(d.sum()) + 2 * int(t.sum())
+
+    def orphans(self) -> np.ndarray:
+        """File numbers (ascending) of the vertices no face uses (S104)."""
+        return self.to_file(np.flatnonzero(self.table[4] == 0))[0]
+
+    def nonmanifold_vertices(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """M202's (file vertex numbers, their fans, most fans at any vertex): vertices with
+        several fans that are on no non-manifold edge."""
+        fans = self.kernel_links[0]
+        edges, counts = self.table[:2]
+        on = np.zeros(self.n_vertices, bool)
+        on[edges[counts > 2].reshape(-1)] = True
+        bad = np.flatnonzero((fans > 1) & ~on)
+        old, o = self.to_file(bad)
+        return old, fans[bad][o], int(fans.max(initial=0))
+
+    # --- in the file's numbering ---------------------------------------------------------
+    @cached_property
+    def _file_table(self) -> tuple:
+        edges, counts, order, first = self.table[:4]
+        rec, fin_h, fin_start = _records(edges, counts, order, first, self.flat,
+                                         frozen(self.perm, np.int32),
+                                         frozen(self.fperm, self.itype))
+        return _edges_back(rec, fin_h, fin_start, self.flat, self.n_vertices)
 
     def incidence(self):
         """(edges, face_count, order, first) in the file's numbering, as ``_fast.edge_table``
         gives them for the original faces; sets ``inconsistent`` (M203's edge ids)."""
-        edges, counts, order, first, self.inconsistent = self._walked[0]
+        edges, counts, order, first, self.inconsistent = self._file_table
         return edges, counts, order, first
+
+    @cached_property
+    def _per_vertex(self) -> tuple:
+        fans, _, _, _, comp = self.kernel_links[:5]
+        t, d = self.table[4], self.table[5]
+        return _per_vertex_back(frozen(self.inv, np.int32), fans, t, d, comp)
 
     def links(self):
         """(fans per vertex, special corners, their labels, component count, vertex
         components) in the file's numbering, as ``_fast._links`` gives them."""
-        fans, corners, labels, n_comp, comp = self._walked[1][:5]
-        return fans, corners, labels, int(n_comp), comp
+        _, corners, labels, n_comp, _ = self.kernel_links[:5]
+        f = corners // 3
+        old = 3 * self.fperm[f].astype(np.int64) + (corners - 3 * f)
+        o = np.argsort(old)
+        fans, _, _, comp = self._per_vertex
+        return fans, old[o], labels[o], int(n_comp), comp
 
     def duplicate_faces(self) -> np.ndarray:
         """S103's copies (file rows, ascending), as ``_fast._links`` finds them."""
-        return self._walked[1][7]
+        return self.kernel_links[6]
 
     def vertex_counts(self) -> tuple[np.ndarray, np.ndarray]:
         """(t(v), d(v)) in the file's numbering."""
-        return self._walked[1][5], self._walked[1][6]
+        return self._per_vertex[1], self._per_vertex[2]

@@ -47,8 +47,20 @@ class MeshContext:
 
     def computed(self, name: str) -> bool:
         """Whether property ``name`` (or a :meth:`cached` entry) has been computed already:
-        the report summary shows only what the checks derived and never computes more."""
-        return name in self.__dict__ or name in self._cache
+        the report summary shows only what the checks derived and never computes more.
+        On the renumbered path the edge table, fans and components (``incidence``,
+        ``_components``) and sum k (``six_k``) count as computed once their renumbered
+        versions are, which is all the S, M and T layers compute."""
+        if name in self.__dict__ or name in self._cache:
+            return True
+        r = self.__dict__.get("renumbering")
+        if r is None:
+            return False
+        if name == "incidence":
+            return "table" in r.__dict__
+        if name == "_components":
+            return "kernel_links" in r.__dict__
+        return name == "six_k" and "sum_k" in self.__dict__
 
     def cached(self, name: str, compute: Callable[[], T]) -> T:
         """Memoise ``compute()`` under ``name``: how layer modules share derived data (plan-view
@@ -124,7 +136,21 @@ class MeshContext:
 
     @property
     def n_edges(self) -> int:
-        return len(self.incidence.edges)
+        r = self.renumbering
+        return r.n_edges if r is not None else len(self.incidence.edges)
+
+    @cached_property
+    def nonmanifold_edges(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """M201's (edge ids, their face counts, the most faces on any edge); on the
+        renumbered path the file-order edge table is built only when there are some."""
+        r = self.renumbering
+        if r is not None:
+            top = int(r.table[1].max(initial=0))
+            if top <= 2:
+                return np.zeros(0, np.int64), np.zeros(0, np.int64), top
+        cnt = self.edge_face_count
+        bad = np.flatnonzero(cnt > 2)
+        return bad, cnt[bad], int(cnt.max(initial=0))
 
     @cached_property
     def _vertex_counts(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -163,7 +189,18 @@ class MeshContext:
         return k
 
     @cached_property
+    def orphan_vertices(self) -> np.ndarray:
+        """Vertices no face uses (S104), ascending."""
+        r = self.renumbering
+        if r is not None and "face_count" not in self.__dict__:
+            return r.orphans()
+        return np.flatnonzero(self.face_count == 0)
+
+    @cached_property
     def sum_k(self) -> Fraction:
+        r = self.renumbering
+        if r is not None and "six_k" not in self.__dict__:
+            return Fraction(r.sum_6k(), 6)  # a sum: the same in the new numbering
         return Fraction(int(self.six_k.sum()), 6)
 
     @cached_property
@@ -208,6 +245,17 @@ class MeshContext:
         return self.fans.per_vertex
 
     @cached_property
+    def nonmanifold_vertices(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """M202's (vertices with several fans on no non-manifold edge, ascending; their
+        fans; the most fans at any vertex)."""
+        r = self.renumbering
+        if r is not None:
+            return r.nonmanifold_vertices()
+        fans = self.fans_per_vertex
+        bad = np.flatnonzero((fans > 1) & ~self.on_nonmanifold_edge)
+        return bad, fans[bad], int(fans.max(initial=0))
+
+    @cached_property
     def on_nonmanifold_edge(self) -> np.ndarray:
         bad = self.edges[self.edge_face_count > 2]
         out = np.zeros(self.n_vertices, bool)
@@ -215,8 +263,49 @@ class MeshContext:
         return out
 
     @cached_property
+    def _kernel_boundary(self) -> topo.BoundaryLoops:
+        """The boundary loops traced on the renumbered copy, its boundary edges taken in the
+        file's edge order (so loops are numbered as in the file): ``edges`` are renumbered
+        edge ids, ``vertex_boundary_degree`` is per new vertex."""
+        r = self.renumbering
+        edges, counts = r.table[:2]
+        inc = topo.EdgeIncidence(*r.kernel_incidence())
+        fans = topo.Fans(*r.kernel_links[:3], self.n_vertices)
+        bedges = np.flatnonzero(counts == 1)
+        ends = r.perm[edges[bedges]].astype(np.int64)
+        key = ends.min(axis=1) * self.n_vertices + ends.max(axis=1)
+        bedges = bedges[np.argsort(key)]
+        return topo.boundary_loops(r.faces, inc, fans, self.n_vertices, bedges)
+
+    @cached_property
     def boundary(self) -> topo.BoundaryLoops:
-        return topo.boundary_loops(self.faces, self.incidence, self.fans, self.n_vertices)
+        r = self.renumbering
+        if r is None:
+            return topo.boundary_loops(self.faces, self.incidence, self.fans, self.n_vertices)
+        kb = self._kernel_boundary
+        ends = r.perm[r.table[0][kb.edges]].astype(np.int64)
+        n = self.n_vertices
+        keys = self.edges[:, 0] * n + self.edges[:, 1]
+        ids = np.searchsorted(keys, ends.min(axis=1) * n + ends.max(axis=1))
+        return topo.BoundaryLoops(ids, kb.loop_of_edge, kb.n_loops, kb.closed,
+                                  kb.vertex_boundary_degree[r.inv])
+
+    @cached_property
+    def boundary_summary(self) -> topo.BoundarySummary:
+        """What M204, T303, T304 and the report summary read of the boundary: counts, loops
+        that do not close, pinched vertices; on the renumbered path without the file-order
+        edge table."""
+        r = self.renumbering
+        if r is None:
+            b = self.boundary
+            pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
+            return topo.BoundarySummary(len(b.edges), b.n_loops, b.closed, pinched,
+                                        b.vertex_boundary_degree[pinched])
+        kb = self._kernel_boundary
+        bad = np.flatnonzero(kb.vertex_boundary_degree > 2)
+        pinched, o = r.to_file(bad)
+        return topo.BoundarySummary(len(kb.edges), kb.n_loops, kb.closed, pinched,
+                                    kb.vertex_boundary_degree[bad][o])
 
     @property
     def boundary_edges(self) -> np.ndarray:
@@ -233,10 +322,13 @@ class MeshContext:
     @cached_property
     def inconsistent_edges(self) -> np.ndarray:
         """Edges with two faces that traverse them the same way (ascending ids, M203)."""
-        inc = self.incidence  # on the renumbered path, mapping its edges back finds them
         r = self.renumbering
         if r is not None:
+            if not len(r.kernel_links[5]):
+                return np.zeros(0, np.int64)
+            _ = self.incidence  # mapping the renumbered edges back finds their file ids
             return r.inconsistent
+        inc = self.incidence
         if _fast.use_fast(self.n_faces) and self.n_faces:
             return topo.kernel_links(self.faces, inc, self.n_vertices)[5]
         e2, h1, h2 = topo.twin_pairs(inc)
@@ -245,6 +337,8 @@ class MeshContext:
 
     @property
     def n_components(self) -> int:
+        if "_components" not in self.__dict__ and self.renumbering is not None:
+            return int(self.renumbering.kernel_links[3])
         return self._components[0]
 
     @property
@@ -253,6 +347,12 @@ class MeshContext:
 
     @cached_property
     def components_with_boundary(self) -> int:
+        r = self.renumbering
+        if r is not None:  # a count: the same in the new numbering
+            kb = self._kernel_boundary
+            if kb.n_loops == 0:
+                return 0
+            return len(np.unique(r.kernel_links[4][r.table[0][kb.edges, 0]]))
         b = self.boundary
         if b.n_loops == 0:
             return 0
@@ -262,5 +362,5 @@ class MeshContext:
     @cached_property
     def n_holes(self) -> int:
         """Boundary loops beyond one per component that has a boundary."""
-        return self.boundary.n_loops - self.components_with_boundary
+        return self.boundary_summary.n_loops - self.components_with_boundary
 

@@ -290,12 +290,13 @@ def _summary(ctx: MeshContext) -> MeshSummary:
         s.sum_k = str(k.numerator) if k.denominator == 1 else f"{k.numerator}/{k.denominator}"
     if ctx.repeated_index.any():
         return s
-    if ctx.computed("boundary"):
-        s.boundary_edges = len(ctx.boundary.edges)
-        s.boundary_loops = ctx.boundary.n_loops
+    traced = ctx.computed("boundary") or ctx.computed("boundary_summary")
+    if traced:
+        s.boundary_edges = ctx.boundary_summary.n_edges
+        s.boundary_loops = ctx.boundary_summary.n_loops
     if ctx.computed("_components"):
         s.components = ctx.n_components
-        if ctx.computed("boundary"):
+        if traced:
             s.holes = ctx.n_holes
     return s
 

@@ -366,15 +366,29 @@ class BoundaryLoops:
     vertex_boundary_degree: np.ndarray  # (V,) boundary edges at each vertex
 
 
+@dataclass(frozen=True)
+class BoundarySummary:
+    """What the manifold and topology layers report of the boundary loops."""
+
+    n_edges: int  # boundary edges
+    n_loops: int
+    closed: np.ndarray  # (n_loops,) as BoundaryLoops.closed
+    pinched: np.ndarray  # vertices with more than two boundary edges, ascending
+    pinched_degree: np.ndarray  # their boundary edges
+
+
 def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fans: Fans,
-                   n_vertices: int) -> BoundaryLoops:
+                   n_vertices: int, bedges: np.ndarray | None = None) -> BoundaryLoops:
     """Trace boundary loops: at each fan, its two boundary sides continue one loop.
 
     Going through fans rather than vertices keeps two loops apart where they touch at a
     pinched vertex. A fan with other than two boundary sides (a fan ending on a
-    non-manifold edge) leaves its loop open.
+    non-manifold edge) leaves its loop open. Loops are numbered by their first edge in
+    ``bedges`` (the edges with one face, ascending, unless the caller gives them in
+    another order).
     """
-    bedges = np.flatnonzero(inc.face_count == 1)
+    if bedges is None:
+        bedges = np.flatnonzero(inc.face_count == 1)
     nb = len(bedges)
     bdeg = np.bincount(inc.edges[bedges].reshape(-1), minlength=n_vertices).astype(np.int64)
     if nb == 0:

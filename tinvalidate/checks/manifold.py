@@ -45,9 +45,7 @@ class NonManifoldEdge(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bad = np.flatnonzero(ctx.edge_face_count > 2)
-        return self.outcome(bad, ctx.edge_face_count[bad],
-                            int(ctx.edge_face_count.max(initial=0)))
+        return self.outcome(*ctx.nonmanifold_edges)
 
     @classmethod
     def outcome(cls, bad: np.ndarray, counts: np.ndarray, max_count: int) -> Outcome:
@@ -95,9 +93,7 @@ class NonManifoldVertex(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        fans = ctx.fans_per_vertex
-        bad = np.flatnonzero((fans > 1) & ~ctx.on_nonmanifold_edge)
-        return self.outcome(bad, fans[bad], int(fans.max(initial=0)))
+        return self.outcome(*ctx.nonmanifold_vertices)
 
     @classmethod
     def outcome(cls, bad: np.ndarray, fans: np.ndarray, max_fans: int) -> Outcome:
@@ -183,12 +179,12 @@ class BoundaryLoop(Check):
     requires = _BASE
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        b = ctx.boundary
-        pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
+        b = ctx.boundary_summary
+        pinched = b.pinched
         open_loops = np.flatnonzero(~b.closed)
         findings = []
         if len(pinched):
-            findings.append(FindingSet("vertex", pinched, b.vertex_boundary_degree[pinched],
+            findings.append(FindingSet("vertex", pinched, b.pinched_degree,
                                        note=["pinched boundary vertex"] * len(pinched)))
         if len(open_loops):
             findings.append(FindingSet("loop", open_loops,

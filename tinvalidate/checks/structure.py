@@ -239,7 +239,7 @@ class OrphanVertex(Check):
     requires = ("S101",)
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        return self.outcome(np.flatnonzero(ctx.face_count == 0))
+        return self.outcome(ctx.orphan_vertices)
 
     @classmethod
     def outcome(cls, bad: np.ndarray) -> Outcome:

@@ -246,7 +246,7 @@ class HoleCount(Check):
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
         exp = _expected(ctx)
-        h, loops = ctx.n_holes, ctx.boundary.n_loops
+        h, loops = ctx.n_holes, ctx.boundary_summary.n_loops
         measured = {"holes": h, "boundary_loops": loops}
         if exp.holes is None:
             return Outcome(True, f"{units.count(h, 'hole')} (no expected count declared)",
@@ -283,7 +283,7 @@ class IntrinsicEuler(Check):
     requires = ("S101", "S102")
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        c, loops, chi = ctx.n_components, ctx.boundary.n_loops, ctx.chi
+        c, loops, chi = ctx.n_components, ctx.boundary_summary.n_loops, ctx.chi
         defect = 2 * c - loops - chi
         measured = {"components": c, "boundary_loops": loops, "chi": chi,
                     "defect": defect, "genus": defect / 2}

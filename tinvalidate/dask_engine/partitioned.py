@@ -157,6 +157,8 @@ class StoreContext(MeshContext):
         self.ran: set[str] = set()
         self._edge_lookup: tuple[bool, _Edges] | None = None
 
+    renumbering = None  # the partitions' kernels see the store's numbering
+
     def computed(self, name: str) -> bool:
         """As in memory: the edge table once a check that derives it ran, sum k once T301
         ran; components and boundary once a check read them (they are merged lazily)."""
