@@ -217,3 +217,126 @@ def test_morton_order_is_the_stable_order_of_the_cell_keys():
         perm, inv = _morton_order(x, y, bits)
         assert perm.tolist() == np.argsort(key, kind="stable").tolist()
         assert inv[perm].tolist() == list(range(n))
+
+
+def _holed_defect_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """``_defect_mesh`` with interior face 14 removed (a hole) and a second component (one
+    triangle far away), shuffled: vertices and faces in random order."""
+    v, f = _defect_mesh()
+    f = np.delete(f, 14, axis=0)
+    v = np.concatenate([v, [(90.0, 0.0, 0.0), (91.0, 0.0, 0.0), (90.0, 1.0, 0.0)]])
+    f = np.concatenate([f, [(len(v) - 3, len(v) - 2, len(v) - 1)]])
+    rng = np.random.default_rng(11)
+    vp = rng.permutation(len(v))  # new position -> old vertex
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    return v[vp], inv[f][rng.permutation(len(f))]
+
+
+def _brute_boundary(f: np.ndarray, n_v: int) -> tuple[list[int], list[int], int, int]:
+    """(pinched vertices, their boundary edges, components, chi) by plain Python."""
+    edge_faces: dict[tuple[int, int], int] = defaultdict(int)
+    for a, b, c in f.tolist():
+        for x, y in ((a, b), (b, c), (c, a)):
+            edge_faces[(min(x, y), max(x, y))] += 1
+    bdeg = [0] * n_v
+    for (a, b), k in edge_faces.items():
+        if k == 1:
+            bdeg[a] += 1
+            bdeg[b] += 1
+    parent = list(range(n_v))
+
+    def find(x):
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for a, b, c in f.tolist():
+        parent[find(b)] = find(a)
+        parent[find(c)] = find(a)
+    used = set(f.reshape(-1).tolist())
+    pinched = [i for i in range(n_v) if bdeg[i] > 2]
+    return (pinched, [bdeg[i] for i in pinched], len({find(i) for i in used}),
+            n_v - len(edge_faces) + len(f))
+
+
+def _reported(v, f, monkeypatch, numba: str, renumber: str) -> tuple[dict, MeshContext]:
+    """What the S, M and T checks read of a fresh context, in the file's numbering."""
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", renumber)
+    ctx = MeshContext(TriMesh(v, f))
+    bs = ctx.boundary_summary
+    out = {"orphans": ctx.orphan_vertices, "M202": ctx.nonmanifold_vertices,
+           "n_edges": ctx.n_edges, "sum_k": ctx.sum_k, "components": ctx.n_components,
+           "with_boundary": ctx.components_with_boundary, "holes": ctx.n_holes,
+           "pinched": (bs.pinched, bs.pinched_degree), "n_loops": bs.n_loops,
+           "closed": bs.closed, "b_edges": bs.n_edges}
+    return out, ctx
+
+
+def test_reported_products_are_mapped_lazily_and_equal_numpy_and_brute_force(monkeypatch):
+    v, f = _holed_defect_mesh()
+    ref, _ = _reported(v, f, monkeypatch, "0", "0")  # the numpy kernels
+    got, ctx = _reported(v, f, monkeypatch, "1", "1")
+    r = ctx.renumbering
+    assert r is not None
+    # none of it needed the file-order edge table or per-vertex arrays
+    assert "_file_table" not in r.__dict__ and "_per_vertex" not in r.__dict__
+    for key, value in ref.items():
+        a, b = (value, got[key]) if isinstance(value, tuple) else ((value,), (got[key],))
+        for x, y in zip(a, b, strict=True):
+            assert np.asarray(x).dtype == np.asarray(y).dtype, key
+            assert np.array_equal(x, y), key
+    brute = _brute(f, len(v))
+    pinched, degree, n_comp, chi = _brute_boundary(f, len(v))
+    assert got["orphans"].tolist() == brute["orphans"] and len(brute["orphans"]) == 1
+    bad, fans, top = got["M202"]
+    on_fin = {w for e, c in brute["edges"].items() if c > 2 for w in e}
+    expect = [i for i, k in enumerate(brute["fans"]) if k > 1 and i not in on_fin]
+    assert bad.tolist() == expect and len(expect) == 1
+    assert fans.tolist() == [brute["fans"][i] for i in expect] and top == max(brute["fans"])
+    assert got["pinched"][0].tolist() == pinched and got["pinched"][1].tolist() == degree
+    assert got["components"] == n_comp == 2  # the grid with its wings, the far triangle
+    assert got["sum_k"] == chi and got["n_edges"] == len(brute["edges"])
+    assert ctx.duplicate_faces.tolist() == brute["dups"] and len(brute["dups"]) == 3
+    # the file-order views, built on demand, agree with the numpy path's
+    ref_ctx = _reported(v, f, monkeypatch, "0", "0")[1]
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", "1")
+    for name in ("loop_of_edge", "closed", "vertex_boundary_degree", "edges"):
+        assert np.array_equal(getattr(ctx.boundary, name), getattr(ref_ctx.boundary, name))
+    assert ctx.nonmanifold_edges[0].tolist() == ref_ctx.nonmanifold_edges[0].tolist()
+    assert sorted(map(tuple, ctx.edges[ctx.inconsistent_edges].tolist())) == brute["same_way"]
+    assert np.array_equal(ctx.vertex_component, ref_ctx.vertex_component)
+
+
+def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
+    """A clean mesh in random vertex and face order: S, M and T pass without the
+    file-order edge table or per-vertex arrays, and say what the plain path says."""
+    n = 12
+    xx, yy = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
+    v = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(n * n)])
+    q = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
+    f = np.concatenate([np.column_stack([q, q + 1, q + n + 1]),
+                        np.column_stack([q, q + n + 1, q + n])])
+    rng = np.random.default_rng(5)
+    vp = rng.permutation(len(v))
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    v, f = v[vp], inv[f][rng.permutation(len(f))]
+    import tinvalidate._renumber as ren_mod
+
+    texts = []
+    for ren in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        assert (MeshContext(TriMesh(v, f)).renumbering is not None) == (ren == "1")
+        if ren == "1":  # the mappings to file order must not run
+            for name in ("_records", "_per_vertex_back", "_edges_back"):
+                monkeypatch.setattr(ren_mod, name, None)
+        rep = validate(TriMesh(v, f), rules={"select": ["S", "M", "T"]})
+        assert rep.ok and rep.mesh.chi == 1 and rep.mesh.boundary_loops == 1
+        assert rep.mesh.edges == 2 * 11 * 12 + 11 * 11 and rep.mesh.components == 1
+        assert rep.mesh.boundary_edges == 4 * 11
+        texts.append(rep.to_json(timings=False))
+    assert texts[0] == texts[1]
