@@ -4,8 +4,8 @@ A mesh whose vertex numbers are in random spatial order (a generator's or an edi
 makes every gather and scatter of the topology kernels a cache miss: on a 10M-face
 coastal-like mesh the edge table, fans and duplicate search ran 3-7x slower than on the same
 mesh in Z-order. When a cheap test says the numbering is scattered, MeshContext renumbers the
-vertices once along a Z-order (Morton) curve of their plan position and the faces by their
-lowest new vertex (two counting sorts, linear time) and runs the kernels on that copy. The
+vertices once along a Z-order (Morton) curve of their plan position and groups the faces by
+their lowest new vertex (counting sorts, linear time) and runs the kernels on that copy. The
 results stay in the new numbering; what a check reports is mapped back to the file's numbering
 and order when asked for (counts need nothing, findings are few vertices or faces, the
 file-order edge table is built only for edge findings and other layers), so reports are the
@@ -131,30 +131,34 @@ def _radix_pass1(src, dst, shift, bits):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _renumber_faces(faces, inv):  # pragma: no cover - compiled
     """(new faces, fperm): faces in new vertex numbers, rows kept in their corner order,
-    sorted stably by lowest new vertex; fperm[new row] = old row. One gather pass through
-    ``inv`` (the random one) makes a record per face (key ``lowest << 32 | old row``; the
-    three new vertices), two cache-sized radix passes order them."""
+    grouped stably by their lowest new vertex's top 12 bits (4096 runs of consecutive
+    vertices: each run's faces touch a cache-sized window of every per-vertex array, which
+    is all the locality the kernels need); fperm[new row] = old row. One gather pass
+    through ``inv`` (the random one) writes the renumbered rows and counts the runs, one
+    counting-sort pass streams them to their runs."""
     n_f = faces.shape[0]
     n_v = inv.shape[0]
-    rec = np.empty((n_f, 3), np.int64)
-    for i in range(n_f):
-        a, b, c = inv[faces[i, 0]], inv[faces[i, 1]], inv[faces[i, 2]]
-        rec[i, 0] = (np.int64(min(a, b, c)) << 32) | i
-        rec[i, 1] = (np.int64(a) << 32) | b
-        rec[i, 2] = c
     vbits = 1
     while (1 << vbits) < n_v:
         vbits += 1
-    d1 = vbits // 2
-    tmp = np.empty_like(rec)
-    _radix_pass(rec, tmp, 32, d1)
-    _radix_pass(tmp, rec, 32 + d1, vbits - d1)
+    shift = max(0, vbits - 12)
+    cnt = np.zeros((1 << 12) + 1, np.int64)
+    rows = np.empty((n_f, 3), faces.dtype)
+    for i in range(n_f):
+        a, b, c = inv[faces[i, 0]], inv[faces[i, 1]], inv[faces[i, 2]]
+        rows[i, 0], rows[i, 1], rows[i, 2] = a, b, c
+        cnt[(min(a, b, c) >> shift) + 1] += 1
+    for d in range(1 << 12):
+        cnt[d + 1] += cnt[d]
     out = np.empty((n_f, 3), faces.dtype)
     fperm = np.empty(n_f, faces.dtype)
-    low = np.int64((1 << 32) - 1)
-    for p in range(n_f):
-        fperm[p] = rec[p, 0] & low
-        out[p, 0], out[p, 1], out[p, 2] = rec[p, 1] >> 32, rec[p, 1] & low, rec[p, 2]
+    for i in range(n_f):
+        a, b, c = rows[i, 0], rows[i, 1], rows[i, 2]
+        d = min(a, b, c) >> shift
+        p = cnt[d]
+        cnt[d] = p + 1
+        out[p, 0], out[p, 1], out[p, 2] = a, b, c
+        fperm[p] = i
     return out, fperm
 
 
