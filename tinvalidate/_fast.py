@@ -424,6 +424,25 @@ def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
 
 
 @njit(cache=True, nogil=True)
+def _min_max(flat):  # pragma: no cover - compiled
+    lo = flat[0]
+    hi = flat[0]
+    for i in range(flat.shape[0]):
+        lo = min(lo, flat[i])
+        hi = max(hi, flat[i])
+    return lo, hi
+
+
+def index_range(faces: np.ndarray) -> tuple[int, int] | None:
+    """(smallest, largest) index of int32 or int64 ``faces`` (not empty) in one pass (numpy
+    takes two); None for another dtype."""
+    if faces.dtype not in (np.int32, np.int64):
+        return None
+    lo, hi = _min_max(frozen(faces.reshape(-1), faces.dtype))
+    return int(lo), int(hi)
+
+
+@njit(cache=True, nogil=True)
 def _repeated_index(faces):  # pragma: no cover - compiled
     out = np.empty(faces.shape[0], np.bool_)
     for i in range(faces.shape[0]):

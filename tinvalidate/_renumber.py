@@ -391,12 +391,15 @@ class Renumbering:
         """M202's (file vertex numbers, their fans, most fans at any vertex): vertices with
         several fans that are on no non-manifold edge."""
         fans = self.kernel_links[0]
+        top = int(fans.max(initial=0))
+        if top <= 1:
+            return np.zeros(0, np.int64), np.zeros(0, fans.dtype), top
         edges, counts = self.table[:2]
         on = np.zeros(self.n_vertices, bool)
         on[edges[counts > 2].reshape(-1)] = True
         bad = np.flatnonzero((fans > 1) & ~on)
         old, o = self.to_file(bad)
-        return old, fans[bad][o], int(fans.max(initial=0))
+        return old, fans[bad][o], top
 
     # --- in the file's numbering ---------------------------------------------------------
     @cached_property

@@ -53,14 +53,14 @@ class MeshContext:
         versions are, which is all the S, M and T layers compute."""
         if name in self.__dict__ or name in self._cache:
             return True
+        if name == "six_k":  # sum k is summed from d(v) and t(v) without the array
+            return "sum_k" in self.__dict__
         r = self.__dict__.get("renumbering")
         if r is None:
             return False
         if name == "incidence":
             return "table" in r.__dict__
-        if name == "_components":
-            return "kernel_links" in r.__dict__
-        return name == "six_k" and "sum_k" in self.__dict__
+        return name == "_components" and "kernel_links" in r.__dict__
 
     def cached(self, name: str, compute: Callable[[], T]) -> T:
         """Memoise ``compute()`` under ``name``: how layer modules share derived data (plan-view
@@ -91,7 +91,10 @@ class MeshContext:
     def _index_range(self) -> tuple[int, int]:
         """(smallest, largest) face index, one pass each (0, 0 without faces)."""
         f = self.mesh.faces
-        return (int(f.min()), int(f.max())) if f.size else (0, 0)
+        if not f.size:
+            return (0, 0)
+        fast = _fast.index_range(f) if _fast.use_fast(len(f)) else None
+        return fast if fast is not None else (int(f.min()), int(f.max()))
 
     @cached_property
     def index_valid(self) -> bool:
@@ -144,13 +147,12 @@ class MeshContext:
         """M201's (edge ids, their face counts, the most faces on any edge); on the
         renumbered path the file-order edge table is built only when there are some."""
         r = self.renumbering
-        if r is not None:
-            top = int(r.table[1].max(initial=0))
-            if top <= 2:
-                return np.zeros(0, np.int64), np.zeros(0, np.int64), top
+        top = int((r.table[1] if r is not None else self.edge_face_count).max(initial=0))
+        if top <= 2:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), top
         cnt = self.edge_face_count
         bad = np.flatnonzero(cnt > 2)
-        return bad, cnt[bad], int(cnt.max(initial=0))
+        return bad, cnt[bad], top
 
     @cached_property
     def _vertex_counts(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -198,10 +200,15 @@ class MeshContext:
 
     @cached_property
     def sum_k(self) -> Fraction:
+        """Sum of k(v) = sum of (6 - 3 d(v) + 2 t(v)) / 6, from the sums of d and t (the same
+        in any numbering; no per-vertex array)."""
+        if "six_k" in self.__dict__:
+            return Fraction(int(self.six_k.sum()), 6)
         r = self.renumbering
-        if r is not None and "six_k" not in self.__dict__:
-            return Fraction(r.sum_6k(), 6)  # a sum: the same in the new numbering
-        return Fraction(int(self.six_k.sum()), 6)
+        if r is not None:
+            return Fraction(r.sum_6k(), 6)
+        six = 6 * self.n_vertices - 3 * int(self.degree.sum()) + 2 * int(self.face_count.sum())
+        return Fraction(six, 6)
 
     @cached_property
     def chi(self) -> int:
@@ -252,8 +259,11 @@ class MeshContext:
         if r is not None:
             return r.nonmanifold_vertices()
         fans = self.fans_per_vertex
+        top = int(fans.max(initial=0))
+        if top <= 1:
+            return np.zeros(0, np.int64), np.zeros(0, fans.dtype), top
         bad = np.flatnonzero((fans > 1) & ~self.on_nonmanifold_edge)
-        return bad, fans[bad], int(fans.max(initial=0))
+        return bad, fans[bad], top
 
     @cached_property
     def on_nonmanifold_edge(self) -> np.ndarray:
