@@ -182,15 +182,17 @@ def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
+def _edge_table(flat, n_vertices, like):  # pragma: no cover - compiled
     """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
     counts, half-edge ids grouped by edge (ascending within one), each edge's first
     position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
-    counted in the same passes rather than by two more scatters over 30M ids."""
+    counted in the same passes rather than by two more scatters over 30M ids. ``edges``,
+    ``counts`` and ``first`` have the dtype of the empty array ``like`` (int64 for
+    ``EdgeIncidence``; int32 halves them for the renumbered path's internal table)."""
     cnt, hi, hid, t, n_e = _half_edge_buckets(flat, n_vertices)
-    edges = np.empty((n_e, 2), np.int64)
-    first = np.empty(n_e, np.int64)
-    counts = np.empty(n_e, np.int64)
+    edges = np.empty((n_e, 2), like.dtype)
+    first = np.empty(n_e, like.dtype)
+    counts = np.empty(n_e, like.dtype)
     d = np.zeros(n_vertices, np.int64)
     k = 0
     for v in range(n_vertices):
@@ -406,7 +408,7 @@ def edge_table(faces: np.ndarray, n_vertices: int):
     """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them,
     then t(v) and d(v)."""
     it = index_dtype(max(n_vertices, 3 * len(faces)))
-    return _edge_table(frozen(faces, it).reshape(-1), n_vertices)
+    return _edge_table(frozen(faces, it).reshape(-1), n_vertices, np.zeros(0, np.int64))
 
 
 def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):

@@ -353,8 +353,9 @@ class Renumbering:
     # --- in the new numbering ------------------------------------------------------------
     @cached_property
     def table(self) -> tuple:
-        """``_fast._edge_table`` of the renumbered faces: (edges, counts, order, first, t, d)."""
-        return _edge_table(self.flat, self.n_vertices)
+        """``_fast._edge_table`` of the renumbered faces: (edges, counts, order, first, t, d),
+        the first four in the faces' index type (int32: 240 MB fewer at 10M faces)."""
+        return _edge_table(self.flat, self.n_vertices, np.zeros(0, self.itype))
 
     @cached_property
     def kernel_links(self) -> tuple:
