@@ -340,3 +340,18 @@ def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
         assert rep.mesh.boundary_edges == 4 * 11
         texts.append(rep.to_json(timings=False))
     assert texts[0] == texts[1]
+
+
+@pytest.mark.parametrize("select", [["S"], ["S103", "S104", "M202"], ["T302"], ["T301"],
+                                    ["M204"], ["M203"], ["T303", "T304"], ["S", "M", "T"]])
+def test_report_summary_is_the_plain_paths_for_any_selection(monkeypatch, select):
+    """The report's mesh summary lists what the checks derived; answers the renumbered path
+    gives without the file-order tables count as those tables, exactly as the plain path
+    derives them, so any selection reports the same bytes on both paths."""
+    v, f = _holed_defect_mesh()
+    out = []
+    for ren in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        out.append(validate(TriMesh(v, f), rules={"select": select}).to_json(timings=False))
+    assert out[0] == out[1]

@@ -44,23 +44,19 @@ class MeshContext:
         self.geometry = geometry
         self.readiness = readiness
         self._cache: dict[str, Any] = {}
+        # what the renumbered path's answers stand for (``computed``): the properties the
+        # file-order path would have derived to give them
+        self._stands_for: set[str] = set()
 
     def computed(self, name: str) -> bool:
         """Whether property ``name`` (or a :meth:`cached` entry) has been computed already:
         the report summary shows only what the checks derived and never computes more.
-        On the renumbered path the edge table, fans and components (``incidence``,
-        ``_components``) and sum k (``six_k``) count as computed once their renumbered
-        versions are, which is all the S, M and T layers compute."""
-        if name in self.__dict__ or name in self._cache:
+        An answer the renumbered path gave without the file-order edge table or components
+        counts them as computed (``_stands_for``), as the file-order path derives them for
+        it; sum k stands for the 6 k array it is the sum of."""
+        if name in self.__dict__ or name in self._cache or name in self._stands_for:
             return True
-        if name == "six_k":  # sum k is summed from d(v) and t(v) without the array
-            return "sum_k" in self.__dict__
-        r = self.__dict__.get("renumbering")
-        if r is None:
-            return False
-        if name == "incidence":
-            return "table" in r.__dict__
-        return name == "_components" and "kernel_links" in r.__dict__
+        return name == "six_k" and "sum_k" in self.__dict__
 
     def cached(self, name: str, compute: Callable[[], T]) -> T:
         """Memoise ``compute()`` under ``name``: how layer modules share derived data (plan-view
@@ -140,13 +136,18 @@ class MeshContext:
     @property
     def n_edges(self) -> int:
         r = self.renumbering
-        return r.n_edges if r is not None else len(self.incidence.edges)
+        if r is None:
+            return len(self.incidence.edges)
+        self._stands_for.add("incidence")
+        return r.n_edges
 
     @cached_property
     def nonmanifold_edges(self) -> tuple[np.ndarray, np.ndarray, int]:
         """M201's (edge ids, their face counts, the most faces on any edge); on the
         renumbered path the file-order edge table is built only when there are some."""
         r = self.renumbering
+        if r is not None:
+            self._stands_for.add("incidence")
         top = int((r.table[1] if r is not None else self.edge_face_count).max(initial=0))
         if top <= 2:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), top
@@ -195,6 +196,7 @@ class MeshContext:
         """Vertices no face uses (S104), ascending."""
         r = self.renumbering
         if r is not None and "face_count" not in self.__dict__:
+            self._stands_for.add("incidence")  # the plain kernels count t(v) with the edges
             return r.orphans()
         return np.flatnonzero(self.face_count == 0)
 
@@ -257,6 +259,7 @@ class MeshContext:
         fans; the most fans at any vertex)."""
         r = self.renumbering
         if r is not None:
+            self._stands_for.add("incidence")
             return r.nonmanifold_vertices()
         fans = self.fans_per_vertex
         top = int(fans.max(initial=0))
@@ -311,6 +314,7 @@ class MeshContext:
             pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
             return topo.BoundarySummary(len(b.edges), b.n_loops, b.closed, pinched,
                                         b.vertex_boundary_degree[pinched])
+        self._stands_for.add("incidence")
         kb = self._kernel_boundary
         bad = np.flatnonzero(kb.vertex_boundary_degree > 2)
         pinched, o = r.to_file(bad)
@@ -335,6 +339,7 @@ class MeshContext:
         r = self.renumbering
         if r is not None:
             if not len(r.kernel_links[5]):
+                self._stands_for.add("incidence")
                 return np.zeros(0, np.int64)
             _ = self.incidence  # mapping the renumbered edges back finds their file ids
             return r.inconsistent
@@ -348,6 +353,7 @@ class MeshContext:
     @property
     def n_components(self) -> int:
         if "_components" not in self.__dict__ and self.renumbering is not None:
+            self._stands_for.add("_components")
             return int(self.renumbering.kernel_links[3])
         return self._components[0]
 
@@ -359,6 +365,7 @@ class MeshContext:
     def components_with_boundary(self) -> int:
         r = self.renumbering
         if r is not None:  # a count: the same in the new numbering
+            self._stands_for.update(("_components", "incidence"))
             kb = self._kernel_boundary
             if kb.n_loops == 0:
                 return 0
