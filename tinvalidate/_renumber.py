@@ -258,7 +258,7 @@ def _per_vertex_back(inv, fans, t, d, comp):  # pragma: no cover - compiled
 
 @njit(cache=True, nogil=True)
 def _edges_back(rec, fin_h, fin_start, flat, n_vertices):  # pragma: no cover - compiled
-    """The edge table in the file's numbering from ``_walk``'s records: edges sorted by
+    """The edge table in the file's numbering from ``_records``: edges sorted by
     (lo, hi) of old numbers, half-edges as old ids ascending within each edge; and M203's
     edges (two faces that traverse it the same way), ascending old edge ids.
 
