@@ -182,15 +182,17 @@ def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _edge_table(flat, n_vertices):  # pragma: no cover - compiled
+def _edge_table(flat, n_vertices, like):  # pragma: no cover - compiled
     """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
     counts, half-edge ids grouped by edge (ascending within one), each edge's first
     position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
-    counted in the same passes rather than by two more scatters over 30M ids."""
+    counted in the same passes rather than by two more scatters over 30M ids. ``edges``,
+    ``counts`` and ``first`` have the dtype of the empty array ``like`` (int64 for
+    ``EdgeIncidence``; int32 halves them for the renumbered path's internal table)."""
     cnt, hi, hid, t, n_e = _half_edge_buckets(flat, n_vertices)
-    edges = np.empty((n_e, 2), np.int64)
-    first = np.empty(n_e, np.int64)
-    counts = np.empty(n_e, np.int64)
+    edges = np.empty((n_e, 2), like.dtype)
+    first = np.empty(n_e, like.dtype)
+    counts = np.empty(n_e, like.dtype)
     d = np.zeros(n_vertices, np.int64)
     k = 0
     for v in range(n_vertices):
@@ -307,7 +309,7 @@ def _fin_copies(flat, hs, ids, a, b, dup):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cover - compiled
+def _links(flat, edges, counts, order, first, t, n_vertices, ids):  # pragma: no cover
     """One pass over the edge table for everything the manifold and topology layers need
     of the vertex links: (fans per vertex, corners at vertices with other than one fan
     (ascending) and their fan labels, the number of face components and each vertex's
@@ -321,20 +323,22 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
     vertex's corners start as t(v) sets and every join of two of them removes one, so
     fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
     union-find of vertices across every edge, numbered by first appearance in vertex
-    order among vertices with a face."""
+    order among vertices with a face. ``ids`` numbers the faces for S103 when they are a
+    reordering of the file's (``ids[row]`` = file row; empty: the rows are the file's), so
+    the least file row of a set is the one kept."""
     n_c = flat.shape[0]
     n_e = edges.shape[0]
     parent, vparent, joins = _singletons(flat, n_vertices)
     same = np.empty(n_e, np.int64)
     n_same = 0
     dup = np.zeros(n_c // 3, np.bool_)
-    no_ids = np.empty(0, np.int64)
+    renumbered = ids.shape[0] != 0
     for e in range(n_e):
         a, b = edges[e, 0], edges[e, 1]
         _union(vparent, a, b)
         if counts[e] != 2:
             if counts[e] > 2:
-                _fin_copies(flat, order[first[e]:first[e] + counts[e]], no_ids, a, b, dup)
+                _fin_copies(flat, order[first[e]:first[e] + counts[e]], ids, a, b, dup)
             continue
         h1 = order[first[e]]
         h2 = order[first[e] + 1]
@@ -344,7 +348,10 @@ def _links(flat, edges, counts, order, first, t, n_vertices):  # pragma: no cove
         f1 = h1 // 3
         f2 = h2 // 3
         if f1 != f2 and _corner_sum(flat, f1) == _corner_sum(flat, f2):
-            dup[max(f1, f2)] = True
+            if renumbered:
+                dup[max(ids[f1], ids[f2])] = True
+            else:
+                dup[max(f1, f2)] = True
         if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
             joins[a] += 1
         if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
@@ -401,7 +408,7 @@ def edge_table(faces: np.ndarray, n_vertices: int):
     """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them,
     then t(v) and d(v)."""
     it = index_dtype(max(n_vertices, 3 * len(faces)))
-    return _edge_table(frozen(faces, it).reshape(-1), n_vertices)
+    return _edge_table(frozen(faces, it).reshape(-1), n_vertices, np.zeros(0, np.int64))
 
 
 def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):
@@ -409,13 +416,32 @@ def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):
     it = index_dtype(max(n_vertices, 3 * len(faces)))
     return _links(frozen(faces, it).reshape(-1), frozen(edges, np.int64),
                   frozen(counts, np.int64), frozen(order, it), frozen(first, np.int64),
-                  frozen(t, np.int64), n_vertices)
+                  frozen(t, np.int64), n_vertices, frozen(np.zeros(0, it), it))
 
 
 def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
     used = np.zeros(n_vertices, bool)
     used[faces.reshape(-1)] = True
     return _components(frozen(edges, np.int64), frozen(used, np.bool_), n_vertices)
+
+
+@njit(cache=True, nogil=True)
+def _min_max(flat):  # pragma: no cover - compiled
+    lo = flat[0]
+    hi = flat[0]
+    for i in range(flat.shape[0]):
+        lo = min(lo, flat[i])
+        hi = max(hi, flat[i])
+    return lo, hi
+
+
+def index_range(faces: np.ndarray) -> tuple[int, int] | None:
+    """(smallest, largest) index of int32 or int64 ``faces`` (not empty) in one pass (numpy
+    takes two); None for another dtype."""
+    if faces.dtype not in (np.int32, np.int64):
+        return None
+    lo, hi = _min_max(frozen(faces.reshape(-1), faces.dtype))
+    return int(lo), int(hi)
 
 
 @njit(cache=True, nogil=True)
