@@ -19,16 +19,21 @@ from tinvalidate.context import MeshContext
 pytestmark = pytest.mark.skipif(not _fast.HAVE_NUMBA, reason="numba not installed")
 
 
-def _defect_mesh() -> tuple[np.ndarray, np.ndarray]:
-    """A 7 x 7 grid TIN (72 faces) plus: face 3 again rotated, face 7 reversed and face 3 a
-    third time (3 duplicates); a fin on interior edge (22, 23) (vertex 49); a bowtie at
-    corner vertex 0 (vertices 50, 51); orphan vertex 52; face 20 flipped."""
-    n = 7
+def _grid(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """An n x n node grid TIN, two triangles per cell (main diagonal), counter-clockwise."""
     xx, yy = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
     v = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(n * n)])
     q = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
     f = np.concatenate([np.column_stack([q, q + 1, q + n + 1]),
                         np.column_stack([q, q + n + 1, q + n])])
+    return v, f
+
+
+def _defect_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """A 7 x 7 grid TIN (72 faces) plus: face 3 again rotated, face 7 reversed and face 3 a
+    third time (3 duplicates); a fin on interior edge (22, 23) (vertex 49); a bowtie at
+    corner vertex 0 (vertices 50, 51); orphan vertex 52; face 20 flipped."""
+    v, f = _grid(7)
     f[20] = f[20][[0, 2, 1]]
     extra_v = [(1.5, 1.5, 3.0), (-1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (50.0, 50.0, 0.0)]
     extra_f = [f[3][[1, 2, 0]], f[7][[0, 2, 1]], f[3], (22, 23, 49), (0, 50, 51)]
@@ -313,12 +318,7 @@ def test_reported_products_are_mapped_lazily_and_equal_numpy_and_brute_force(mon
 def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
     """A clean mesh in random vertex and face order: S, M and T pass without the
     file-order edge table or per-vertex arrays, and say what the plain path says."""
-    n = 12
-    xx, yy = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
-    v = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(n * n)])
-    q = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
-    f = np.concatenate([np.column_stack([q, q + 1, q + n + 1]),
-                        np.column_stack([q, q + n + 1, q + n])])
+    v, f = _grid(12)
     rng = np.random.default_rng(5)
     vp = rng.permutation(len(v))
     inv = np.empty_like(vp)
