@@ -22,7 +22,7 @@ import numpy as np
 
 from ._fast import frozen, index_dtype, njit, use_fast
 from .geometry.measures import _CCW_ERRBOUND_A, LocalOrder, _det_exact
-from .geometry.neighbours import bucket_shift
+from .geometry.neighbours import destination_buckets
 
 # ADCIRC's Earth radius: the CPP projection of its fort.14 coordinates uses R = 6378206.4 m
 # (the Clarke 1866 equatorial radius): ADCIRC's own MATLAB utility AdcircCppForward, the
@@ -501,12 +501,7 @@ def _bucket_order(fperm):  # pragma: no cover - compiled
     streams and writes within one cache-sized range at a time instead of missing the cache
     once per row (as ``geometry.measures._scatter_rows``)."""
     m = fperm.shape[0]
-    shift, n_b = bucket_shift(m)
-    cnt = np.zeros(n_b + 1, np.int64)
-    for j in range(m):
-        cnt[(fperm[j] >> shift) + 1] += 1
-    for k in range(n_b):
-        cnt[k + 1] += cnt[k]
+    shift, cnt = destination_buckets(fperm)
     src = np.empty(m, np.int32)
     dst = np.empty(m, np.int32)
     for j in range(m):

@@ -19,7 +19,7 @@ from .._fast import frozen, index_dtype, njit
 from . import BLOCK
 from . import CHUNK as _CHUNK
 from .frames import _DEG, _K, Frame, count_wrapped
-from .neighbours import bucket_shift
+from .neighbours import destination_buckets
 
 _EPS = np.finfo(np.float64).eps / 2  # unit roundoff, as in Shewchuk's predicates
 _CCW_ERRBOUND_A = (3.0 + 16.0 * _EPS) * _EPS
@@ -272,12 +272,7 @@ def _scatter_rows(fperm, a, b, c, d, e, o, a2, b2, c2, d2, e2, o2
     of destination ranges (256 sequential streams), a second scatters each bucket within
     its own cache-sized range."""
     m = fperm.shape[0]
-    shift, n_b = bucket_shift(m)
-    cnt = np.zeros(n_b + 1, np.int64)
-    for j in range(m):
-        cnt[(fperm[j] >> shift) + 1] += 1
-    for k in range(n_b):
-        cnt[k + 1] += cnt[k]
+    shift, cnt = destination_buckets(fperm)
     vals = np.empty((m, 6), a.dtype)
     dst = np.empty(m, fperm.dtype)
     for j in range(m):

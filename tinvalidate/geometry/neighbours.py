@@ -94,6 +94,20 @@ def bucket_shift(m):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def destination_buckets(fperm):  # pragma: no cover - compiled
+    """(shift, start of each destination bucket) for the two-pass scatters of rows ``j`` to
+    ``fperm[j]``: ``start[k]`` is the first slot of the rows bound for ``k << shift`` on."""
+    m = fperm.shape[0]
+    shift, n_b = bucket_shift(m)
+    cnt = np.zeros(n_b + 1, np.int64)
+    for j in range(m):
+        cnt[(fperm[j] >> shift) + 1] += 1
+    for k in range(n_b):
+        cnt[k + 1] += cnt[k]
+    return shift, cnt
+
+
+@njit(cache=True, nogil=True)
 def _bucket_starts(keys, shift, n_b):  # pragma: no cover - compiled
     cnt = np.zeros(n_b + 1, np.int64)
     for i in range(keys.shape[0]):
