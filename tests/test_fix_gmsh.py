@@ -91,6 +91,9 @@ def test_reader_keeps_the_physical_groups(tmp_path: Path) -> None:
     g = m.gmsh_groups
     assert g is not None and g.names == tuple(sorted(NAMES))
     assert set(g.face_physical.tolist()) == {7} and set(g.face_entity.tolist()) == {5}
+    # the expectation names each curve's physical group as the file does
+    assert expectation_from_boundaries(m).detail == (
+        "16 gmsh line elements (physical tags 100 'open sea', 300 'island') close into 2 rings")
 
 
 def test_fix_keeps_groups_tags_and_lines_of_a_gmsh_mesh(tmp_path: Path) -> None:

@@ -444,8 +444,10 @@ def expectation_from_lines(mesh: TriMesh, lines: BoundaryLines) -> ResolvedExpec
     holes = int(np.count_nonzero(depth % 2))
     comps = len(rings) - holes
     tags = lines.tags
-    tag_text = ("" if tags is None else
-                f" (physical tags {', '.join(map(str, np.unique(tags).tolist()))})")
+    names = {} if mesh.gmsh_groups is None else {
+        tag: name for dim, tag, name in mesh.gmsh_groups.names if dim == 1}
+    tag_text = ("" if tags is None else " (physical tags " + ", ".join(
+        f"{t} {names[t]!r}" if t in names else str(t) for t in np.unique(tags).tolist()) + ")")
     return ResolvedExpectation(
         chi=comps - holes, components=comps, holes=holes, source="boundary-lines",
         detail=f"{len(lines.edges)} {lines.what}{tag_text} "
