@@ -22,11 +22,21 @@ from ..outputs import write_atomic
 G17 = "%.17g"
 
 
-def _labels(mesh: TriMesh) -> tuple[np.ndarray, np.ndarray]:
+def _labels(mesh: TriMesh, tags: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(node labels, element labels) to write: the mesh's own, else 1..N; element labels
+    that repeat become 1..M. ``tags``: gmsh tags, which must also be unique (nodes) and
+    positive, else 1..N / 1..M."""
     vl = (np.arange(1, mesh.n_vertices + 1) if mesh.vertex_labels is None
           else np.asarray(mesh.vertex_labels, np.int64))
     fl = (np.arange(1, mesh.n_faces + 1) if mesh.face_labels is None
           else np.asarray(mesh.face_labels, np.int64))
+
+    def bad(lab: np.ndarray) -> bool:
+        return len(np.unique(lab)) != len(lab) or (tags and len(lab) and int(lab.min()) < 1)
+    if tags and bad(vl):
+        vl = np.arange(1, mesh.n_vertices + 1)
+    if bad(fl):
+        fl = np.arange(1, mesh.n_faces + 1)
     return vl, fl
 
 
@@ -43,8 +53,6 @@ def _rows(fmt: str, *cols: np.ndarray) -> str:
 def fort14_text(mesh: TriMesh, boundaries: BoundaryDeclarations | None = None,
                 title: str | None = None) -> str:
     vl, fl = _labels(mesh)
-    if len(np.unique(fl)) != len(fl):
-        fl = np.arange(1, mesh.n_faces + 1)
     v = mesh.vertices
     out = [(title or mesh.title or "tinvalidate").replace("\n", " ") + "\n",
            f"{mesh.n_faces} {mesh.n_vertices}\n",
@@ -112,8 +120,6 @@ def twodm_text(mesh: TriMesh) -> str:
     """An SMS .2dm: MESH2D, ND, E3T (material 1) and NS node strings from
     ``mesh.nodestrings``."""
     vl, fl = _labels(mesh)
-    if len(np.unique(fl)) != len(fl):
-        fl = np.arange(1, mesh.n_faces + 1)
     v = mesh.vertices
     parts = ["MESH2D\n",
              _rows("E3T %d %d %d %d 1", fl, *(vl[mesh.faces[:, k]] for k in range(3))),
@@ -136,11 +142,7 @@ def gmsh22_text(mesh: TriMesh) -> str:
     (physical 0, entity 1 where the mesh has none). Version 2.2 whatever the input's: every
     gmsh reader (gmsh, meshio, PETSc/Firedrake, qmesh) reads it, and meshio's 4.1 writer
     needs per-node entities that a repaired mesh does not have."""
-    vl, fl = _labels(mesh)
-    if len(np.unique(vl)) != len(vl) or (len(vl) and int(vl.min()) < 1):
-        vl = np.arange(1, mesh.n_vertices + 1)
-    if len(np.unique(fl)) != len(fl) or (len(fl) and int(fl.min()) < 1):
-        fl = np.arange(1, mesh.n_faces + 1)
+    vl, fl = _labels(mesh, tags=True)
     g = mesh.gmsh_groups
     m = mesh.n_faces
     fphys = np.zeros(m, np.int64) if g is None else g.face_physical
