@@ -60,7 +60,8 @@ def _bare(mesh: TriMesh) -> TriMesh:
                    elevation=mesh.elevation, boundaries=mesh.boundaries,
                    boundary_lines=mesh.boundary_lines, nodestrings=mesh.nodestrings,
                    expected_topology=mesh.expected_topology, labels=mesh.labels,
-                   title=mesh.title, coordinate_evidence=mesh.coordinate_evidence)
+                   title=mesh.title, coordinate_evidence=mesh.coordinate_evidence,
+                   gmsh_groups=mesh.gmsh_groups)
 
 
 def _store(tmp_path: Path, path: Path, n_faces: int) -> tuple[Path, int]:
@@ -521,3 +522,25 @@ def test_checks_not_partitioned_are_not_run_when_the_mesh_does_not_fit_a_worker(
                                 "not fit one worker's memory limit (0.0 GiB)")
     assert sorted(rep.summary.not_run) == [c for c in sorted(set(rest))]
     assert f"not run in full: {', '.join(rep.summary.not_run)} skipped" in summary_line(rep)
+
+
+def test_a_store_keeps_gmsh_physical_groups_and_names(client, tmp_path):
+    """A gmsh mesh's physical groups (per-triangle physical and elementary tags, the
+    ``$PhysicalNames`` entries, each line element's entity) survive the store, so the T30x
+    boundary-lines expectation names the curves ('open sea', 'island') as on the file (the
+    north_sea.msh failure: a store had no ``gmsh_groups``)."""
+    from tests.test_fix_gmsh import write_msh
+
+    path = write_msh(tmp_path / "named.msh")
+    mesh = read_mesh(str(path))
+    store, _ = _store(tmp_path, path, mesh.n_faces)
+    got = load_trimesh(str(store))
+    assert got.gmsh_groups.names == mesh.gmsh_groups.names == (
+        (1, 100, "open sea"), (1, 300, "island"), (2, 7, "water"))
+    assert got.gmsh_groups.face_physical.tolist() == mesh.gmsh_groups.face_physical.tolist()
+    assert got.gmsh_groups.face_entity.tolist() == mesh.gmsh_groups.face_entity.tolist()
+    assert got.boundary_lines.entities.tolist() == mesh.boundary_lines.entities.tolist()
+    memory = validate(_bare(mesh), "default", select=["T30"])
+    dask = validate_store(client, str(store), "default", select=["T30"])
+    assert "'open sea'" in memory.to_json(timings=False)
+    assert dask.to_json(timings=False) == memory.to_json(timings=False)

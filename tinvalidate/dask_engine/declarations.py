@@ -1,8 +1,9 @@
 """What a mesh file declares besides its triangles, kept in its store so that a store
 validates like its file: fort.14/gr3 boundary sections (``TriMesh.boundaries``), line
 elements (``boundary_lines``), 2dm nodestrings, a raster's expected topology, the labels
-note and the title. Arrays go in the group ``declarations`` (node lists concatenated), the
-rest in its attributes (JSON)."""
+note, the title and gmsh's physical groups (tags per triangle, ``$PhysicalNames``). Arrays
+go in the group ``declarations`` (node lists concatenated), the rest in its attributes
+(JSON)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..boundaries import BoundaryDeclarations, BoundarySegment
-from ..mesh import BoundaryLines
+from ..mesh import BoundaryLines, GmshGroups
 
 _SCALARS = ("neta", "nvel", "neta_line", "nvel_line", "trailing_line", "dialect",
             "last_section", "trailing_lines", "trailing_text")
@@ -50,10 +51,18 @@ def write(g: Any, mesh: Any) -> list[str]:
                                         np.float64))
     if mesh.boundary_lines is not None:
         bl = mesh.boundary_lines
-        meta["boundary_lines"] = {"what": bl.what, "tags": bl.tags is not None}
+        meta["boundary_lines"] = {"what": bl.what, "tags": bl.tags is not None,
+                                  "entities": bl.entities is not None}
         _put(d, "line_edges", np.asarray(bl.edges, np.int64).reshape(-1, 2))
         if bl.tags is not None:
             _put(d, "line_tags", np.asarray(bl.tags))
+        if bl.entities is not None:
+            _put(d, "line_entities", np.asarray(bl.entities))
+    gg: GmshGroups | None = getattr(mesh, "gmsh_groups", None)
+    if gg is not None:
+        meta["gmsh_groups"] = [[int(dim), int(tag), str(name)] for dim, tag, name in gg.names]
+        _put(d, "face_physical", np.asarray(gg.face_physical))
+        _put(d, "face_entity", np.asarray(gg.face_entity))
     if mesh.nodestrings is not None:
         meta["nodestrings"] = [len(s) for s in mesh.nodestrings]
         _put(d, "nodestrings", _cat(mesh.nodestrings, np.int64))
@@ -98,7 +107,12 @@ def read(g: Any) -> dict[str, Any]:
         m = meta["boundary_lines"]
         out["boundary_lines"] = BoundaryLines(
             np.asarray(d["line_edges"][...]), m["what"],
-            np.asarray(d["line_tags"][...]) if m["tags"] else None)
+            np.asarray(d["line_tags"][...]) if m["tags"] else None,
+            np.asarray(d["line_entities"][...]) if m.get("entities") else None)
+    if "gmsh_groups" in meta:
+        out["gmsh_groups"] = GmshGroups(
+            np.asarray(d["face_physical"][...]), np.asarray(d["face_entity"][...]),
+            tuple((int(dim), int(tag), str(name)) for dim, tag, name in meta["gmsh_groups"]))
     if "nodestrings" in meta:
         out["nodestrings"] = _split(np.asarray(d["nodestrings"][...]), meta["nodestrings"])
     return out

@@ -96,7 +96,7 @@ class StoreMesh:
         # topology, labels note, title); a store keeps no source raster or file lines
         self.boundaries = self.boundary_lines = self.nodestrings = None
         self.expected_topology = self.labels = self.title = None
-        self.raster = self.lines = None
+        self.raster = self.lines = self.gmsh_groups = None
         self.__dict__.update(declarations.read(group))
 
     @property
