@@ -1,18 +1,23 @@
 """What touching memory again costs on this machine (why ``tinvalidate._memory`` exists).
 
 Allocates and fills a ``--gib`` GiB numpy array, frees it, waits ``s`` seconds and fills a
-new one of the same size, for each wait in ``--waits``; each in a fresh process, first with
-glibc's default allocator (large arrays are mmap'd and unmapped when freed) and then with
-``keep_freed_memory()`` (freed memory stays in the process). On a virtual machine that
-returns free pages to its host (free page reporting), the default's cost per GiB grows with
-the wait, the kept one does not. Run: ``python benchmarks/bench_memory.py [--gib 1]
-[--waits 0,1,4]``.
+new one of the same size, for each wait in ``--waits``; each in a fresh process, ``--pause``
+seconds apart (pages another process freed a moment ago are cheap to touch): glibc's
+default allocator (large arrays are mmap'd and unmapped when freed), ``keep_freed_memory()``
+with numpy's huge-page advice left on (``NUMPY_MADVISE_HUGEPAGE=1``), and
+``keep_freed_memory()`` as the command line runs it (freed memory stays in the process,
+numpy's ``madvise(MADV_HUGEPAGE)`` off). On a virtual machine that returns free pages to its
+host (free page reporting), the default's cost per GiB grows with the wait, the kept one
+does not; where transparent huge pages are ``madvise`` with ``defrag`` on ``madvise``, the
+first touch with numpy's advice costs tens of times more. Run: ``python
+benchmarks/bench_memory.py [--gib 1] [--waits 0,1,4] [--pause 8]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -46,18 +51,29 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--gib", type=float, default=1.0)
     ap.add_argument("--waits", default="0,1,4")
-    ap.add_argument("--child", choices=["system", "keep"], help=argparse.SUPPRESS)
+    ap.add_argument("--pause", type=float, default=8.0)
+    ap.add_argument("--child", choices=["system", "hugepages", "keep"],
+                    help=argparse.SUPPRESS)
     a = ap.parse_args()
     waits = [float(w) for w in a.waits.split(",")]
     if a.child:
-        child(a.gib, waits, a.child == "keep")
+        child(a.gib, waits, a.child != "system")
         return 0
-    for mode in ("system", "keep"):
+    with open("/sys/kernel/mm/transparent_hugepage/enabled") if sys.platform.startswith(
+            "linux") else open(__file__) as fh:
+        print("transparent huge pages:", fh.readline().strip()[:60])
+    for mode in ("system", "hugepages", "keep"):
+        time.sleep(a.pause)
+        env = dict(os.environ)
+        env.pop("NUMPY_MADVISE_HUGEPAGE", None)
+        if mode == "hugepages":
+            env["NUMPY_MADVISE_HUGEPAGE"] = "1"
         p = subprocess.run([sys.executable, __file__, "--child", mode, "--gib", str(a.gib),
-                            "--waits", a.waits], capture_output=True, text=True, check=True)
+                            "--waits", a.waits], capture_output=True, text=True, check=True,
+                           env=env)
         r = json.loads(p.stdout)
         waits_text = ", ".join(f"after {w:g} s {r[str(w)]:.2f}" for w in waits)
-        print(f"{mode:>6}: s per GiB filled: first {r['first']:.2f}; freed then filled "
+        print(f"{mode:>9}: s per GiB filled: first {r['first']:.2f}; freed then filled "
               f"again {waits_text}")
     return 0
 

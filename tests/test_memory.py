@@ -56,3 +56,45 @@ def test_tinvalidate_malloc_system_leaves_the_allocator_alone():
     setup = ("from tinvalidate._memory import keep_freed_memory\n"
              "assert not keep_freed_memory()\n")
     assert released(setup, TINVALIDATE_MALLOC="system") > 200 * 2**20
+
+
+HUGEPAGE_PROBE = """
+import numpy as np
+{setup}
+a = np.ones(2**23, np.int64)  # 64 MiB: numpy advises huge pages from 4 MiB
+addr = a.ctypes.data + a.nbytes // 2  # the advice starts at the next page boundary
+flags = ""
+with open("/proc/self/smaps") as f:
+    inside = False
+    for line in f:
+        head = line.split()[0]
+        if "-" in head and not head.endswith(":"):
+            lo, hi = (int(x, 16) for x in head.split("-"))
+            inside = lo <= addr < hi
+        elif inside and head == "VmFlags:":
+            flags = line
+print("hugepage-advised", "hg" in flags.split())
+"""
+
+
+def hugepage_advised(setup: str, **env: str) -> bool:
+    """Whether the kernel marks a 64 MiB numpy array's mapping as advised for transparent
+    huge pages (``hg`` in its ``/proc/self/smaps`` VmFlags)."""
+    clean = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    out = subprocess.run([sys.executable, "-c", HUGEPAGE_PROBE.format(setup=setup)],
+                         check=True, capture_output=True, text=True,
+                         env={**clean, **env}).stdout
+    return out.rsplit("hugepage-advised ", 1)[1].strip() == "True"
+
+
+def test_keep_freed_memory_stops_numpys_hugepage_advice():
+    """numpy advises huge pages on large arrays; where THP is ``madvise`` with defrag on
+    ``madvise`` each fault then compacts memory (a fresh process's first GiB: 8-13 s
+    against 0.4 s here, benchmarks/bench_memory.py). The command line's allocator setting
+    turns the advice off; an explicit NUMPY_MADVISE_HUGEPAGE is the user's and stays."""
+    if not hugepage_advised(""):
+        pytest.skip("numpy does not advise huge pages here (no THP in this kernel)")
+    keep = "from tinvalidate._memory import keep_freed_memory\nassert keep_freed_memory()"
+    assert not hugepage_advised(keep)
+    assert not hugepage_advised("from tinvalidate.cli import main\nassert main(['checks']) == 0")
+    assert hugepage_advised(keep, NUMPY_MADVISE_HUGEPAGE="1")

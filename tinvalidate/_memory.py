@@ -16,6 +16,16 @@ at 40M faces than at 1M (``benchmarks/bench_scaling.py``, issue 16).
 ones. The cost is that the process keeps its peak until it exits, which is why the command
 line, whose process ends with the run, calls it and the Python API does not unless asked.
 ``TINVALIDATE_MALLOC=system`` leaves the allocator as it is.
+
+It also turns off numpy's ``madvise(MADV_HUGEPAGE)`` on its large arrays (numpy does it by
+default on Linux unless ``NUMPY_MADVISE_HUGEPAGE`` says otherwise; a value set there is
+left alone). Where transparent huge pages are ``madvise`` with ``defrag`` at ``madvise``
+(this VM's setting, a common one), each fault on such an array compacts memory for a
+2 MiB page: a fresh process's first touch of 1 GiB measured 12.0-12.8 s with it and
+0.40-0.41 s without (``benchmarks/bench_memory.py --hugepages``), and the default rules on
+the 10M-face fort.14 took 18.2-23.4 s against 10.1-10.6 s (read 7.2-12.0 s against 3.2-3.3
+s, G401 4.9-5.4 s against 0.8-0.9 s), while the in-process S+M+T timings after a warm-up
+were the same (0.95 / 0.98 s grid, 2.31 / 2.23 s unstructured).
 """
 
 from __future__ import annotations
@@ -50,4 +60,21 @@ def keep_freed_memory() -> bool:
     mallopt.restype = ctypes.c_int
     # -1 as the threshold is SIZE_MAX inside glibc: the heap is never trimmed
     _applied = bool(mallopt(M_MMAP_MAX, 0)) and bool(mallopt(M_TRIM_THRESHOLD, -1))
+    no_numpy_hugepages()
     return _applied
+
+
+def no_numpy_hugepages() -> bool:
+    """Stop numpy from asking for transparent huge pages on its arrays (see the module
+    docstring) unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True when it was turned off."""
+    if "NUMPY_MADVISE_HUGEPAGE" in os.environ or not sys.platform.startswith("linux"):
+        return False
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:  # numpy < 2
+        try:
+            from numpy.core.multiarray import _set_madvise_hugepage
+        except ImportError:
+            return False
+    _set_madvise_hugepage(False)
+    return True
