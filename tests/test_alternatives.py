@@ -63,14 +63,24 @@ ISLANDS = dict(nr=14, nc=14, holes=_block(2, 4, 2, 4) + _block(2, 5, 8, 11)
 
 @pytest.mark.parametrize("shape, chi", [(ANNULUS, 0), (ISLANDS, -2)])
 @pytest.mark.parametrize("rule, jitter", [("main", 0.0), ("random", 0.2)])
-@pytest.mark.parametrize("numba", ["0", "1"])  # scipy components / compiled flood fill
+# scipy components / compiled flood fill / the S/M/T layers' renumbered copy and its edge
+# table (vertices shuffled first, so that the copy's numbering is not the file's)
+@pytest.mark.parametrize("numba, renumber", [("0", "0"), ("1", "0"), ("1", "1")])
 def test_alternatives_have_the_mesh_boundary_and_chi(shape, chi, rule, jitter, numba,
-                                                     monkeypatch):
+                                                     renumber, monkeypatch):
     monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", renumber)
     m = _grid_mesh(**shape, rule=rule, jitter=jitter)
+    if renumber == "1":
+        p = np.random.default_rng(5).permutation(m.n_vertices)
+        q = np.argsort(p)
+        m = TriMesh(m.vertices[p], q[m.faces])
     c0, b0 = _brute(m.faces, m.n_vertices)
     assert c0 == chi
-    ens = alt.point_alternatives(m)
+    ctx = alt.MeshContext(m)
+    assert (ctx.renumbering is not None) == (renumber == "1")
+    ens = alt.point_alternatives(ctx)
+    assert ("incidence" in ctx.__dict__) == (renumber == "0")  # no file-order edge table
     assert [a.name for a in ens.members] == ["delaunay", "lawson", "adaptive"]
     assert ens.refused == []
     for a in ens.members:
@@ -282,17 +292,31 @@ def test_memory_guard_skips_with_the_estimate(monkeypatch):
     assert r.status == "skipped" and "GiB available" in r.reason
 
 
-def test_measure_streams_the_same_curves_and_drops_the_contexts():
+@pytest.mark.parametrize("numba", ["0", "1"])  # numpy ranks / compiled sorts, shared
+def test_measure_streams_the_same_curves_and_drops_the_contexts(numba, monkeypatch):
+    """Streamed curves equal each member's own ECC in the mesh's numbering, with the
+    compiled path's elevation sort made once and shared by the members (on the same
+    vertex array, so the second and third member never sort)."""
+    from tinvalidate import _ranks
     from tinvalidate import filtration as fl
 
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
     m = _grid_mesh(**ISLANDS, rule="random", jitter=0.2)
     th = fl.threshold_grid(m, 41)
     kept = alt.point_alternatives(m)
+    sorts = []
+    real = _ranks.sorted_elevations
+    monkeypatch.setattr(_ranks, "sorted_elevations", lambda z: sorts.append(1) or real(z))
     streamed = alt.point_alternatives(m, measure=lambda c: fl.ecc(c, th))
+    assert len(sorts) == (1 if numba == "1" else 0)
+    monkeypatch.setattr(_ranks, "sorted_elevations", real)
     assert [a.name for a in streamed.members] == [a.name for a in kept.members]
     for a, b in zip(kept.members, streamed.members, strict=True):
         own = fl.ecc(TriMesh(m.vertices, a.mesh.faces), th)  # in the mesh's numbering
         assert b.context is None and b.value.tolist() == own.tolist(), a.name
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "0")
+        assert own.tolist() == fl.ecc(TriMesh(m.vertices, a.mesh.faces), th).tolist()
+        monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
 
 
 def test_non_finite_points_never_reach_triangle():
@@ -318,3 +342,22 @@ def test_c_output_is_kept_out_of_standard_output(capfd):
     assert out == "after\n" and err == ""
     assert said == ["Internal error in segmentintersection(): Topological inconsistency "
                     "after splitting a segment."]
+
+
+@pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                    reason="the hash pass is compiled")
+@pytest.mark.parametrize("seed", range(4))
+def test_repeated_points_hash_and_sort_agree_with_brute_force(seed):
+    """The compiled hash pass counts exactly the points that repeat an earlier one, as the
+    numpy sort does and as a Python set does; -0.0 and 0.0 are one place; a grid (every
+    column one x, every row one y) has none."""
+    rng = np.random.default_rng(seed)
+    p = np.round(rng.random((3000, 2)) * 40) / 4  # few distinct values: many repeats
+    p[:5] = [[0.0, -0.0], [-0.0, 0.0], [0.0, 0.0], [-0.0, -0.0], [1e-300, 0.0]]
+    want = len(p) - len({(float(x) + 0.0, float(y) + 0.0) for x, y in p.tolist()})
+    assert want > 1000
+    assert alt.repeated_points(p, compiled=True) == want
+    assert alt.repeated_points(p, compiled=False) == want
+    r, c = np.mgrid[0:60, 0:50]
+    grid = np.column_stack([c.ravel(), r.ravel()]).astype(float)
+    assert alt.repeated_points(grid, compiled=True) == 0 == alt.repeated_points(grid, False)

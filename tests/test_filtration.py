@@ -286,6 +286,31 @@ def test_refusal_uses_cached_fans_and_components_when_present():
     assert fl._closed_components_from_cache(ok) == 0 and fl.betti_refusal(ok) is None
 
 
+@pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                    reason="the renumbered path runs the compiled kernels")
+def test_refusal_on_the_renumbered_path(monkeypatch):
+    """With the compiled kernels on a renumbered copy, closed components come from its
+    fans pass (no file-order edge table): a disk beside two spheres has 2 closed; a
+    sphere pinched to a disk at one vertex (two fans there: one vertex component, two edge
+    components) is left to the scipy pass, which finds the sphere."""
+    monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", "1")
+    tet = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    two_spheres_and_disk = mesh(np.arange(11.0), [[8, 9, 10], *tet, *(tet + 4)])
+    ctx = MeshContext(two_spheres_and_disk)
+    assert ctx.renumbering is not None
+    assert fl._closed_components_from_cache(ctx) == 2
+    assert "incidence" not in ctx.__dict__  # the file-order edge table was not built
+    assert fl._closed_face_components(MeshContext(two_spheres_and_disk)) == 2
+    assert fl.betti_refusal(ctx).startswith("2 face components are closed")
+    pinched = mesh(np.arange(7.0), [*tet, [3, 4, 5], [3, 5, 6]])  # disk fan at vertex 3
+    ctx = MeshContext(pinched)
+    assert ctx.renumbering is not None and ctx.nonmanifold_vertices[2] == 2
+    assert fl._closed_components_from_cache(ctx) is None
+    assert fl._closed_face_components(ctx) == 1  # the sphere; the disk has a boundary
+    assert fl.betti_refusal(ctx).startswith("1 face components are closed")
+
+
 # --- the compiled radix ranks and Euler steps (the path of large meshes) -------------------
 needs_numba = pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
                                  reason="numba not installed (pip install tinvalidate[fast])")

@@ -316,8 +316,9 @@ def test_reported_products_are_mapped_lazily_and_equal_numpy_and_brute_force(mon
 
 
 def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
-    """A clean mesh in random vertex and face order: S, M and T pass without the
-    file-order edge table or per-vertex arrays, and say what the plain path says."""
+    """A clean mesh in random vertex and face order: S, M and T, G406's embedding
+    certificate and F501's points ensemble pass without the file-order edge table or
+    per-vertex arrays, and say what the plain path says."""
     v, f = _grid(12)
     rng = np.random.default_rng(5)
     vp = rng.permutation(len(v))
@@ -334,8 +335,13 @@ def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
         if ren == "1":  # the mappings to file order must not run
             for name in ("_records", "_per_vertex_back", "_edges_back"):
                 monkeypatch.setattr(ren_mod, name, None)
-        rep = validate(TriMesh(v, f), rules={"select": ["S", "M", "T"]})
+        rep = validate(TriMesh(v, f), rules={"select": ["S", "M", "T", "G406", "F501"]})
         assert rep.ok and rep.mesh.chi == 1 and rep.mesh.boundary_loops == 1
+        g406 = next(c for ly in rep.layers for c in ly.checks if c.code == "G406")
+        assert g406.status == "pass" and "embedding" in g406.message
+        f501 = next(c for ly in rep.layers for c in ly.checks if c.code == "F501")
+        assert f501.status == "pass" and f501.measured["refused"] == {}
+        assert f501.measured["ensemble"] == "points"
         assert rep.mesh.edges == 2 * 11 * 12 + 11 * 11 and rep.mesh.components == 1
         assert rep.mesh.boundary_edges == 4 * 11
         texts.append(rep.to_json(timings=False))
@@ -355,3 +361,53 @@ def test_report_summary_is_the_plain_paths_for_any_selection(monkeypatch, select
         monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
         out.append(validate(TriMesh(v, f), rules={"select": select}).to_json(timings=False))
     assert out[0] == out[1]
+
+
+def _root(parent: dict[int, int], x: int) -> int:
+    while parent[x] != x:
+        x = parent[x]
+    return x
+
+
+def _brute_curves(v: np.ndarray, f: np.ndarray, th: np.ndarray) -> tuple[list, list]:
+    """chi and beta0 of each sublevel complex z <= h, by sets and a Python union-find."""
+    z = v[:, 2]
+    edges = {tuple(sorted((t[i], t[(i + 1) % 3]))) for t in f.tolist() for i in range(3)}
+    chi, beta0 = [], []
+    for h in th.tolist():
+        born = {i for i in range(len(v)) if z[i] <= h}
+        es = [e for e in edges if e[0] in born and e[1] in born]
+        fs = [t for t in f.tolist() if all(c in born for c in t)]
+        parent = {i: i for i in born}
+        for a, b in es:
+            parent[_root(parent, a)] = _root(parent, b)
+        chi.append(len(born) - len(es) + len(fs))
+        beta0.append(len({_root(parent, i) for i in born}))
+    return chi, beta0
+
+
+def test_filtration_curves_on_the_renumbered_path_equal_plain_and_brute_force(monkeypatch):
+    """The mesh's own chi, beta0 and beta1 curves (F501, F502) come from the renumbered
+    copy's edge table when there is one: the same curves as the numpy and plain compiled
+    paths and as brute force, on a scattered mesh with three islands and random z, and no
+    file-order edge table is built."""
+    from tests.test_alternatives import ISLANDS, _grid_mesh
+    from tinvalidate import filtration as fl
+
+    m = _grid_mesh(**ISLANDS, rule="random", jitter=0.2)
+    rng = np.random.default_rng(3)
+    p = rng.permutation(m.n_vertices)
+    q = np.argsort(p)
+    v, f = m.vertices[p], q[m.faces][rng.permutation(m.n_faces)]
+    th = fl.threshold_grid(TriMesh(v, f), 17)
+    chi, beta0 = _brute_curves(v, f, th)
+    assert beta0[-1] == 1 and chi[-1] == -2 and max(beta0) > 3
+    for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        ctx = MeshContext(TriMesh(v, f))
+        assert (ctx.renumbering is not None) == (ren == "1")
+        c = fl.betti_curves(ctx, th)
+        assert c.chi.tolist() == chi and c.beta0.tolist() == beta0, (numba, ren)
+        assert c.beta1.tolist() == [b - x for b, x in zip(beta0, chi, strict=True)]
+        assert ("incidence" in ctx.__dict__) == (ren == "0")

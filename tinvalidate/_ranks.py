@@ -139,11 +139,19 @@ def finite_ranks(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return _ranks_of(key, idx, z, rank), rank
 
 
-def ecc_steps(z: np.ndarray, edges: np.ndarray, faces: np.ndarray) -> tuple[
-        np.ndarray, np.ndarray]:
+def sorted_elevations(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                               np.ndarray]:
+    """What :func:`ecc_steps` sorts finite elevations ``z`` into (any triangulation of the
+    same vertices can reuse it)."""
+    return _sorted(z)
+
+
+def ecc_steps(z: np.ndarray, edges: np.ndarray, faces: np.ndarray,
+              sorted_z: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The exact ECC ``(values, chi)`` of finite vertex elevations ``z``: an edge is born at
-    its higher end's level, a face at its highest corner's (``filtration.ecc_exact``)."""
-    z, key, skey, idx = _sorted(z)
+    its higher end's level, a face at its highest corner's (``filtration.ecc_exact``).
+    ``sorted_z``: :func:`sorted_elevations` of ``z``, if already made."""
+    z, key, skey, idx = _sorted(z) if sorted_z is None else sorted_z
     it = index_dtype(max(len(z), 3 * len(faces)))
     delta = _euler_deltas(key, frozen(edges, np.int64), frozen(faces, it))
     return _euler_curve(skey, idx, z, delta)

@@ -25,7 +25,9 @@ class MeshContext:
     """Lazily derived, cached views of one mesh, and the run's settings the checks read.
 
     ``expected`` is the resolved intended topology (T30x; the default disk when not given),
-    ``geometry`` and ``readiness`` the rule set's options (None: their defaults).
+    ``geometry`` and ``readiness`` the rule set's options (None: their defaults);
+    ``spatial_order=True`` says the vertices are numbered in spatial order already (the
+    points ensemble's alternatives), so no internal renumbering is made.
     Topology properties assume valid indices (the engine runs S101 before any of them);
     a check never recomputes what another already needed.
     """
@@ -33,8 +35,9 @@ class MeshContext:
     def __init__(self, mesh: TriMesh, reference: TriMesh | None = None, *,
                  expected: ResolvedExpectation | None = None,
                  geometry: GeometryOptions | None = None,
-                 readiness: ReadinessOptions | None = None):
+                 readiness: ReadinessOptions | None = None, spatial_order: bool = False):
         self.mesh = mesh
+        self.spatial_order = spatial_order
         self.reference = reference
         if expected is None:
             from .expected import ResolvedExpectation
@@ -57,6 +60,20 @@ class MeshContext:
         if name in self.__dict__ or name in self._cache or name in self._stands_for:
             return True
         return name == "six_k" and "sum_k" in self.__dict__
+
+    #: :meth:`cached` entries that depend on the vertices alone, not on the faces
+    VERTEX_ENTRIES = ("filtration.z_sorted", "filtration.vertex_ranks")
+
+    def vertex_entries(self) -> dict[str, Any]:
+        """The :data:`VERTEX_ENTRIES` computed so far, for :meth:`adopt_vertex_entries`."""
+        return {k: self._cache[k] for k in self.VERTEX_ENTRIES if k in self._cache}
+
+    def adopt_vertex_entries(self, entries: dict[str, Any]) -> None:
+        """Take ``entries`` (:meth:`vertex_entries` of a context on the same vertex array):
+        alternative triangulations of one point set sort their elevations once."""
+        for k, v in entries.items():
+            if k in self.VERTEX_ENTRIES:
+                self._cache.setdefault(k, v)
 
     def cached(self, name: str, compute: Callable[[], T]) -> T:
         """Memoise ``compute()`` under ``name``: how layer modules share derived data (plan-view
@@ -108,7 +125,7 @@ class MeshContext:
         numbering is scattered (``_renumber``); their results come back in the file's
         numbering, so nothing else sees it. None: the kernels run on the faces as read."""
         f = self.faces
-        if (not self.index_valid or not _fast.use_fast(len(f))
+        if (self.spatial_order or not self.index_valid or not _fast.use_fast(len(f))
                 or max(self.n_vertices, 3 * len(f)) >= 2**31 - 1):
             return None
         from . import _renumber

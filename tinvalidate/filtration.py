@@ -105,15 +105,21 @@ def vertex_ranks(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray]:
 
 
 def lower_star(mesh: MeshLike) -> LowerStar:
-    """Birth ranks of every vertex, unique edge (``ctx.edges``) and face; cached per context."""
+    """Birth ranks of every vertex, unique edge (``ctx.edges``) and face; cached per context.
+
+    On the renumbered path (``MeshContext.renumbering``) all of it is in the Z-order copy's
+    numbering (its edge table, no file-order one: its callers only count)."""
     ctx = as_context(mesh)
 
     def compute() -> LowerStar:
         values, vr = vertex_ranks(ctx)
-        edges = ctx.edges
+        r = ctx.renumbering
+        if r is not None:
+            vr, edges, f = vr[r.perm], r.table[0], r.faces
+        else:
+            edges, f = ctx.edges, ctx.faces
         er = (np.maximum(vr[edges[:, 0]], vr[edges[:, 1]]) if len(edges)
               else np.zeros(0, vr.dtype))
-        f = ctx.faces
         fr = (np.maximum(np.maximum(vr[f[:, 0]], vr[f[:, 1]]), vr[f[:, 2]]) if len(f)
               else np.zeros(0, vr.dtype))
         return LowerStar(values, vr, er, fr, edges)
@@ -130,7 +136,13 @@ def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
         z = ctx.mesh.vertices[:, 2]
         if (_fast.use_fast(ctx.n_faces) and not ctx.computed("filtration.lower_star")
                 and np.isfinite(z).all()):  # compiled: no ranks, one gather in z order
-            return _ranks.ecc_steps(z, ctx.edges, ctx.faces)
+            r = ctx.renumbering  # counts only: the Z-order copy's edge table serves
+            if r is not None:
+                z, edges, faces = z[r.perm], r.table[0], r.faces
+            else:
+                edges, faces = ctx.edges, ctx.faces
+            srt = ctx.cached("filtration.z_sorted", lambda: _ranks.sorted_elevations(z))
+            return _ranks.ecc_steps(z, edges, faces, srt)
         ls = lower_star(ctx)
         c = ls.counts()
         return ls.values, np.cumsum(c[:, 0] - c[:, 1] + c[:, 2])
@@ -289,8 +301,7 @@ def betti_refusal(mesh: MeshLike) -> str | None:
     ctx = as_context(mesh)
 
     def compute() -> str | None:
-        fc = ctx.edge_face_count
-        n_bad = int(np.count_nonzero(fc > 2))
+        n_bad = len(ctx.nonmanifold_edges[0])  # M201's (no file-order table when none)
         if n_bad:
             return (f"{n_bad} edges have more than two faces (non-manifold or duplicated "
                     "faces, M201/S103): a sublevel complex may hold a 2-cycle, so beta1 = "
@@ -315,8 +326,15 @@ def _closed_components_from_cache(ctx: MeshContext) -> int | None:
     already cached, or None when they are not there or a vertex is non-manifold.
 
     Without non-manifold vertices (and with at most two faces per edge) faces meeting at a
-    vertex lie in one fan, so vertex components are edge-connected components.
+    vertex lie in one fan, so vertex components are edge-connected components. On the
+    renumbered path (``MeshContext.renumbering``) the compiled fans pass has them already
+    (M202's most fans at a vertex, T302's components, T304's components with a boundary),
+    without the file-order edge table the scipy pass would build (4.9 s at 10M faces).
     """
+    if "renumbering" in ctx.__dict__ and ctx.renumbering is not None:
+        if ctx.nonmanifold_vertices[2] > 1:
+            return None
+        return ctx.n_components - ctx.components_with_boundary
     if "fans" not in ctx.__dict__ or "_components" not in ctx.__dict__:
         return None
     if np.any(ctx.fans_per_vertex > 1):

@@ -588,6 +588,17 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
 
     @staticmethod
     def _boundary_half_edges(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(start and end vertices of the boundary half-edges, in the order of the file's
+        edge ids; whether every interior edge has two faces of opposite direction)."""
+        r = ctx.renumbering
+        if r is not None:  # from the renumbered edge table: no file-order table (0.9 s at 10M)
+            interior_ok = ctx.nonmanifold_edges[2] <= 2 and not len(ctx.inconsistent_edges)
+            _, counts, order, first = r.table[:4]
+            h = order[first[np.flatnonzero(counts == 1)]].astype(np.int64)
+            nxt = h - h % 3 + (h % 3 + 1) % 3
+            hs, he = r.perm[r.flat[h]].astype(np.int64), r.perm[r.flat[nxt]].astype(np.int64)
+            o = np.argsort(np.minimum(hs, he) * ctx.n_vertices + np.maximum(hs, he))
+            return hs[o], he[o], interior_ok
         inc = ctx.incidence
         flat = ctx.faces.reshape(-1)
         # the renumbered path found M203's same-direction edges while mapping its edge
