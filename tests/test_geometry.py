@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from tinvalidate import TriMesh, validate
-from tinvalidate.geometry import measures, neighbours
+from tinvalidate.geometry import measures
 from tinvalidate.geometry.embedding import overlapping_face_pairs, triangles_overlap
 from tinvalidate.geometry.frames import Frame
 from tinvalidate.geometry.measures import face_geometry
@@ -400,11 +400,6 @@ def test_numba_kernels_equal_numpy(monkeypatch):
     monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
     fast = neighbour_area_ratio(a.area, [(he[0], he[1])])
     np.testing.assert_array_equal(slow, fast)
-    dealt = neighbour_area_ratio(a.area, [(he[0], he[1])], scattered=True)
-    np.testing.assert_array_equal(slow, dealt)
-    monkeypatch.setattr(neighbours, "_DEAL_EDGES", 700)  # several dealing calls, a short one
-    dealt = neighbour_area_ratio(a.area, [(he[0], he[1])], scattered=True)
-    np.testing.assert_array_equal(slow, dealt)
     assert np.isinf(slow).any() and (slow > 1).sum() > 1000
 
 

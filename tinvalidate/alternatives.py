@@ -511,7 +511,10 @@ def point_alternatives(mesh: TriMesh | MeshContext, system: str = "projected",
     del cdt
     ad = adaptive(dl)
     # Lawson on the mesh where its edge table is already built: the renumbered copy (flips
-    # on nearby memory: 3.5 s -> measured below at 10M faces), else the mesh as numbered
+    # on nearby memory: 3.5 s -> 0.5 s at 10M faces), else the mesh as numbered. Where
+    # flips are degenerate (collinear or co-circular points) their count, as any flip
+    # order's, follows the numbering: fixture zero-area-face.2dm flips 3 edges as numbered,
+    # 4 on a renumbered copy, to the same curves
     if r is not None:
         lw, flips, exhausted = _flip.flip(renumbered, n, xyz, _flip.DELAUNAY, rtol,
                                           inc=EdgeIncidence(*r.kernel_incidence()))

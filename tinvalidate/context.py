@@ -330,13 +330,30 @@ class MeshContext:
             b = self.boundary
             pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
             return topo.BoundarySummary(len(b.edges), b.n_loops, b.closed, pinched,
-                                        b.vertex_boundary_degree[pinched])
+                                        b.vertex_boundary_degree[pinched],
+                                        int(np.count_nonzero(b.vertex_boundary_degree)))
         self._stands_for.add("incidence")
         kb = self._kernel_boundary
         bad = np.flatnonzero(kb.vertex_boundary_degree > 2)
         pinched, o = r.to_file(bad)
         return topo.BoundarySummary(len(kb.edges), kb.n_loops, kb.closed, pinched,
-                                    kb.vertex_boundary_degree[bad][o])
+                                    kb.vertex_boundary_degree[bad][o],
+                                    int(np.count_nonzero(kb.vertex_boundary_degree)))
+
+    @cached_property
+    def boundary_sides(self) -> topo.BoundarySides:
+        """Each boundary edge's side (from and to vertex in face orientation, its loop) in
+        ascending file edge order (G406's certificate, B706's loop areas); on the
+        renumbered path from its edge table, without the file-order one."""
+        r = self.renumbering
+        if r is None:
+            b, inc = self.boundary, self.incidence
+            return topo.boundary_sides(self.faces.reshape(-1), inc.order, inc.first,
+                                       b.edges, b.loop_of_edge, b.n_loops)
+        kb = self._kernel_boundary
+        _, _, order, first = r.table[:4]
+        return topo.boundary_sides(r.flat, order, first, kb.edges, kb.loop_of_edge,
+                                   kb.n_loops, r.perm)
 
     @property
     def boundary_edges(self) -> np.ndarray:

@@ -367,6 +367,29 @@ class BoundaryLoops:
 
 
 @dataclass(frozen=True)
+class BoundarySides:
+    """Each boundary edge's one side, in ascending edge order: the vertices its face
+    traverses it from and to (face orientation), and its loop."""
+
+    start: np.ndarray  # (B,) vertex positions
+    end: np.ndarray  # (B,)
+    loop_of_edge: np.ndarray  # (B,) as BoundaryLoops.loop_of_edge
+    n_loops: int
+
+
+def boundary_sides(flat: np.ndarray, inc_order: np.ndarray, inc_first: np.ndarray,
+                   bedges: np.ndarray, loop_of_edge: np.ndarray, n_loops: int,
+                   relabel: np.ndarray | None = None) -> BoundarySides:
+    """:class:`BoundarySides` of edges ``bedges`` of an edge table (``order``, ``first``)
+    over the corners ``flat``; ``relabel`` maps its vertex numbers to the file's."""
+    h = inc_order[inc_first[bedges]].astype(np.int64)
+    start, end = flat[h], flat[_corner_after(h)]
+    if relabel is not None:
+        start, end = relabel[start], relabel[end]
+    return BoundarySides(start.astype(np.int64), end.astype(np.int64), loop_of_edge, n_loops)
+
+
+@dataclass(frozen=True)
 class BoundarySummary:
     """What the manifold and topology layers report of the boundary loops."""
 
@@ -375,6 +398,7 @@ class BoundarySummary:
     closed: np.ndarray  # (n_loops,) as BoundaryLoops.closed
     pinched: np.ndarray  # vertices with more than two boundary edges, ascending
     pinched_degree: np.ndarray  # their boundary edges
+    n_nodes: int = 0  # vertices on at least one boundary edge
 
 
 def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fans: Fans,

@@ -393,11 +393,9 @@ class PinchedBoundaryNode(Check):
     requires = ("S101", "S102")
 
     def run(self, ctx: MeshContext, params: CheckParams) -> Outcome:
-        bd = ctx.boundary.vertex_boundary_degree
-        idx = np.flatnonzero(bd > 2)
-        fs = FindingSet("vertex", idx, bd[idx].astype(float))
-        return self.count_outcome(fs, "pinched boundary nodes",
-                                  boundary_nodes=int(np.count_nonzero(bd)))
+        bs = ctx.boundary_summary  # on the renumbered path without the file-order edges
+        fs = FindingSet("vertex", bs.pinched, bs.pinched_degree.astype(float))
+        return self.count_outcome(fs, "pinched boundary nodes", boundary_nodes=bs.n_nodes)
 
 
 class DeclaredIslands(Check):
@@ -541,16 +539,12 @@ class HangingNode(Check["HangingNode.Params"]):
         rel_tol: float = 1e-9
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:
-        b = ctx.boundary
+        b = ctx.boundary_sides
         if b.n_loops == 0:
             return Outcome(True, "no boundary loops", {"count": 0})
-        inc = ctx.incidence
-        h = inc.order[inc.first[b.edges]]
-        f, s = h // 3, h % 3
-        faces = ctx.mesh.faces
         xy = ctx.mesh.vertices[:, :2]
-        p, q = xy[faces[f, s]], xy[faces[f, (s + 1) % 3]]
-        ref = xy[faces[f, s]].min(axis=0) if len(f) else np.zeros(2)
+        p, q = xy[b.start], xy[b.end]
+        ref = p.min(axis=0) if len(p) else np.zeros(2)
         pr, qr = p - ref, q - ref  # local origin keeps the cross products well conditioned
         cross = pr[:, 0] * qr[:, 1] - qr[:, 0] * pr[:, 1]
         length = np.hypot(*(q - p).T)
@@ -576,13 +570,13 @@ def _vew_slits(ctx: MeshContext) -> np.ndarray:
     carries both nodes of at least one declared wall pair, and every node of it but the
     slit's two ends (where front and back face meet) is a wall node whose partner is on
     the same loop."""
-    b = ctx.boundary
+    b = ctx.boundary_sides
     out = np.zeros(b.n_loops, bool)
     pairs = declared_coincident_pairs(ctx.mesh)
     if not len(pairs):
         return out
     n = ctx.n_vertices
-    ev = ctx.edges[b.edges]
+    ev = np.column_stack([b.start, b.end])
     lv = np.unique(np.repeat(b.loop_of_edge, 2).astype(np.int64) * n + ev.reshape(-1))
     loop, vert = lv // n, lv % n
     partner = np.full(n, -1, np.int64)

@@ -590,26 +590,13 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
     def _boundary_half_edges(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, bool]:
         """(start and end vertices of the boundary half-edges, in the order of the file's
         edge ids; whether every interior edge has two faces of opposite direction)."""
-        r = ctx.renumbering
-        if r is not None:  # from the renumbered edge table: no file-order table (0.9 s at 10M)
+        sides = ctx.boundary_sides
+        if ctx.renumbering is not None:  # M201's and M203's answers, no file-order table
             interior_ok = ctx.nonmanifold_edges[2] <= 2 and not len(ctx.inconsistent_edges)
-            _, counts, order, first = r.table[:4]
-            h = order[first[np.flatnonzero(counts == 1)]].astype(np.int64)
-            nxt = h - h % 3 + (h % 3 + 1) % 3
-            hs, he = r.perm[r.flat[h]].astype(np.int64), r.perm[r.flat[nxt]].astype(np.int64)
-            o = np.argsort(np.minimum(hs, he) * ctx.n_vertices + np.maximum(hs, he))
-            return hs[o], he[o], interior_ok
-        inc = ctx.incidence
-        flat = ctx.faces.reshape(-1)
-        # the renumbered path found M203's same-direction edges while mapping its edge
-        # table back: the same test as ``interior_consistent``, without its random gathers
-        same_way = getattr(ctx.renumbering, "inconsistent", None)
-        interior_ok = bool((ctx.edge_face_count <= 2).all()) and (
-            interior_consistent(flat, _twins(ctx)) if same_way is None else not len(same_way))
-        bedges = np.flatnonzero(inc.face_count == 1)
-        h = inc.order[inc.first[bedges]]
-        nxt = h - h % 3 + (h % 3 + 1) % 3
-        return flat[h].astype(np.int64), flat[nxt].astype(np.int64), interior_ok
+        else:
+            interior_ok = bool((ctx.edge_face_count <= 2).all()) and interior_consistent(
+                ctx.faces.reshape(-1), _twins(ctx))
+        return sides.start, sides.end, interior_ok
 
     def _run_sphere(self, ctx: MeshContext, p: Params, g: FaceGeometry,
                     measured: dict) -> Outcome:
@@ -700,7 +687,14 @@ class AreaRatio(Check["AreaRatio.Params"]):
 
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         g = face_geometry(ctx)
-        ratio = neighbour_area_ratio(g.area, _twins(ctx), ctx.renumbering is not None)
+        r = ctx.renumbering
+        if r is not None:  # over the Z-order copy's edge table: neighbours in nearby memory
+            _, counts, order, first = r.table[:4]
+            ratio = np.empty(len(g.area), np.float32)
+            ratio[r.fperm] = neighbour_area_ratio(g.area[r.fperm],
+                                                  twin_chunks(counts, first, order))
+        else:
+            ratio = neighbour_area_ratio(g.area, _twins(ctx))
         rep = repeated_index(ctx)
         if rep is not None:
             ratio[rep] = 1.0

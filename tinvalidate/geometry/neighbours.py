@@ -22,14 +22,14 @@ def twin_chunks(face_count: np.ndarray, first: np.ndarray, order: np.ndarray,
             yield order[pos], order[pos + 1]
 
 
-def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.ndarray]],
-                         scattered: bool = False) -> np.ndarray:
+def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.ndarray]]
+                         ) -> np.ndarray:
     """Largest area ratio (>= 1) of each face to a face across one of its interior edges.
 
     ``twins`` yields the two half-edges (``3 f + side``) of interior edges in chunks.
     Faces with zero area next to a nonzero one get ``inf``; faces without neighbours 1.
-    ``scattered`` (faces in random spatial order): the compiled path deals the edges into
-    cache-sized buckets first (``_ratio_dealt``); the same values either way.
+    On a mesh in random face order G407 passes the renumbered copy's faces and edges
+    (nearby memory).
     """
     from .._fast import HAVE_NUMBA, use_fast
 
@@ -41,12 +41,7 @@ def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.
     slot = None if fast else np.ones(3 * len(area), np.float32)
     for he1, he2 in twins:
         if fast:
-            if not scattered:
-                _ratio_kernel(a_k, frozen(he1, it), frozen(he2, it), best)
-                continue
-            for c in range(0, len(he1), _DEAL_EDGES):
-                _ratio_dealt(a_k, frozen(he1[c:c + _DEAL_EDGES], it),
-                             frozen(he2[c:c + _DEAL_EDGES], it), best)
+            _ratio_kernel(a_k, frozen(he1, it), frozen(he2, it), best)
             continue
         a1, a2 = a[he1 // 3], a[he2 // 3]
         hi = np.maximum(a1, a2)
@@ -60,9 +55,6 @@ def neighbour_area_ratio(area: np.ndarray, twins: Iterable[tuple[np.ndarray, np.
         return best
     out = np.maximum(slot[0::3], slot[1::3])
     return np.maximum(out, slot[2::3], out=out)
-
-
-_DEAL_EDGES = 1 << 22  # edges per call of the dealing kernel (6 arrays of 16 MB)
 
 
 @njit(cache=True, nogil=True)
@@ -105,68 +97,6 @@ def destination_buckets(fperm):  # pragma: no cover - compiled
     for k in range(n_b):
         cnt[k + 1] += cnt[k]
     return shift, cnt
-
-
-@njit(cache=True, nogil=True)
-def _bucket_starts(keys, shift, n_b):  # pragma: no cover - compiled
-    cnt = np.zeros(n_b + 1, np.int64)
-    for i in range(keys.shape[0]):
-        cnt[(keys[i] // 3 >> shift) + 1] += 1
-    for k in range(n_b):
-        cnt[k + 1] += cnt[k]
-    return cnt
-
-
-@njit(cache=True, nogil=True)
-def _ratio_dealt(a, he1, he2, best):  # pragma: no cover - compiled; compared with numpy
-    """``best[f] = max(best[f], ratio)`` for the two faces of every edge, without a random
-    access per edge: on a mesh in random face order each of the four (two area reads, two
-    updates) misses the cache. The edges are dealt three times into 256 buckets of face
-    ranges (sequential streams): by the first face, where its area is read within the
-    bucket's cache-sized range; by the second, where the ratio is formed and the second
-    face updated; by the first again, which is updated. Same arithmetic per edge, and a
-    maximum does not depend on the order: the same values. On the 10M-face random-order
-    mesh 0.50 s against 0.70 s for the direct loop (paired, same process)."""
-    m = best.shape[0]
-    n = he1.shape[0]
-    shift, n_b = bucket_shift(m)
-    s1 = _bucket_starts(he1, shift, n_b)
-    s2 = _bucket_starts(he2, shift, n_b)
-    f1_by1 = np.empty(n, np.int32)
-    f2_by1 = np.empty(n, np.int32)
-    pos = s1.copy()
-    for j in range(n):
-        f1 = he1[j] // 3
-        p = pos[f1 >> shift]
-        pos[f1 >> shift] = p + 1
-        f1_by1[p] = f1
-        f2_by1[p] = he2[j] // 3
-    f1_by2 = np.empty(n, np.int32)
-    f2_by2 = np.empty(n, np.int32)
-    a1_by2 = np.empty(n, a.dtype)
-    pos[:] = s2
-    for j in range(n):
-        f2 = f2_by1[j]
-        p = pos[f2 >> shift]
-        pos[f2 >> shift] = p + 1
-        f1_by2[p] = f1_by1[j]
-        f2_by2[p] = f2
-        a1_by2[p] = a[f1_by1[j]]
-    r_by1 = np.empty(n, best.dtype)
-    pos[:] = s1
-    for j in range(n):
-        f1, f2 = f1_by2[j], f2_by2[j]
-        r = _ratio(a1_by2[j], a[f2])
-        if r > best[f2]:
-            best[f2] = r
-        p = pos[f1 >> shift]
-        pos[f1 >> shift] = p + 1
-        f1_by1[p] = f1
-        r_by1[p] = r
-    for j in range(n):
-        f1 = f1_by1[j]
-        if r_by1[j] > best[f1]:
-            best[f1] = r_by1[j]
 
 
 def interior_consistent(flat_faces: np.ndarray,
