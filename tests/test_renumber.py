@@ -413,3 +413,28 @@ def test_filtration_curves_on_the_renumbered_path_equal_plain_and_brute_force(mo
         assert c.chi.tolist() == chi and c.beta0.tolist() == beta0, (numba, ren)
         assert c.beta1.tolist() == [b - x for b, x in zip(beta0, chi, strict=True)]
         assert ("incidence" in ctx.__dict__) == (ren == "0")
+
+
+def test_x601_model_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
+    """X601's model of MeshLab's measures comes from what S/M/T report: the same dict on
+    the renumbered path as on the numpy and plain compiled paths, on the defect meshes
+    (fins, bowtie, duplicates, holes) and on a clean scattered grid, where it needs no
+    file-order edge table; the clean grid's values by hand."""
+    from tinvalidate.crosscheck.meshlab import meshlab_model
+
+    v, f = _grid(12)
+    rng = np.random.default_rng(7)
+    p = rng.permutation(len(v))
+    clean = (v[p], np.argsort(p)[f][rng.permutation(len(f))])
+    for mesh in (_defect_mesh(), _holed_defect_mesh(), clean):
+        got = []
+        for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
+            monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+            monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+            ctx = MeshContext(TriMesh(*mesh))
+            assert (ctx.renumbering is not None) == (ren == "1")
+            got.append(meshlab_model(ctx))
+        assert got[0] == got[1] == got[2]
+    assert "_file_table" not in ctx.renumbering.__dict__
+    assert got[2]["boundary_edges"] == 44 and got[2]["number_holes"] == 1
+    assert got[2]["genus"] == 0 and got[2]["connected_components_number"] == 1

@@ -60,7 +60,7 @@ def edge_connected_components(ctx: MeshContext) -> int:
     def compute() -> int:
         if ctx.n_faces == 0:
             return 0
-        if int(ctx.fans_per_vertex.max(initial=0)) <= 1:
+        if ctx.nonmanifold_vertices[2] <= 1:  # the most fans at any vertex (M202's)
             return ctx.n_components
         inc = ctx.incidence
         o = inc.order
@@ -86,23 +86,29 @@ def meshlab_model(mesh: TriMesh | MeshContext) -> dict[str, Any]:
     """
     ctx = as_context(mesh)
     v, f, e = ctx.n_vertices, ctx.n_faces, ctx.n_edges
-    unref = int(np.count_nonzero(ctx.face_count == 0))
+    unref = len(ctx.orphan_vertices)
     out: dict[str, Any] = dict.fromkeys(MESHLAB_KEYS)
     out.update(vertices_number=v, edges_number=e, faces_number=f, unreferenced_vertices=unref)
     if f and degenerate_face_mask(ctx.faces).any():
         return out
-    cnt = ctx.edge_face_count
-    nm_edge = cnt > 2
-    n_nm_e = int(np.count_nonzero(nm_edge))
-    nm_vert = (ctx.fans_per_vertex > 1) & ~ctx.on_nonmanifold_edge
-    n_nm_v = int(np.count_nonzero(nm_vert))
-    faces_on_nm_e = _faces_on_edges(ctx, np.flatnonzero(nm_edge)) if n_nm_e else 0
-    faces_on_nm_v = int(np.count_nonzero(nm_vert[ctx.faces].any(axis=1))) if n_nm_v else 0
+    # what the S/M/T checks report (on the renumbered path without the file-order tables,
+    # which cost 15.9 s here at 10M faces before): the counts the report rests on
+    nm_edges = ctx.nonmanifold_edges[0]
+    n_nm_e = len(nm_edges)
+    nm_verts = ctx.nonmanifold_vertices[0]
+    n_nm_v = len(nm_verts)
+    faces_on_nm_e = _faces_on_edges(ctx, nm_edges) if n_nm_e else 0
+    faces_on_nm_v = 0
+    if n_nm_v:
+        nm_vert = np.zeros(v, bool)
+        nm_vert[nm_verts] = True
+        faces_on_nm_v = int(np.count_nonzero(nm_vert[ctx.faces].any(axis=1)))
     comps = edge_connected_components(ctx)
     manifold = n_nm_e == 0 and n_nm_v == 0
-    holes = ctx.boundary.n_loops if manifold else -1
+    bs = ctx.boundary_summary
+    holes = bs.n_loops if manifold else -1
     genus = (-_ctrunc_div(v - unref + f - e + holes - 2 * comps, 2) if manifold else -1)
-    out.update(boundary_edges=int(np.count_nonzero(cnt == 1)),
+    out.update(boundary_edges=bs.n_edges,
                connected_components_number=comps, non_two_manifold_edges=n_nm_e,
                non_two_manifold_vertices=n_nm_v,
                incident_faces_on_non_two_manifold_edges=faces_on_nm_e,
