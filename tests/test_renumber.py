@@ -438,3 +438,37 @@ def test_x601_model_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
     assert "_file_table" not in ctx.renumbering.__dict__
     assert got[2]["boundary_edges"] == 44 and got[2]["number_holes"] == 1
     assert got[2]["genus"] == 0 and got[2]["connected_components_number"] == 1
+
+
+def test_x602_skirt_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
+    """The skirted proxy X602 sends manifold3d is closed from ``boundary_sides``: on the
+    renumbered path the same walls, caps and base vertices as on the plain and numpy
+    paths (the same boundary half-edges, in file edge order), with no file-order edge
+    table on a clean scattered grid; a 12 x 12 grid closes into one sphere (chi 2)."""
+    from tinvalidate.crosscheck.proxy import skirt_of
+    from tinvalidate.topology import edge_incidence
+
+    v, f = _grid(12)
+    v[:, 2] = np.hypot(v[:, 0] - 4, v[:, 1] - 7)
+    rng = np.random.default_rng(11)
+    p = rng.permutation(len(v))
+    clean = (v[p], np.argsort(p)[f][rng.permutation(len(f))])
+    for mesh in (_holed_defect_mesh(), clean):
+        got = []
+        for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
+            monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+            monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+            ctx = MeshContext(TriMesh(*mesh))
+            assert (ctx.renumbering is not None) == (ren == "1")
+            got.append(skirt_of(ctx))
+        for s in got[1:]:
+            for k in ("offset", "base_vertices", "skirt_faces", "used"):
+                a, b = getattr(got[0], k), getattr(s, k)
+                assert (a is None and b is None) or np.array_equal(a, b), k
+            assert (s.n_boundary_edges, s.n_loops, s.unresolved_ends) == (
+                got[0].n_boundary_edges, got[0].n_loops, got[0].unresolved_ends)
+    assert "_file_table" not in ctx.renumbering.__dict__
+    proxy = got[2].close(clean[0], clean[1])
+    inc = edge_incidence(proxy.faces.astype(np.int64), len(proxy.vertices))
+    assert len(proxy.vertices) - len(inc.edges) + len(proxy.faces) == 2
+    assert (inc.face_count == 2).all()

@@ -353,7 +353,7 @@ class MeshContext:
         kb = self._kernel_boundary
         _, _, order, first = r.table[:4]
         return topo.boundary_sides(r.flat, order, first, kb.edges, kb.loop_of_edge,
-                                   kb.n_loops, r.perm)
+                                   kb.n_loops, r.perm, r.fperm)
 
     @property
     def boundary_edges(self) -> np.ndarray:

@@ -375,18 +375,24 @@ class BoundarySides:
     end: np.ndarray  # (B,)
     loop_of_edge: np.ndarray  # (B,) as BoundaryLoops.loop_of_edge
     n_loops: int
+    half_edge: np.ndarray  # (B,) the side as half-edge ``3 * face + corner``
 
 
 def boundary_sides(flat: np.ndarray, inc_order: np.ndarray, inc_first: np.ndarray,
                    bedges: np.ndarray, loop_of_edge: np.ndarray, n_loops: int,
-                   relabel: np.ndarray | None = None) -> BoundarySides:
+                   relabel: np.ndarray | None = None,
+                   face_rows: np.ndarray | None = None) -> BoundarySides:
     """:class:`BoundarySides` of edges ``bedges`` of an edge table (``order``, ``first``)
-    over the corners ``flat``; ``relabel`` maps its vertex numbers to the file's."""
+    over the corners ``flat``; ``relabel`` maps its vertex numbers to the file's,
+    ``face_rows`` its face rows (corner order within a row kept)."""
     h = inc_order[inc_first[bedges]].astype(np.int64)
     start, end = flat[h], flat[_corner_after(h)]
     if relabel is not None:
         start, end = relabel[start], relabel[end]
-    return BoundarySides(start.astype(np.int64), end.astype(np.int64), loop_of_edge, n_loops)
+    if face_rows is not None:
+        h = 3 * face_rows[h // 3].astype(np.int64) + h % 3
+    return BoundarySides(start.astype(np.int64), end.astype(np.int64), loop_of_edge, n_loops,
+                         h)
 
 
 @dataclass(frozen=True)

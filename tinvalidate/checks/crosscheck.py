@@ -206,7 +206,7 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         if (ctx.n_faces < EARLY_MANIFOLD3D_MIN_FACES or not can_fork()
                 or "X602" in _early(ctx) or ctx.computed("crosscheck.manifold3d_said")):
             return True
-        if not ctx.computed("boundary"):
+        if not any(ctx.computed(k) for k in ("boundary", "boundary_summary", "boundary_sides")):
             return False
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):

@@ -84,7 +84,8 @@ def _boundary_successors(ctx: MeshContext, bh: np.ndarray) -> tuple[np.ndarray, 
     target = flat[_next_in_face(lbh)]  # the vertex we rotate round
     cur = _next_in_face(lbh)  # a half-edge leaving the target vertex
     active = np.arange(nb)
-    steps = int(ctx.face_count.max(initial=0)) + 1
+    # a walk turns round its target past each of its faces at most once (all in ``sub``)
+    steps = int(np.bincount(flat, minlength=ctx.n_vertices)[target].max(initial=0)) + 1
     for _ in range(steps):
         if len(active) == 0:
             break
@@ -197,7 +198,8 @@ def skirt_of(mesh: TriMesh | MeshContext, depth: float | None = None) -> Skirt:
     ctx, k = _reduced_context(as_context(mesh))
     faces = ctx.faces
     pts = ctx.mesh.vertices
-    used = ctx.face_count > 0
+    used = np.ones(ctx.n_vertices, bool)
+    used[ctx.orphan_vertices] = False
     if not used.any():
         return Skirt(np.zeros(3), 0.0, np.zeros((0, 3)), np.zeros((0, 3), np.uint64), used,
                      0, 0, 0, 0, k > 0)
@@ -211,13 +213,9 @@ def skirt_of(mesh: TriMesh | MeshContext, depth: float | None = None) -> Skirt:
         depth = 0.1 * extent if extent > 0 else 1.0
     base_z = float(lo[2] - offset[2] - depth)
 
-    b = ctx.boundary
-    inc = ctx.incidence
-    bh = inc.order[inc.first[b.edges]]
+    sides = ctx.boundary_sides  # on the renumbered path without the file-order edge table
+    bh, a_v, b_v = sides.half_edge, sides.start, sides.end
     nb = len(bh)
-    flat = faces.reshape(-1)
-    a_v = flat[bh].astype(np.int64)
-    b_v = flat[_next_in_face(bh)].astype(np.int64)
     succ, n_left = _boundary_successors(ctx, bh)
     # base vertex ``V + i`` sits under the end of boundary half-edge i
     pred = np.arange(nb)
