@@ -237,3 +237,37 @@ def test_x601_is_skipped_when_pymeshlab_hangs(monkeypatch):
     r = rep.check("X601")
     assert r.status == "skipped"
     assert r.reason == "pymeshlab gave no answer within 1 s (its process was killed)"
+
+
+def _wait_and_say_when(seconds: float) -> float:
+    import time
+
+    time.sleep(seconds)
+    return time.time()
+
+
+def test_a_call_after_another_starts_once_its_process_has_ended():
+    """X602's manifold3d child waits for X601's pymeshlab child (``ChildAfter``): one
+    library at a time on the other core. The second call is made only after the first's
+    process answered and ended; a call that cannot be made is a RuntimeError of result()."""
+    import time
+
+    first = common.ChildCall(_wait_and_say_when, (0.8,), "first")
+    made: list[float] = []
+
+    def make() -> common.ChildCall:
+        made.append(time.time())
+        return common.ChildCall(_wait_and_say_when, (0.0,), "second")
+
+    later = common.ChildAfter(first, make)
+    time.sleep(0.3)
+    assert made == []  # the first is still working
+    answered = first.result()
+    second = later.result()
+    assert made[0] >= answered and second >= made[0]
+
+    def refuse() -> common.ChildCall:
+        raise OSError("no more processes")
+
+    with pytest.raises(RuntimeError, match="could not start"):
+        common.ChildAfter(common.ChildCall(_wait_and_say_when, (0.0,), "x"), refuse).result()

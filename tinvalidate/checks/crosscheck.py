@@ -16,6 +16,7 @@ from .. import units
 from ..context import MeshContext
 from ..crosscheck import manifold, meshlab, raster
 from ..crosscheck.common import (
+    ChildAfter,
     ChildCall,
     ChildTimeoutError,
     SharedArrays,
@@ -210,16 +211,22 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
             return False
         _guard(ctx, params.max_faces, "manifold3d", manifold.MANIFOLD3D_BYTES_PER_FACE)
         if _room_for(ctx, manifold.MANIFOLD3D_BYTES_PER_FACE):
+            limit = child_time_limit(ctx.n_faces)
+            x601 = _early(ctx).get("X601")
             if fresh_children(ctx.n_faces):  # the child closes the patch with our skirt
-                mesh = getattr(_early(ctx).get("X601"), "shared", None)  # X601's copy
+                mesh = getattr(x601, "shared", None)  # X601's copy
                 if mesh is None:
                     mesh = shared_mesh(ctx.mesh.vertices, ctx.faces)
-                _early(ctx)["X602"] = ChildCall(_verdict_on_shared, (mesh, skirt_of(ctx)),
-                                                "manifold3d", fresh=True,
-                                                time_limit=child_time_limit(ctx.n_faces))
+                args = (mesh, skirt_of(ctx))
+
+                def make() -> ChildCall:
+                    return ChildCall(_verdict_on_shared, args, "manifold3d", fresh=True,
+                                     time_limit=limit)
+                # one library at a time on the other core: after X601's child, if any
+                _early(ctx)["X602"] = make() if x601 is None else ChildAfter(x601, make)
             else:
                 _early(ctx)["X602"] = ChildCall(_ask_manifold3d, (ctx,), "manifold3d",
-                                                time_limit=child_time_limit(ctx.n_faces))
+                                                time_limit=limit)
         return True
 
     def run(self, ctx: MeshContext, params: Params) -> Outcome:

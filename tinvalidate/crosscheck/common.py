@@ -238,6 +238,43 @@ class ChildCall:
         return payload
 
 
+class ChildAfter:
+    """A :class:`ChildCall` made by ``make()`` once ``before``'s process has ended, from a
+    waiting thread; :meth:`result` waits for it. Two library children beside this process
+    on two cores slow all three: in the 10M-face strict run, started together, pymeshlab's
+    call took 32.7 s wall for 19.9 s CPU, manifold3d's 30.9 s and F501 35.6 s (20.5 s with
+    one child at a time), the run 50.1 s against 45.6 s with manifold3d in X601's turn."""
+
+    def __init__(self, before: ChildCall, make: Callable[[], ChildCall]):
+        import threading
+
+        self.what = f"{before.what}, then a call after it"
+        self._made: list[ChildCall] = []
+        self._failed: BaseException | None = None
+
+        def start() -> None:
+            from contextlib import suppress
+            from multiprocessing.connection import wait
+
+            with suppress(OSError, ValueError):  # its process is gone already
+                wait([before._proc.sentinel])
+            try:
+                self._made.append(make())
+            except BaseException as exc:  # reported by result()
+                self._failed = exc
+
+        self._thread = threading.Thread(target=start, daemon=True)
+        self._thread.start()
+
+    def result(self) -> Any:
+        """The later call's value (as :meth:`ChildCall.result`); RuntimeError when it could
+        not be started."""
+        self._thread.join()
+        if self._failed is not None:
+            raise RuntimeError(f"the call could not start: {self._failed!r}")
+        return self._made[0].result()
+
+
 def can_fork() -> bool:
     """Whether child processes are forked here (they then see this process's memory)."""
     import multiprocessing as mp
