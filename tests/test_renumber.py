@@ -415,6 +415,19 @@ def test_filtration_curves_on_the_renumbered_path_equal_plain_and_brute_force(mo
         assert ("incidence" in ctx.__dict__) == (ren == "0")
 
 
+def _on_every_path(mesh: tuple[np.ndarray, np.ndarray], monkeypatch, fn) -> tuple[
+        list, MeshContext]:
+    """``fn(context)`` on the numpy, plain compiled and renumbered paths; the last context."""
+    got = []
+    for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        ctx = MeshContext(TriMesh(*mesh))
+        assert (ctx.renumbering is not None) == (ren == "1")
+        got.append(fn(ctx))
+    return got, ctx
+
+
 def test_x601_model_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
     """X601's model of MeshLab's measures comes from what S/M/T report: the same dict on
     the renumbered path as on the numpy and plain compiled paths, on the defect meshes
@@ -427,13 +440,7 @@ def test_x601_model_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
     p = rng.permutation(len(v))
     clean = (v[p], np.argsort(p)[f][rng.permutation(len(f))])
     for mesh in (_defect_mesh(), _holed_defect_mesh(), clean):
-        got = []
-        for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
-            monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
-            monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
-            ctx = MeshContext(TriMesh(*mesh))
-            assert (ctx.renumbering is not None) == (ren == "1")
-            got.append(meshlab_model(ctx))
+        got, ctx = _on_every_path(mesh, monkeypatch, meshlab_model)
         assert got[0] == got[1] == got[2]
     assert "_file_table" not in ctx.renumbering.__dict__
     assert got[2]["boundary_edges"] == 44 and got[2]["number_holes"] == 1
@@ -454,13 +461,7 @@ def test_x602_skirt_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
     p = rng.permutation(len(v))
     clean = (v[p], np.argsort(p)[f][rng.permutation(len(f))])
     for mesh in (_holed_defect_mesh(), clean):
-        got = []
-        for numba, ren in (("0", "0"), ("1", "0"), ("1", "1")):
-            monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
-            monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
-            ctx = MeshContext(TriMesh(*mesh))
-            assert (ctx.renumbering is not None) == (ren == "1")
-            got.append(skirt_of(ctx))
+        got, ctx = _on_every_path(mesh, monkeypatch, skirt_of)
         for s in got[1:]:
             for k in ("offset", "base_vertices", "skirt_faces", "used"):
                 a, b = getattr(got[0], k), getattr(s, k)
