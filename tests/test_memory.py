@@ -59,8 +59,8 @@ def test_tinvalidate_malloc_system_leaves_the_allocator_alone():
 
 
 HUGEPAGE_PROBE = """
-import numpy as np
 {setup}
+import numpy as np
 a = np.ones(2**23, np.int64)  # 64 MiB: numpy advises huge pages from 4 MiB
 addr = a.ctypes.data + a.nbytes // 2  # the advice starts at the next page boundary
 flags = ""
@@ -94,7 +94,12 @@ def test_keep_freed_memory_stops_numpys_hugepage_advice():
     turns the advice off; an explicit NUMPY_MADVISE_HUGEPAGE is the user's and stays."""
     if not hugepage_advised(""):
         pytest.skip("numpy does not advise huge pages here (no THP in this kernel)")
-    keep = "from tinvalidate._memory import keep_freed_memory\nassert keep_freed_memory()"
+    keep = ("import numpy\nfrom tinvalidate._memory import keep_freed_memory\n"
+            "assert keep_freed_memory()")  # numpy imported first: its switch
     assert not hugepage_advised(keep)
     assert not hugepage_advised("from tinvalidate.cli import main\nassert main(['checks']) == 0")
     assert hugepage_advised(keep, NUMPY_MADVISE_HUGEPAGE="1")
+    # before numpy is imported (the command line imports none for --help): the variable
+    early = ("import sys\nfrom tinvalidate._memory import keep_freed_memory\n"
+             "assert keep_freed_memory() and 'numpy' not in sys.modules")
+    assert not hugepage_advised(early)

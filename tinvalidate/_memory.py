@@ -66,9 +66,14 @@ def keep_freed_memory() -> bool:
 
 def no_numpy_hugepages() -> bool:
     """Stop numpy from asking for transparent huge pages on its arrays (see the module
-    docstring) unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True when it was turned off."""
+    docstring) unless ``NUMPY_MADVISE_HUGEPAGE`` is set; True when it was turned off.
+    Before numpy is imported this sets ``NUMPY_MADVISE_HUGEPAGE=0``, which numpy reads on
+    import (``tinvalidate --help`` imports no numpy; child processes inherit it)."""
     if "NUMPY_MADVISE_HUGEPAGE" in os.environ or not sys.platform.startswith("linux"):
         return False
+    if "numpy" not in sys.modules:
+        os.environ["NUMPY_MADVISE_HUGEPAGE"] = "0"
+        return True
     try:
         from numpy._core.multiarray import _set_madvise_hugepage
     except ImportError:  # numpy < 2
