@@ -104,6 +104,17 @@ def vertex_ranks(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray]:
     return ctx.cached("filtration.vertex_ranks", compute)
 
 
+def _counted_complex(ctx: MeshContext, per_vertex: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray]:
+    """(``per_vertex``, unique edges, faces) in the numbering the counts are taken in: the
+    Z-order copy's on the renumbered path (its edge table, no file-order one; the callers
+    only count), else the mesh's."""
+    r = ctx.renumbering
+    if r is not None:
+        return per_vertex[r.perm], r.table[0], r.faces
+    return per_vertex, ctx.edges, ctx.faces
+
+
 def lower_star(mesh: MeshLike) -> LowerStar:
     """Birth ranks of every vertex, unique edge (``ctx.edges``) and face; cached per context.
 
@@ -113,11 +124,7 @@ def lower_star(mesh: MeshLike) -> LowerStar:
 
     def compute() -> LowerStar:
         values, vr = vertex_ranks(ctx)
-        r = ctx.renumbering
-        if r is not None:
-            vr, edges, f = vr[r.perm], r.table[0], r.faces
-        else:
-            edges, f = ctx.edges, ctx.faces
+        vr, edges, f = _counted_complex(ctx, vr)
         er = (np.maximum(vr[edges[:, 0]], vr[edges[:, 1]]) if len(edges)
               else np.zeros(0, vr.dtype))
         fr = (np.maximum(np.maximum(vr[f[:, 0]], vr[f[:, 1]]), vr[f[:, 2]]) if len(f)
@@ -136,11 +143,7 @@ def ecc_exact(mesh: MeshLike) -> tuple[np.ndarray, np.ndarray]:
         z = ctx.mesh.vertices[:, 2]
         if (_fast.use_fast(ctx.n_faces) and not ctx.computed("filtration.lower_star")
                 and np.isfinite(z).all()):  # compiled: no ranks, one gather in z order
-            r = ctx.renumbering  # counts only: the Z-order copy's edge table serves
-            if r is not None:
-                z, edges, faces = z[r.perm], r.table[0], r.faces
-            else:
-                edges, faces = ctx.edges, ctx.faces
+            z, edges, faces = _counted_complex(ctx, z)
             srt = ctx.cached("filtration.z_sorted", lambda: _ranks.sorted_elevations(z))
             return _ranks.ecc_steps(z, edges, faces, srt)
         ls = lower_star(ctx)
