@@ -133,13 +133,9 @@ def plan_view(vertices: np.ndarray, faces: np.ndarray, system: str) -> tuple[np.
 
 def topology_of(ctx: MeshContext) -> tuple[int, np.ndarray]:
     """(chi = V - E + F with all vertices, sorted ``lo * V + hi`` keys of the edges with
-    exactly one face); on the renumbered path from its edge table, mapped back."""
-    r = ctx.renumbering
-    if r is not None:
-        edges, counts = r.table[:2]
-        b = np.sort(r.perm[edges[counts == 1]].astype(np.int64), axis=1)
-    else:
-        b = ctx.edges[ctx.edge_face_count == 1].astype(np.int64)
+    exactly one face), for a context without a renumbered copy (the alternatives', and the
+    mesh's on the plain path; :func:`point_alternatives` reads a renumbered one's table)."""
+    b = ctx.edges[ctx.edge_face_count == 1].astype(np.int64)
     return ctx.chi, np.sort(b[:, 0] * ctx.n_vertices + b[:, 1])
 
 
