@@ -271,3 +271,23 @@ def test_a_call_after_another_starts_once_its_process_has_ended():
 
     with pytest.raises(RuntimeError, match="could not start"):
         common.ChildAfter(common.ChildCall(_wait_and_say_when, (0.0,), "x"), refuse).result()
+
+
+def test_each_library_childs_times_are_in_the_report(monkeypatch, early_manifold3d):
+    """The report's timings carry each library child's own seconds, CPU and system part
+    (first touches of memory, what the machine's state makes them cost) for X602's child as
+    for X601's, whether it ran after X601's (``ChildAfter``) or on its own; a library asked
+    in this process has none."""
+    mesh = holed_grid()
+    keys = ("child_seconds", "child_cpu_seconds", "child_system_seconds")
+    t = validate(mesh, RULES).timings
+    for lib in ("X601.pymeshlab", "X602.manifold3d"):
+        assert all(f"{lib}_{k}" in t for k in keys), sorted(t)
+        assert t[f"{lib}_child_seconds"] > 0
+        assert 0 <= t[f"{lib}_child_system_seconds"] <= t[f"{lib}_child_cpu_seconds"] + 0.05
+    alone = validate(mesh, {**RULES, "select": ["S", "M", "X602"]}).timings
+    assert "X602.manifold3d_child_seconds" in alone  # its own child, no X601 before it
+    with monkeypatch.context() as m:
+        m.delattr(xc.Manifold3dAgreement, "start_early")
+        here = validate(mesh, RULES).timings
+    assert "X602.manifold3d_seconds" in here and "X602.manifold3d_child_seconds" not in here

@@ -22,6 +22,7 @@ from ..crosscheck.common import (
     SharedArrays,
     can_fork,
     child_time_limit,
+    child_timings,
     fresh_children,
     shared_mesh,
 )
@@ -136,13 +137,7 @@ class PymeshlabAgreement(Check["PymeshlabAgreement.Params"]):
             data["why_not_compared"] = ("faces repeat a vertex (S102): MeshLab's face-face "
                                         "topology is undefined on them")
         measured = {"mismatches": len(mism), "keys_compared": len(compared)}
-        timings = {"pymeshlab_seconds": seconds,
-                   "pymeshlab_child_seconds": float(getattr(pending, "child_seconds", 0.0)),
-                   "pymeshlab_child_cpu_seconds": float(getattr(pending, "child_cpu_seconds",
-                                                                0.0)),
-                   # of which in the kernel: mostly first touches of fresh memory
-                   "pymeshlab_child_system_seconds": float(getattr(
-                       pending, "child_system_seconds", 0.0))}
+        timings = {"pymeshlab_seconds": seconds, **child_timings(pending, "pymeshlab")}
         if not mism:
             msg = f"pymeshlab agrees on all {units.count(len(compared), 'compared measure')}"
             if skipped:
@@ -256,7 +251,8 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         measured = {"status": said.status, "expected_status": model.status,
                     "genus": said.genus, "expected_genus": model.genus,
                     "our_verdict": "manifold" if ours["manifold"] else "not manifold"}
-        timings = {"manifold3d_seconds": float(said.seconds)}
+        timings = {"manifold3d_seconds": float(said.seconds),
+                   **ctx.cached("crosscheck.manifold3d_child", dict)}
         tail = f"; blind to {', '.join(blind)}" if blind else ""
         if said.raised is not None:
             tail = f" (it raised: {said.raised!r}){tail}"
@@ -312,7 +308,10 @@ def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict
         pending = _early(ctx).pop("X602", None)
         if pending is not None:
             try:
-                return pending.result()
+                said, proxy = pending.result()
+                ctx.cached("crosscheck.manifold3d_child",
+                           lambda: child_timings(pending, "manifold3d"))
+                return said, proxy
             except ChildTimeoutError as exc:  # asking again here could hang the run
                 raise SkipCheck(str(exc)) from None
             except RuntimeError:

@@ -274,6 +274,23 @@ class ChildAfter:
             raise RuntimeError(f"the call could not start: {self._failed!r}")
         return self._made[0].result()
 
+    @property
+    def call(self) -> ChildCall | None:
+        """The later call, once started."""
+        return self._made[0] if self._made else None
+
+
+def child_timings(pending: ChildCall | ChildAfter | None, library: str) -> dict[str, float]:
+    """A library child's times for a check's ``timings``: its call's wall and CPU seconds
+    inside the child and, of the CPU, the system part (mostly first touches of fresh
+    memory, which cost what the machine's state makes them; ``tinvalidate._memory``)."""
+    call = pending.call if isinstance(pending, ChildAfter) else pending
+    if call is None:
+        return {}
+    return {f"{library}_child_seconds": float(call.child_seconds),
+            f"{library}_child_cpu_seconds": float(call.child_cpu_seconds),
+            f"{library}_child_system_seconds": float(call.child_system_seconds)}
+
 
 def can_fork() -> bool:
     """Whether child processes are forked here (they then see this process's memory)."""
