@@ -9,6 +9,8 @@ raw answer goes into the result's ``data``, so the report shows exactly what it 
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from pydantic import Field
 
@@ -285,19 +287,28 @@ def _ask_manifold3d(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]
 
 
 def _verdict_on(proxy: SkirtedProxy) -> tuple[manifold.Manifold3dVerdict, dict]:
-    """:func:`_ask_manifold3d` on a proxy built already (what a fresh child process is sent)."""
-    said = manifold.manifold3d_verdict(proxy)
-    return said, {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
-                  "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
-                  "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
-                  "ends_paired_by_vertex": proxy.unresolved_ends}
+    """:func:`_ask_manifold3d` on a proxy built already."""
+    return manifold.manifold3d_verdict(proxy), _proxy_sizes(proxy)
+
+
+def _proxy_sizes(proxy: SkirtedProxy) -> dict:
+    return {"faces": proxy.n_faces, "patch_faces": proxy.n_top_faces,
+            "boundary_edges": proxy.n_boundary_edges, "loops": proxy.n_loops,
+            "base_z": proxy.base_z, "offset": proxy.offset.tolist(),
+            "ends_paired_by_vertex": proxy.unresolved_ends}
 
 
 def _verdict_on_shared(mesh: SharedArrays, skirt: Skirt
                        ) -> tuple[manifold.Manifold3dVerdict, dict]:
     """:func:`_verdict_on` the proxy a fresh child closes from the :func:`shared_mesh` and
-    the :class:`Skirt` it is sent (a few arrays per boundary edge, not the whole proxy)."""
-    return _verdict_on(skirt.close(mesh["vertices"], mesh["faces"]))
+    the :class:`Skirt` it is sent (a few arrays per boundary edge, not the whole proxy),
+    the proxy dropped once manifold3d has its copy (``manifold3d_input``)."""
+    t0 = time.perf_counter()
+    proxy = skirt.close(mesh["vertices"], mesh["faces"])
+    sizes = _proxy_sizes(proxy)
+    given = manifold.manifold3d_input(proxy)
+    del proxy
+    return manifold.verdict_on_input(given, sizes["faces"], t0), sizes
 
 
 def _manifold3d_said(ctx: MeshContext) -> tuple[manifold.Manifold3dVerdict, dict]:

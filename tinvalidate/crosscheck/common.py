@@ -287,9 +287,8 @@ def child_timings(pending: ChildCall | ChildAfter | None, library: str) -> dict[
     call = pending.call if isinstance(pending, ChildAfter) else pending
     if call is None:
         return {}
-    return {f"{library}_child_seconds": float(call.child_seconds),
-            f"{library}_child_cpu_seconds": float(call.child_cpu_seconds),
-            f"{library}_child_system_seconds": float(call.child_system_seconds)}
+    return {f"{library}_{k}": float(getattr(call, k, 0.0))  # (a stand-in call has none)
+            for k in ("child_seconds", "child_cpu_seconds", "child_system_seconds")}
 
 
 def can_fork() -> bool:

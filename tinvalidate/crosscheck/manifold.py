@@ -122,25 +122,42 @@ def manifold3d_verdict(proxy: SkirtedProxy) -> Manifold3dVerdict:
 
     Raises ImportError when manifold3d is missing.
     """
+    t0 = time.perf_counter()
+    return verdict_on_input(manifold3d_input(proxy), proxy.n_faces, t0)
+
+
+def manifold3d_input(proxy: SkirtedProxy) -> Any:
+    """``manifold3d.Mesh64`` of the proxy in :func:`spatial_order`, its numpy copies freed
+    on return: a caller that then drops the proxy (a fresh child, its only owner) hands
+    manifold3d's constructor 0.74 GB more of already touched memory at 10M faces, which
+    measured 3.7 s against 8.1 s there (system time 1.0 s against 9.8 s: past the memory
+    the host still backs, a first touch costs 7-11 s per GiB, ``tinvalidate._memory``)."""
     import manifold3d
 
-    t0 = time.perf_counter()
-    error_type = getattr(manifold3d, "ManifoldError", None)
     verts, faces = spatial_order(proxy.vertices, proxy.faces)
+    return manifold3d.Mesh64(verts, faces)
+
+
+def verdict_on_input(mesh: Any, proxy_faces: int, t0: float) -> Manifold3dVerdict:
+    """:func:`manifold3d_verdict` on its :func:`manifold3d_input` (``t0``: when the call
+    began, for ``seconds``)."""
+    import manifold3d
+
+    error_type = getattr(manifold3d, "ManifoldError", None)
     try:
-        m = manifold3d.Manifold(manifold3d.Mesh64(verts, faces))
+        m = manifold3d.Manifold(mesh)
     except Exception as exc:  # manifold3d >= 4 raises its verdict
         if error_type is None or not isinstance(exc, error_type):
             raise
         names = list(getattr(manifold3d.Error, "__members__", {}))
         raw = str(exc)
         return Manifold3dVerdict(manifold3d_status_of_error(raw, names), None, 0, 0,
-                                 proxy.n_faces, time.perf_counter() - t0, raised=raw)
+                                 proxy_faces, time.perf_counter() - t0, raised=raw)
     st = m.status()
     name = getattr(st, "name", str(st).split(".")[-1])
     ok = name == "NoError"
     out = Manifold3dVerdict(name, int(m.genus()) if ok else None, int(m.num_vert()),
-                            int(m.num_tri()), proxy.n_faces, time.perf_counter() - t0)
+                            int(m.num_tri()), proxy_faces, time.perf_counter() - t0)
     del m
     return out
 
