@@ -135,8 +135,10 @@ def _pymeshlab_here(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
     f = np.ascontiguousarray(faces, dtype=np.int32).reshape(-1, 3)
     del vertices, faces
     ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v, face_matrix=f))  # copied into the set
-    del v, f  # their memory (and the Mesh's) is reused by the measures
+    mesh = pymeshlab.Mesh(vertex_matrix=v, face_matrix=f)
+    del v, f  # pymeshlab has its copy: their memory is reused by the set's and the measures'
+    ms.add_mesh(mesh)  # copied into the set
+    del mesh
     d = ms.get_topological_measures()
     return {k: _py(val) for k, val in sorted(d.items())}
 
