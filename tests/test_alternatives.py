@@ -361,3 +361,22 @@ def test_repeated_points_hash_and_sort_agree_with_brute_force(seed):
     r, c = np.mgrid[0:60, 0:50]
     grid = np.column_stack([c.ravel(), r.ravel()]).astype(float)
     assert alt.repeated_points(grid, compiled=True) == 0 == alt.repeated_points(grid, False)
+
+
+@pytest.mark.skipif(not __import__("tinvalidate._fast", fromlist=["x"]).HAVE_NUMBA,
+                    reason="the hash pass is compiled")
+@pytest.mark.parametrize("x0, step", [(0.0, 1.0), (0.0, 0.5), (500000.0, 30.0),
+                                      (-75.0, 0.0001)])
+def test_repeated_points_hash_spreads_a_lattice(x0, step):
+    """A grid TIN's points share their coordinates' low bits (all zero for whole metres):
+    the hash pass still finds each a slot in about one probe (a multiply-and-xor hash
+    probed 23.4 s for the 10M-face grid, 0.2 s for an unstructured mesh), and one
+    repeated point is counted."""
+    r, c = np.mgrid[0:400, 0:300]
+    pts = np.column_stack([x0 + c.ravel() * step, 40.0 + r.ravel() * step])
+    pts = np.vstack([pts, pts[12345]])
+    bits = np.ascontiguousarray(pts + 0.0).view(np.uint64)
+    repeats, probes = alt._repeats_kernel(np.ascontiguousarray(bits[:, 0]),
+                                          np.ascontiguousarray(bits[:, 1]))
+    assert repeats == 1 == alt.repeated_points(pts, compiled=False)
+    assert probes < 2 * len(pts), probes  # load factor <= 1/2: ~1.25 probes a point

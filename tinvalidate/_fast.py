@@ -553,6 +553,13 @@ def _fmix(h):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def _xy_hash(bx, by):  # pragma: no cover - compiled
+    """A point's hash from the bit patterns of its x and y: every bit of both reaches every
+    bit of the hash (a lattice's coordinates share their low bits, all zero)."""
+    return _fmix(_fmix(bx) ^ by)
+
+
+@njit(cache=True, nogil=True)
 def _xy_words(bits, ibits):  # pragma: no cover - compiled
     """Per point one uint64: a hash of its (x, y) bits (``bits``, the coordinates seen as
     uint64; -0.0 taken as 0.0) in the high bits, its row in the low ``ibits``, so one plain
@@ -567,7 +574,7 @@ def _xy_words(bits, ibits):  # pragma: no cover - compiled
             bx = np.uint64(0)
         if by == neg0:
             by = np.uint64(0)
-        h = _fmix(_fmix(bx) ^ by)
+        h = _xy_hash(bx, by)
         out[i] = ((h >> sh) << sh) | np.uint64(i)
     return out
 

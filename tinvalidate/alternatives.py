@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from . import _flip
-from ._fast import njit
+from ._fast import _xy_hash, njit
 from .context import MeshContext
 from .mesh import TriMesh
 from .topology import EdgeIncidence
@@ -280,8 +280,12 @@ def c_output_to(lines: list[str]) -> Iterator[None]:
 
 @njit(cache=True, nogil=True)
 def _repeats_kernel(bx, by):  # pragma: no cover - compiled
-    """Points whose (x, y) bit patterns an earlier point has (open addressing on a table of
-    at least twice the points; a hit is confirmed on both coordinates)."""
+    """(points whose (x, y) bit patterns an earlier point has, table slots probed): open
+    addressing on a table of at least twice the points, a hit confirmed on both
+    coordinates. The slot comes from ``_fast._xy_hash``: a multiply-and-xor of the two
+    patterns kept the zero low bits a lattice's coordinates share, so a 10M-face grid TIN's
+    5M points fell into a few thousand slots and the pass took 23.4 s, against 0.2 s on an
+    unstructured mesh of the same size."""
     n = bx.shape[0]
     size = 1
     while size < 2 * n:
@@ -289,10 +293,11 @@ def _repeats_kernel(bx, by):  # pragma: no cover - compiled
     mask = np.uint64(size - 1)
     slot = np.full(size, -1, np.int64)
     repeats = 0
+    probes = 0
     for i in range(n):
-        h = (bx[i] * np.uint64(0x9E3779B97F4A7C15)) ^ (by[i] * np.uint64(0xC2B2AE3D27D4EB4F))
-        j = (h ^ (h >> np.uint64(29))) & mask
+        j = _xy_hash(bx[i], by[i]) & mask
         while True:
+            probes += 1
             k = slot[j]
             if k < 0:
                 slot[j] = i
@@ -301,7 +306,7 @@ def _repeats_kernel(bx, by):  # pragma: no cover - compiled
                 repeats += 1
                 break
             j = (j + np.uint64(1)) & mask
-    return repeats
+    return repeats, probes
 
 
 def repeated_points(pts: np.ndarray, compiled: bool | None = None) -> int:
@@ -313,7 +318,7 @@ def repeated_points(pts: np.ndarray, compiled: bool | None = None) -> int:
     if compiled if compiled is not None else _flip.use_kernel(2 * len(pts)):
         bits = np.ascontiguousarray(pts + 0.0, np.float64).view(np.uint64)
         return int(_repeats_kernel(np.ascontiguousarray(bits[:, 0]),
-                                   np.ascontiguousarray(bits[:, 1])))
+                                   np.ascontiguousarray(bits[:, 1]))[0])
     order = np.lexsort((pts[:, 1], pts[:, 0]))
     return int(np.count_nonzero(np.all(pts[order[1:]] == pts[order[:-1]], axis=1)))
 
