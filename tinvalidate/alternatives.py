@@ -284,8 +284,8 @@ def _repeats_kernel(bx, by):  # pragma: no cover - compiled
     addressing on a table of at least twice the points, a hit confirmed on both
     coordinates. The slot comes from ``_fast._xy_hash``: a multiply-and-xor of the two
     patterns kept the zero low bits a lattice's coordinates share, so a 10M-face grid TIN's
-    5M points fell into a few thousand slots and the pass took 23.4 s, against 0.2 s on an
-    unstructured mesh of the same size."""
+    5M points (whole-metre coordinates) fell into a few thousand slots and the pass took
+    23.4 s, against 0.2 s now."""
     n = bx.shape[0]
     size = 1
     while size < 2 * n:
@@ -311,8 +311,9 @@ def _repeats_kernel(bx, by):  # pragma: no cover - compiled
 
 def repeated_points(pts: np.ndarray, compiled: bool | None = None) -> int:
     """How many of the finite (P, 2) ``pts`` repeat an earlier one exactly (0.0 and -0.0
-    are one place): a hash pass where the flips are compiled (``_flip.use_kernel``; 10M
-    points in about 0.2 s against numpy's lexsort and compare, 1.3 s), else the sort."""
+    are one place): a hash pass where the flips are compiled (``_flip.use_kernel``; the 5M
+    points of a 10M-face mesh in 0.2-0.3 s, against 2.5 s (unstructured) and 0.5-0.6 s (a
+    grid, already in order) for numpy's lexsort and compare), else the sort."""
     if len(pts) < 2:
         return 0
     if compiled if compiled is not None else _flip.use_kernel(2 * len(pts)):
