@@ -429,26 +429,37 @@ def test_fold_search_is_confined_to_the_minority_faces_and_finds_every_overlap()
     assert cw and cw <= set(pa.tolist()) | set(pb.tolist())
 
 
-@pytest.mark.parametrize("numba", ["0", "1"])
-def test_interior_consistent_finds_one_reversed_face(monkeypatch, numba):
-    """G406's orientation test across interior edges: a consistently oriented grid passes,
-    the same grid with one face's corners swapped (three edges now run the same way) and
-    with a duplicated face (its edges run the same way as the original's) does not."""
-    from tinvalidate.geometry.neighbours import interior_consistent, twin_chunks
-    from tinvalidate.topology import edge_incidence
+@pytest.mark.parametrize("numba, renumber", [("0", "0"), ("1", "0"), ("1", "1")])
+def test_g406_interior_test_finds_one_reversed_face(monkeypatch, numba, renumber):
+    """G406's orientation test across interior edges (M201's and M203's answers, on the
+    numpy, compiled and renumbered paths): a consistently oriented grid passes, the same
+    grid with one face's corners swapped (three edges now run the same way) and with a
+    duplicated face (its edges run the same way as the original's) does not, and a fin
+    (an edge of three faces) does not."""
+    from tinvalidate import _fast
+    from tinvalidate.checks.geometry import PlanViewOverlap
+    from tinvalidate.context import MeshContext
     from tinvalidate.triangulate import grid_tin
 
     monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
+    monkeypatch.setenv("TINVALIDATE_RENUMBER", renumber)
+    monkeypatch.setattr(_fast, "FAST_MIN_FACES", 0)
+    monkeypatch.setattr(_fast, "COLD_COMPILE_FACES", 0)
     n = 30
     v, f = grid_tin(np.zeros((n, n)), np.arange(float(n)), np.arange(float(n)))
 
-    def consistent(faces):
-        inc = edge_incidence(faces, len(v))
-        return interior_consistent(faces.reshape(-1), twin_chunks(inc.face_count, inc.first,
-                                                                 inc.order, chunk=500))
+    def consistent(faces, verts=v):
+        ctx = MeshContext(TriMesh(verts, faces))
+        assert (ctx.renumbering is not None) == (renumber == "1")
+        return PlanViewOverlap._boundary_half_edges(ctx)[2]
 
     assert consistent(f)
     flipped = f.copy()
     flipped[700] = flipped[700, ::-1]
     assert not consistent(flipped)
     assert not consistent(np.vstack([f, f[:1]]))  # a boundary face twice: edges of 2 faces
+    a, b = f[700, 0], f[700, 1]  # an interior edge (two faces): a third face makes a fin
+    edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    assert np.count_nonzero((edges == np.sort([a, b])).all(axis=1)) == 2
+    fin_v = np.vstack([v, [[0.3, 0.3, 5.0]]])
+    assert not consistent(np.vstack([f, [[b, a, len(v)]]]), fin_v)  # opposite to one of two

@@ -32,7 +32,7 @@ from ..geometry.frames import (
 )
 from ..geometry.measures import FaceGeometry, LocalOrder, sphere_face_geometry
 from ..geometry.measures import face_geometry as face_measures
-from ..geometry.neighbours import interior_consistent, neighbour_area_ratio, twin_chunks
+from ..geometry.neighbours import neighbour_area_ratio, twin_chunks
 from ..geometry.summary import smallest, summarize, worst_first
 from ..topology import cached_twin_pairs
 from .base import (
@@ -591,11 +591,8 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
         """(start and end vertices of the boundary half-edges, in the order of the file's
         edge ids; whether every interior edge has two faces of opposite direction)."""
         sides = ctx.boundary_sides
-        if ctx.renumbering is not None:  # M201's and M203's answers, no file-order table
-            interior_ok = ctx.nonmanifold_edges[2] <= 2 and not len(ctx.inconsistent_edges)
-        else:
-            interior_ok = bool((ctx.edge_face_count <= 2).all()) and interior_consistent(
-                ctx.faces.reshape(-1), _twins(ctx))
+        # M201's and M203's answers (on the renumbered path without the file-order table)
+        interior_ok = ctx.nonmanifold_edges[2] <= 2 and not len(ctx.inconsistent_edges)
         return sides.start, sides.end, interior_ok
 
     def _run_sphere(self, ctx: MeshContext, p: Params, g: FaceGeometry,

@@ -97,24 +97,3 @@ def destination_buckets(fperm):  # pragma: no cover - compiled
     for k in range(n_b):
         cnt[k + 1] += cnt[k]
     return shift, cnt
-
-
-def interior_consistent(flat_faces: np.ndarray,
-                        twins: Iterable[tuple[np.ndarray, np.ndarray]]) -> bool:
-    """Whether the two faces of every interior edge traverse it in opposite directions."""
-    from .._fast import HAVE_NUMBA, use_fast
-
-    if HAVE_NUMBA and use_fast(len(flat_faces) // 3):  # one loop, stops at the first
-        flat = frozen(flat_faces, flat_faces.dtype)
-        return not any(_same_way(flat, frozen(h1, h1.dtype), frozen(h2, h2.dtype))
-                       for h1, h2 in twins)
-    return not any((flat_faces[h1] == flat_faces[h2]).any() for h1, h2 in twins)
-
-
-@njit(cache=True, nogil=True)
-def _same_way(flat, h1, h2):  # pragma: no cover - compiled; compared with numpy
-    """Whether some pair's half-edges start at the same vertex (run the same way)."""
-    for j in range(h1.shape[0]):  # noqa: SIM110 - a compiled loop, no generator
-        if flat[h1[j]] == flat[h2[j]]:
-            return True
-    return False
