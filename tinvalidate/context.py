@@ -326,19 +326,14 @@ class MeshContext:
         that do not close, pinched vertices; on the renumbered path without the file-order
         edge table."""
         r = self.renumbering
-        if r is None:
-            b = self.boundary
-            pinched = np.flatnonzero(b.vertex_boundary_degree > 2)
-            return topo.BoundarySummary(len(b.edges), b.n_loops, b.closed, pinched,
-                                        b.vertex_boundary_degree[pinched],
-                                        int(np.count_nonzero(b.vertex_boundary_degree)))
-        self._stands_for.add("incidence")
-        kb = self._kernel_boundary
-        bad = np.flatnonzero(kb.vertex_boundary_degree > 2)
-        pinched, o = r.to_file(bad)
-        return topo.BoundarySummary(len(kb.edges), kb.n_loops, kb.closed, pinched,
-                                    kb.vertex_boundary_degree[bad][o],
-                                    int(np.count_nonzero(kb.vertex_boundary_degree)))
+        if r is not None:
+            self._stands_for.add("incidence")
+        b = self.boundary if r is None else self._kernel_boundary
+        deg = b.vertex_boundary_degree
+        bad = np.flatnonzero(deg > 2)
+        pinched, o = (bad, slice(None)) if r is None else r.to_file(bad)
+        return topo.BoundarySummary(len(b.edges), b.n_loops, b.closed, pinched, deg[bad][o],
+                                    int(np.count_nonzero(deg)))
 
     @cached_property
     def boundary_sides(self) -> topo.BoundarySides:

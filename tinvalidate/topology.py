@@ -404,7 +404,7 @@ class BoundarySummary:
     closed: np.ndarray  # (n_loops,) as BoundaryLoops.closed
     pinched: np.ndarray  # vertices with more than two boundary edges, ascending
     pinched_degree: np.ndarray  # their boundary edges
-    n_nodes: int = 0  # vertices on at least one boundary edge
+    n_nodes: int  # vertices on at least one boundary edge
 
 
 def boundary_loops(faces: np.ndarray, inc: EdgeIncidence, fans: Fans,
