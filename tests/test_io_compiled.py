@@ -72,6 +72,53 @@ def test_compiled_and_general_paths_agree_on_every_test_file(path, monkeypatch):
     assert _same(slow, fast), (slow[:2], fast[:2])
 
 
+@pytest.mark.parametrize("path", [f for f in FILES if Path(f).suffix in (".14", ".gr3")],
+                         ids=lambda p: Path(p).name)
+def test_blocks_on_threads_read_what_one_block_reads(path, monkeypatch):
+    """fort.14 bodies are read in blocks, runs of blocks on threads of their own, and line
+    indexes on byte ranges: with 3-line blocks on 3 threads (every file then spans several
+    runs) the mesh or the ``file:line`` message is the general path's."""
+    slow, _ = _outcome(path, monkeypatch, compiled=False)
+    _, one_block = _outcome(path, monkeypatch, compiled=True)
+    monkeypatch.setattr(_tokenize, "BODY_CHUNK", 3)
+    monkeypatch.setattr(_text, "COMPILED_MIN_BYTES", 0)
+    monkeypatch.setenv("TINVALIDATE_THREADS", "3")
+    fast, calls = _outcome(path, monkeypatch, compiled=True)
+    assert _same(slow, fast), (slow[:2], fast[:2])
+    assert calls[:1] == one_block[:1]  # the body: blocks answer where one block does
+
+
+def _grid_arrays(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """An n x n node grid TIN (depth varying), two triangles per cell."""
+    xx, yy = np.meshgrid(np.arange(n) * 0.5, np.arange(n) * 0.25)
+    v = np.column_stack([xx.ravel(), yy.ravel(), -1.0 - xx.ravel() * 0.125])
+    q = np.arange(n * n).reshape(n, n)[:-1, :-1].ravel()
+    f = np.concatenate([np.column_stack([q, q + 1, q + n + 1]),
+                        np.column_stack([q, q + n + 1, q + n])])
+    return v, f
+
+
+def test_a_bad_line_in_a_later_threads_blocks_is_named(tmp_path, monkeypatch):
+    """A bad node or element line in the last run of blocks makes the compiled body give
+    up and the general path name that line."""
+    v, f = _grid_arrays(12)
+    for kind, row in (("node", 130), ("element", 230)):
+        p = tmp_path / f"{kind}.14"
+        lines = ["bad late line", f"{len(f)} {len(v)}"]
+        lines += [f"{i + 1} {x!r} {y!r} {-z!r}" for i, (x, y, z) in enumerate(v.tolist())]
+        lines += [f"{i + 1} 3 {a + 1} {b + 1} {c + 1}" for i, (a, b, c) in
+                  enumerate(f.tolist())]
+        at = 2 + row if kind == "node" else 2 + len(v) + row
+        lines[at] = lines[at].replace(" ", " x", 1)
+        p.write_text("\n".join([*lines, "0", "0", "0", "0"]) + "\n")
+        slow, _ = _outcome(p, monkeypatch, compiled=False)
+        monkeypatch.setattr(_tokenize, "BODY_CHUNK", 16)
+        monkeypatch.setenv("TINVALIDATE_THREADS", "3")
+        fast, calls = _outcome(p, monkeypatch, compiled=True)
+        assert slow[0] == fast[0] == "error" and slow == fast
+        assert f":{at + 1}:" in fast[1] and False in calls, fast
+
+
 def test_real_grids_take_the_compiled_path(monkeypatch):
     real = [f for f in FILES if "realdata" in f]
     if not real:
@@ -255,7 +302,8 @@ def test_fuzz_compiled_path_never_accepts_what_the_general_path_rejects(edits, t
 
 
 @pytest.mark.parametrize("data", [b"", b"a", b"a\n", b"\n\n", b"ab\r\ncd", b"ab\ncd\n\n x",
-                                  b"\x00\n\xff"])
+                                  b"\x00\n\xff", b"x" * 45 + b"\n" + b"y" * 30,
+                                  b"\n" * 41, b"ab\n" * 17 + b"long" * 20 + b"\nz\n"])
 def test_compiled_line_index_equals_the_numpy_one(data, tmp_path, monkeypatch):
     p = tmp_path / "l.txt"
     p.write_bytes(data)
@@ -264,8 +312,10 @@ def test_compiled_line_index_equals_the_numpy_one(data, tmp_path, monkeypatch):
         ref = (lf.starts.tolist(), lf.ends.tolist(), lf.n_lines)
     monkeypatch.setattr(_text, "COMPILED_MIN_BYTES", 0)
     monkeypatch.setattr(_tokenize, "COLD_COMPILE_BYTES", 0)
-    with _text.LineFile(p) as lf:
-        assert (lf.starts.tolist(), lf.ends.tolist(), lf.n_lines) == ref
+    for threads in ("1", "2", "3", "5"):  # byte ranges, one thread each
+        monkeypatch.setenv("TINVALIDATE_THREADS", threads)
+        with _text.LineFile(p) as lf:
+            assert (lf.starts.tolist(), lf.ends.tolist(), lf.n_lines) == ref, threads
 
 
 def test_cold_cache_keeps_mid_size_files_off_the_compiler(tmp_path):

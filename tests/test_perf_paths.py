@@ -42,9 +42,10 @@ def test_connected_labels_long_path_and_star():
 
 @pytest.mark.skipif(not _fast.HAVE_NUMBA, reason="numba not installed")
 def test_each_kernel_compiles_one_variant_whatever_the_callers_arrays():
-    """int64, int32, read-only and non-contiguous faces all reach the edge-table kernel as
-    one array type, so the on-disk cache holds one variant per table dtype (issue 22): the
-    int64 table of ``EdgeIncidence`` and the renumbered path's internal int32 one."""
+    """int64, int32, read-only and non-contiguous faces all reach the edge-table kernels as
+    one array type, so the on-disk cache holds one variant of each faces' pass and one per
+    table dtype (issue 22): the int64 table of ``EdgeIncidence`` and the renumbered path's
+    internal int32 one."""
     from tinvalidate.topology import edge_incidence
 
     rng = np.random.default_rng(1)
@@ -61,9 +62,12 @@ def test_each_kernel_compiles_one_variant_whatever_the_callers_arrays():
             ref = table
         for x, y in zip(table, ref, strict=True):
             assert np.array_equal(x, y)
-    disp = _fast._edge_table.compile()
-    assert len({sig[:2] for sig in disp.signatures}) == 1, disp.signatures
-    assert {str(sig[2].dtype) for sig in disp.signatures} <= {"int64", "int32"}
+    for kernel in (_fast._bucket_counts, _fast._bucket_fill):  # the faces' passes
+        disp = kernel.compile()
+        assert len(disp.signatures) == 1, disp.signatures
+    disp = _fast._emit_edges.compile()  # the table's: one variant per table dtype
+    assert len({sig[:5] for sig in disp.signatures}) == 1, disp.signatures
+    assert {str(sig[5].dtype) for sig in disp.signatures} <= {"int64", "int32"}
     assert len(disp.signatures) <= 2, disp.signatures
     slow = edge_incidence(base, 50)
     assert np.array_equal(ref[0], slow.edges) and np.array_equal(ref[1], slow.face_count)

@@ -473,3 +473,88 @@ def test_x602_skirt_on_the_renumbered_path_is_the_plain_paths(monkeypatch):
     inc = edge_incidence(proxy.faces.astype(np.int64), len(proxy.vertices))
     assert len(proxy.vertices) - len(inc.edges) + len(proxy.faces) == 2
     assert (inc.face_count == 2).all()
+
+
+def _defects_at_scale(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """An n x n grid TIN with random copies, reversed faces, fins, bowties and orphans, its
+    vertices and faces in random order: ranges of vertices cut through every defect."""
+    rng = np.random.default_rng(seed)
+    v, f = _grid(n)
+    flip = rng.choice(len(f), n, replace=False)
+    f[flip] = f[flip][:, [0, 2, 1]]
+    k = len(v)
+    apex = rng.choice(len(f), n // 2, replace=False)
+    fins = np.column_stack([f[apex, 0], f[apex, 1], k + np.arange(len(apex))])
+    corners = rng.choice(k, n // 2, replace=False)
+    m = k + len(apex)
+    bows = np.column_stack([corners, m + 2 * np.arange(len(corners)),
+                            m + 2 * np.arange(len(corners)) + 1])
+    copies = f[rng.choice(len(f), n, replace=False)][:, [1, 2, 0]]
+    f = np.concatenate([f, fins, bows, copies])
+    extra = m + 2 * len(corners) + 3 - k  # the last three vertices are orphans
+    v = np.concatenate([v, rng.random((extra, 3)) * n])
+    vp = rng.permutation(len(v))
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    return v[vp], inv[f][rng.permutation(len(f))]
+
+
+@pytest.mark.parametrize("renumber", ["0", "1"])
+def test_any_number_of_threads_gives_the_one_answer(monkeypatch, renumber):
+    """The edge table, links and face renumbering split into vertex and face ranges, one
+    thread each (``_threads``): 2, 3 and 7 ranges give what one gives, array for array and
+    dtype for dtype, on meshes where the ranges cut through fins, bowties and copies; and the
+    one-range answer is the brute-force one."""
+    from tinvalidate import topology
+
+    for v, f in (_defect_mesh(), _defects_at_scale(30, 1), _defects_at_scale(41, 2)):
+        out = {}
+        for threads in ("1", "2", "3", "7"):
+            monkeypatch.setenv("TINVALIDATE_THREADS", threads)
+            p = _products(v, f, monkeypatch, renumber)
+            ctx = MeshContext(TriMesh(v, f))
+            r = ctx.renumbering
+            if r is None:
+                p["links"] = topology.kernel_links(ctx.faces, ctx.incidence, len(v))
+            else:
+                p["links"] = r.kernel_links
+                p["renumbered faces"] = (r.faces, r.fperm)
+            out[threads] = p
+        for threads in ("2", "3", "7"):
+            for key, value in out["1"].items():
+                got = out[threads][key]
+                pairs = zip(value, got, strict=True) if isinstance(value, tuple) else \
+                    [(value, got)]
+                for a, b in pairs:
+                    assert np.asarray(a).dtype == np.asarray(b).dtype, (threads, key)
+                    assert np.array_equal(a, b), (threads, key)
+        brute = _brute(np.asarray(f), len(v))
+        one = out["1"]
+        assert {tuple(e): int(c) for e, c in zip(one["edges"].tolist(), one["count"],
+                                                 strict=True)} == brute["edges"]
+        assert one["fans"].tolist() == brute["fans"]
+        assert np.flatnonzero(one["t"] == 0).tolist() == brute["orphans"]
+        assert sorted(map(tuple, one["edges"][one["inconsistent"]].tolist())) == \
+            brute["same_way"]
+        assert max(brute["fans"]) >= 2 and max(brute["edges"].values()) >= 3
+
+
+def test_threads_setting_and_errors(monkeypatch):
+    from tinvalidate import _threads
+
+    monkeypatch.setenv("TINVALIDATE_THREADS", "3")
+    assert _threads.count(10) == 3
+    monkeypatch.delenv("TINVALIDATE_THREADS")
+    assert _threads.count(_threads.PARALLEL_MIN_FACES - 1) == 1
+    assert 1 <= _threads.count(10**8) <= _threads.MAX_THREADS
+    assert _threads.vertex_ranges(10, 3) == [(0, 3), (3, 6), (6, 10)]
+    assert _threads.vertex_ranges(2, 7) == [(0, 1), (1, 2)]
+
+    def boom(i):
+        if i == 0:
+            raise ValueError("range 0")
+        return i
+
+    with pytest.raises(ValueError, match="range 0"):
+        _threads.run(boom, [(0,), (1,)])
+    assert _threads.run(lambda i: i * i, [(1,), (2,), (3,)]) == [1, 4, 9]

@@ -9,6 +9,7 @@ numba's import and cache-load time.
 
 from __future__ import annotations
 
+import bisect
 import os
 from importlib.util import find_spec
 from typing import Any
@@ -100,7 +101,7 @@ def kernels_cached() -> bool:
     Decided once per process, so one mesh never mixes the two kinds of kernels."""
     if not _CACHED:
         try:  # numba's cache index (private API, stable since numba 0.49); doubt = warm
-            index = _edge_table.compile()._cache._cache_file._load_index()
+            index = _bucket_counts.compile()._cache._cache_file._load_index()
             _CACHED.append(bool(index))
         except Exception:  # pragma: no cover - another numba layout
             _CACHED.append(True)
@@ -126,32 +127,44 @@ def frozen(a: Any, dtype: Any) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
-    """(cnt, hi, hid, t, n_e): the half-edges grouped by lower vertex ``v`` at
-    ``cnt[v]:cnt[v + 1]`` (a counting sort), each group sorted stably by higher vertex
-    ``hi`` with the half-edge ids ``hid`` alongside; t(v) (corners per vertex) and the
-    number of distinct edges, counted in the same passes."""
-    n_he = flat.shape[0]
-    cnt = np.zeros(n_vertices + 1, np.int64)
-    t = np.zeros(n_vertices, np.int64)
-    for h0 in range(0, n_he, 3):  # per face: no modulo in the loop
+def _bucket_counts(flat, v_lo, v_hi, cnt, t):  # pragma: no cover - compiled
+    """One range's share of the counting sort of half-edges by lower vertex: into
+    ``cnt[lo + 1]`` the half-edges whose lower vertex ``lo`` is in ``[v_lo, v_hi)``, into
+    ``t`` the corners at the range's vertices (threads on disjoint ranges write disjoint
+    entries)."""
+    for h0 in range(0, flat.shape[0], 3):  # per face: no modulo in the loop
         a, b, c = flat[h0], flat[h0 + 1], flat[h0 + 2]
-        cnt[min(a, b) + 1] += 1
-        cnt[min(b, c) + 1] += 1
-        cnt[min(c, a) + 1] += 1
-        t[a] += 1
-        t[b] += 1
-        t[c] += 1
-    for v in range(n_vertices):
-        cnt[v + 1] += cnt[v]
-    pos = cnt[:-1].copy()
-    hi = np.empty(n_he, flat.dtype)  # int32 faces: half the memory to touch
-    hid = np.empty(n_he, flat.dtype)
-    for h0 in range(0, n_he, 3):
+        lo = min(a, b)
+        if v_lo <= lo < v_hi:
+            cnt[lo + 1] += 1
+        lo = min(b, c)
+        if v_lo <= lo < v_hi:
+            cnt[lo + 1] += 1
+        lo = min(c, a)
+        if v_lo <= lo < v_hi:
+            cnt[lo + 1] += 1
+        if v_lo <= a < v_hi:
+            t[a] += 1
+        if v_lo <= b < v_hi:
+            t[b] += 1
+        if v_lo <= c < v_hi:
+            t[c] += 1
+
+
+@njit(cache=True, nogil=True)
+def _bucket_fill(flat, v_lo, v_hi, cnt, pos, hi, hid):  # pragma: no cover - compiled
+    """The range's half-edges into their buckets ``cnt[v]:cnt[v + 1]`` (``cnt`` summed;
+    ``pos`` a copy of it the pass uses up: allocated by the caller, as a thread's own
+    allocations would stay in a malloc arena of its own), each bucket sorted stably by
+    higher vertex ``hi`` with the half-edge ids ``hid`` alongside; returns the range's
+    number of distinct edges."""
+    for h0 in range(0, flat.shape[0], 3):
         for s in range(3):
             a = flat[h0 + s]
             b = flat[h0 + (s + 1 if s < 2 else 0)]
             lo = min(a, b)
+            if lo < v_lo or lo >= v_hi:
+                continue
             p = pos[lo]
             hi[p] = max(a, b)
             hid[p] = h0 + s
@@ -159,7 +172,7 @@ def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
     # stable insertion sort of each bucket by hi (buckets hold the few edges of one vertex),
     # counting the bucket's distinct edges as it goes
     n_e = 0
-    for v in range(n_vertices):
+    for v in range(v_lo, v_hi):
         s, e = cnt[v], cnt[v + 1]
         if e - s > 48:
             o = np.argsort(hi[s:e], kind="mergesort")
@@ -178,24 +191,17 @@ def _half_edge_buckets(flat, n_vertices):  # pragma: no cover - compiled
         for i in range(s, e):
             if i == s or hi[i] != hi[i - 1]:
                 n_e += 1
-    return cnt, hi, hid, t, n_e
+    return n_e
 
 
 @njit(cache=True, nogil=True)
-def _edge_table(flat, n_vertices, like):  # pragma: no cover - compiled
-    """(edges, counts, hid, first, t, d): unique edges sorted by (lo, hi), their face
-    counts, half-edge ids grouped by edge (ascending within one), each edge's first
-    position; and per vertex t(v) (corners) and d(v) (unique edges, a self-loop twice),
-    counted in the same passes rather than by two more scatters over 30M ids. ``edges``,
-    ``counts`` and ``first`` have the dtype of the empty array ``like`` (int64 for
-    ``EdgeIncidence``; int32 halves them for the renumbered path's internal table)."""
-    cnt, hi, hid, t, n_e = _half_edge_buckets(flat, n_vertices)
-    edges = np.empty((n_e, 2), like.dtype)
-    first = np.empty(n_e, like.dtype)
-    counts = np.empty(n_e, like.dtype)
-    d = np.zeros(n_vertices, np.int64)
-    k = 0
-    for v in range(n_vertices):
+def _emit_edges(cnt, hi, v_lo, v_hi, k, edges, first, counts, d, cross):  # pragma: no cover
+    """The range's distinct edges from its sorted buckets, from edge id ``k`` on: (lo, hi),
+    first position, face count; d(v) counted at both ends inside the range, the edges whose
+    higher end is beyond it (another range's: few, on a mesh numbered in space) listed in
+    ``cross``; returns how many."""
+    n_cross = 0
+    for v in range(v_lo, v_hi):
         e = cnt[v + 1]
         i = cnt[v]
         while i < e:
@@ -208,9 +214,53 @@ def _edge_table(flat, n_vertices, like):  # pragma: no cover - compiled
             first[k] = i
             counts[k] = j - i
             d[v] += 1
-            d[w] += 1
+            if w < v_hi:
+                d[w] += 1
+            else:
+                cross[n_cross] = k
+                n_cross += 1
             k += 1
             i = j
+    return n_cross
+
+
+def edge_table_flat(flat: np.ndarray, n_vertices: int, like: np.ndarray):
+    """(edges, counts, hid, first, t, d) of the half-edges ``flat`` (corner ``3 f + s`` runs
+    from ``flat[3 f + s]`` to the next corner of face ``f``): unique edges sorted by
+    (lo, hi), their face counts, half-edge ids grouped by edge (ascending within one), each
+    edge's first position; per vertex t(v) (corners) and d(v) (unique edges, a self-loop
+    twice), counted in the same passes. ``edges``, ``counts`` and ``first`` have the dtype
+    of the empty array ``like`` (int64 for ``EdgeIncidence``; int32 halves them for the
+    renumbered path's internal table).
+
+    A counting sort by lower vertex in linear time, on ranges of vertices one thread each
+    (``_threads``): every range's pass reads all the faces and writes its own buckets, so
+    the table is the same for any number of ranges."""
+    from . import _threads
+
+    ranges = _threads.vertex_ranges(n_vertices, _threads.count(len(flat) // 3))
+    cnt = np.zeros(n_vertices + 1, np.int64)
+    t = np.zeros(n_vertices, np.int64)
+    _threads.run(_bucket_counts, [(flat, lo, hi, cnt, t) for lo, hi in ranges])
+    np.cumsum(cnt, out=cnt)
+    hi = np.empty(flat.shape[0], flat.dtype)  # int32 faces: half the memory to touch
+    hid = np.empty(flat.shape[0], flat.dtype)
+    pos = cnt[:-1].copy()
+    n_es = _threads.run(_bucket_fill, [(flat, lo, vh, cnt, pos, hi, hid) for lo, vh in ranges])
+    del pos
+    n_e = int(sum(n_es))
+    edges = np.empty((n_e, 2), like.dtype)
+    first = np.empty(n_e, like.dtype)
+    counts = np.empty(n_e, like.dtype)
+    d = np.zeros(n_vertices, np.int64)
+    starts = np.cumsum([0, *n_es])
+    crosses = [np.empty(n if i < len(ranges) - 1 else 0, np.int64)  # untouched but the few
+               for i, n in enumerate(n_es)]
+    n_cross = _threads.run(_emit_edges, [
+        (cnt, hi, lo, vh, int(starts[i]), edges, first, counts, d, crosses[i])
+        for i, (lo, vh) in enumerate(ranges)])
+    for c, n in zip(crosses, n_cross, strict=True):
+        np.add.at(d, edges[c[:n], 1], 1)
     return edges, counts, hid, first, t, d
 
 
@@ -265,11 +315,12 @@ def _join(parent, a, b):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _singletons(flat, n_vertices):  # pragma: no cover - compiled
     """The union-find forests the fan and component passes start from: every corner of
-    ``flat`` its own root (in the faces' dtype), every vertex its own root, no joins."""
+    ``flat`` its own root, every vertex its own root (both in the faces' dtype: int32
+    halves them), no joins."""
     parent = np.empty(flat.shape[0], flat.dtype)
     for c in range(flat.shape[0]):
         parent[c] = c
-    vparent = np.empty(n_vertices, np.int64)
+    vparent = np.empty(n_vertices, flat.dtype)
     for v in range(n_vertices):
         vparent[v] = v
     return parent, vparent, np.zeros(n_vertices, np.int64)
@@ -309,53 +360,64 @@ def _fin_copies(flat, hs, ids, a, b, dup):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _links(flat, edges, counts, order, first, t, n_vertices, ids):  # pragma: no cover
-    """One pass over the edge table for everything the manifold and topology layers need
-    of the vertex links: (fans per vertex, corners at vertices with other than one fan
-    (ascending) and their fan labels, the number of face components and each vertex's
-    component (-1 for an unused one), the edges whose two faces traverse them the same way
-    (ascending), the faces that repeat an earlier face's vertex set (S103, ascending)).
-
-    Copies: two faces with one vertex set share all their edges, and two faces on one edge
-    (a, b) are one set when their corner sums are equal (the third vertex is the sum less
-    a and b); on an edge with more faces, ``_fin_copies`` groups them by that vertex.
-    Fans: union-find of corners across edges with exactly two faces, any orientation; a
-    vertex's corners start as t(v) sets and every join of two of them removes one, so
-    fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
-    union-find of vertices across every edge, numbered by first appearance in vertex
-    order among vertices with a face. ``ids`` numbers the faces for S103 when they are a
-    reordering of the file's (``ids[row]`` = file row; empty: the rows are the file's), so
-    the least file row of a set is the one kept."""
-    n_c = flat.shape[0]
-    n_e = edges.shape[0]
-    parent, vparent, joins = _singletons(flat, n_vertices)
-    same = np.empty(n_e, np.int64)
-    n_same = 0
-    dup = np.zeros(n_c // 3, np.bool_)
+def _links_part(flat, edges, counts, order, first, v_lo, v_hi, e_lo, e_hi, ids, parent,
+                vparent, joins, dup, marked):  # pragma: no cover - compiled
+    """One vertex range's share of ``_links``, over its edges ``e_lo:e_hi`` (those whose
+    lower vertex is in the range): the fan joins at its vertices (a corner only ever joins
+    corners at its own vertex) and the vertex unions, for the edges whose higher end ``b``
+    is in the range too; the copies it sees into ``dup``. The edges left for later go to
+    ``marked[e_lo:]``, one entry each, ``e << 2`` with bit 1 for a same-way edge and bit 0
+    for one across ranges (``_links_finish`` joins those); returns how many."""
+    n_marked = e_lo
     renumbered = ids.shape[0] != 0
-    for e in range(n_e):
+    for e in range(e_lo, e_hi):
         a, b = edges[e, 0], edges[e, 1]
-        _union(vparent, a, b)
-        if counts[e] != 2:
-            if counts[e] > 2:
-                _fin_copies(flat, order[first[e]:first[e] + counts[e]], ids, a, b, dup)
-            continue
-        h1 = order[first[e]]
-        h2 = order[first[e] + 1]
-        if flat[h1] == flat[h2]:
-            same[n_same] = e
-            n_same += 1
-        f1 = h1 // 3
-        f2 = h2 // 3
-        if f1 != f2 and _corner_sum(flat, f1) == _corner_sum(flat, f2):
-            if renumbered:
-                dup[max(ids[f1], ids[f2])] = True
-            else:
-                dup[max(f1, f2)] = True
-        if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
-            joins[a] += 1
-        if _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
-            joins[b] += 1
+        inside = b < v_hi
+        mark = np.int64(0)
+        if inside:
+            _union(vparent, a, b)
+        else:
+            mark = np.int64(1)
+        if counts[e] == 2:
+            h1 = order[first[e]]
+            h2 = order[first[e] + 1]
+            if flat[h1] == flat[h2]:
+                mark |= 2
+            f1 = h1 // 3
+            f2 = h2 // 3
+            if f1 != f2 and _corner_sum(flat, f1) == _corner_sum(flat, f2):
+                if renumbered:
+                    dup[max(ids[f1], ids[f2])] = True
+                else:
+                    dup[max(f1, f2)] = True
+            if _join(parent, _corner_of(flat, f1, a), _corner_of(flat, f2, a)):
+                joins[a] += 1
+            if inside and _join(parent, _corner_of(flat, f1, b), _corner_of(flat, f2, b)):
+                joins[b] += 1
+        elif counts[e] > 2:
+            _fin_copies(flat, order[first[e]:first[e] + counts[e]], ids, a, b, dup)
+        if mark:
+            marked[n_marked] = (np.int64(e) << 2) | mark
+            n_marked += 1
+    return n_marked - e_lo
+
+
+@njit(cache=True, nogil=True)
+def _links_finish(flat, edges, counts, order, first, cross, t, parent, vparent,
+                  joins):  # pragma: no cover - compiled
+    """``_links``'s last pass, after every range's: the joins at the higher end of the
+    edges across ranges (few, on a mesh numbered in space) and their vertex unions, then
+    fans, components and the corners at vertices with other than one fan."""
+    n_vertices = t.shape[0]
+    for i in range(cross.shape[0]):
+        e = cross[i]
+        b = edges[e, 1]
+        _union(vparent, edges[e, 0], b)
+        if counts[e] == 2:
+            h1 = order[first[e]]
+            h2 = order[first[e] + 1]
+            if _join(parent, _corner_of(flat, h1 // 3, b), _corner_of(flat, h2 // 3, b)):
+                joins[b] += 1
     fans = joins  # fans = t - joins, in place (40 MB fewer at 5M vertices)
     comp = np.full(n_vertices, -1, np.int64)
     n_comp = 0
@@ -377,12 +439,54 @@ def _links(flat, edges, counts, order, first, t, n_vertices, ids):  # pragma: no
     corners = np.empty(n_sp, np.int64)
     labels = np.empty(n_sp, flat.dtype)
     n_sp = 0
-    for c in range(n_c if corners.shape[0] else 0):
+    for c in range(flat.shape[0] if corners.shape[0] else 0):
         if fans[flat[c]] != 1:
             corners[n_sp] = c
             labels[n_sp] = _find(parent, c)
             n_sp += 1
-    return fans, corners, labels, n_comp, comp, same[:n_same].copy(), np.flatnonzero(dup)
+    return fans, corners, labels, n_comp, comp
+
+
+def _links(flat, edges, counts, order, first, t, n_vertices, ids):
+    """One pass over the edge table for everything the manifold and topology layers need
+    of the vertex links: (fans per vertex, corners at vertices with other than one fan
+    (ascending) and their fan labels, the number of face components and each vertex's
+    component (-1 for an unused one), the edges whose two faces traverse them the same way
+    (ascending), the faces that repeat an earlier face's vertex set (S103, ascending)).
+
+    Copies: two faces with one vertex set share all their edges, and two faces on one edge
+    (a, b) are one set when their corner sums are equal (the third vertex is the sum less
+    a and b); on an edge with more faces, ``_fin_copies`` groups them by that vertex.
+    Fans: union-find of corners across edges with exactly two faces, any orientation; a
+    vertex's corners start as t(v) sets and every join of two of them removes one, so
+    fans = t(v) - joins(v) with no second pass finding every corner's root. Components:
+    union-find of vertices across every edge, numbered by first appearance in vertex
+    order among vertices with a face. ``ids`` numbers the faces for S103 when they are a
+    reordering of the file's (``ids[row]`` = file row; empty: the rows are the file's), so
+    the least file row of a set is the one kept.
+
+    The pass runs on ranges of vertices, one thread each (``_threads``): a corner joins
+    only corners at its own vertex, and a union-find whose roots are each set's least
+    member ends with the same roots in any order of unions, so the answer is the same for
+    any number of ranges."""
+    from . import _threads
+
+    ranges = _threads.vertex_ranges(n_vertices, _threads.count(len(flat) // 3))
+    lows = edges[:, 0]  # sorted: bisect reads 25 of them, searchsorted would copy them all
+    bounds = [bisect.bisect_left(lows, lo) for lo, _ in ranges] + [len(lows)]
+    parent, vparent, joins = _singletons(flat, n_vertices)
+    dup = np.zeros(len(flat) // 3, np.bool_)
+    marked = np.empty(len(lows), np.int64)  # untouched but the few entries written
+    got = _threads.run(_links_part, [
+        (flat, edges, counts, order, first, lo, vh, int(bounds[i]), int(bounds[i + 1]), ids,
+         parent, vparent, joins, dup, marked) for i, (lo, vh) in enumerate(ranges)])
+    marked = np.concatenate([marked[bounds[i]:bounds[i] + n] for i, n in enumerate(got)])
+    same = marked[(marked & 2) != 0] >> 2
+    cross = marked[(marked & 1) != 0] >> 2
+    del marked
+    fans, corners, labels, n_comp, comp = _links_finish(flat, edges, counts, order, first,
+                                                        cross, t, parent, vparent, joins)
+    return fans, corners, labels, n_comp, comp, same, np.flatnonzero(dup)
 
 
 @njit(cache=True, nogil=True)
@@ -408,7 +512,7 @@ def edge_table(faces: np.ndarray, n_vertices: int):
     """(edges, face_count, order, first) exactly as ``topology.edge_incidence`` gives them,
     then t(v) and d(v)."""
     it = index_dtype(max(n_vertices, 3 * len(faces)))
-    return _edge_table(frozen(faces, it).reshape(-1), n_vertices, np.zeros(0, np.int64))
+    return edge_table_flat(frozen(faces, it).reshape(-1), n_vertices, np.zeros(0, np.int64))
 
 
 def links(faces: np.ndarray, edges, counts, order, first, t, n_vertices: int):

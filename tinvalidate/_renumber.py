@@ -23,8 +23,8 @@ from functools import cached_property
 import numpy as np
 
 from ._fast import (
-    _edge_table,
     _links,
+    edge_table_flat,
     frozen,
     index_dtype,
     njit,
@@ -129,36 +129,53 @@ def _radix_pass1(src, dst, shift, bits):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _renumber_faces(faces, inv):  # pragma: no cover - compiled
+def _gather_rows(faces, inv, r_lo, r_hi, shift, rows, cnt):  # pragma: no cover - compiled
+    """Rows ``r_lo:r_hi`` of ``faces`` in new vertex numbers into ``rows``, and into
+    ``cnt[d + 1]`` how many of them have their lowest new vertex in run ``d``."""
+    for i in range(r_lo, r_hi):
+        a, b, c = inv[faces[i, 0]], inv[faces[i, 1]], inv[faces[i, 2]]
+        rows[i, 0], rows[i, 1], rows[i, 2] = a, b, c
+        cnt[(min(a, b, c) >> shift) + 1] += 1
+
+
+@njit(cache=True, nogil=True)
+def _scatter_rows(rows, r_lo, r_hi, shift, pos, out, fperm):  # pragma: no cover - compiled
+    """Rows ``r_lo:r_hi`` to their runs, from positions ``pos`` (this range's start in each
+    run), recording each one's old row in ``fperm``."""
+    for i in range(r_lo, r_hi):
+        a, b, c = rows[i, 0], rows[i, 1], rows[i, 2]
+        d = min(a, b, c) >> shift
+        p = pos[d]
+        pos[d] = p + 1
+        out[p, 0], out[p, 1], out[p, 2] = a, b, c
+        fperm[p] = i
+
+
+def _renumber_faces(faces: np.ndarray, inv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(new faces, fperm): faces in new vertex numbers, rows kept in their corner order,
     grouped stably by their lowest new vertex's top 12 bits (4096 runs of consecutive
     vertices: each run's faces touch a cache-sized window of every per-vertex array, which
     is all the locality the kernels need); fperm[new row] = old row. One gather pass
     through ``inv`` (the random one) writes the renumbered rows and counts the runs, one
-    counting-sort pass streams them to their runs."""
+    counting-sort pass streams them to their runs; both on ranges of rows, one thread
+    each (``_threads``), a range's rows placed after the lower ranges' in every run, so
+    the order is the one a single pass gives."""
+    from . import _threads
+
     n_f = faces.shape[0]
-    n_v = inv.shape[0]
-    vbits = 1
-    while (1 << vbits) < n_v:
-        vbits += 1
-    shift = max(0, vbits - 12)
-    cnt = np.zeros((1 << 12) + 1, np.int64)
+    shift = max(0, max(1, (inv.shape[0] - 1).bit_length()) - 12)
+    ranges = _threads.vertex_ranges(n_f, _threads.count(n_f))
     rows = np.empty((n_f, 3), faces.dtype)
-    for i in range(n_f):
-        a, b, c = inv[faces[i, 0]], inv[faces[i, 1]], inv[faces[i, 2]]
-        rows[i, 0], rows[i, 1], rows[i, 2] = a, b, c
-        cnt[(min(a, b, c) >> shift) + 1] += 1
-    for d in range(1 << 12):
-        cnt[d + 1] += cnt[d]
+    cnts = [np.zeros((1 << 12) + 1, np.int64) for _ in ranges]
+    _threads.run(_gather_rows, [(faces, inv, lo, hi, shift, rows, c)
+                                for (lo, hi), c in zip(ranges, cnts, strict=True)])
+    per = np.stack([c[1:] for c in cnts])  # (ranges, runs)
+    run_start = np.cumsum(per.sum(axis=0)) - per.sum(axis=0)
+    below = np.cumsum(per, axis=0) - per  # this run's rows in the lower ranges
     out = np.empty((n_f, 3), faces.dtype)
     fperm = np.empty(n_f, faces.dtype)
-    for i in range(n_f):
-        a, b, c = rows[i, 0], rows[i, 1], rows[i, 2]
-        d = min(a, b, c) >> shift
-        p = cnt[d]
-        cnt[d] = p + 1
-        out[p, 0], out[p, 1], out[p, 2] = a, b, c
-        fperm[p] = i
+    _threads.run(_scatter_rows, [(rows, lo, hi, shift, run_start + below[j], out, fperm)
+                                 for j, (lo, hi) in enumerate(ranges)])
     return out, fperm
 
 
@@ -353,9 +370,9 @@ class Renumbering:
     # --- in the new numbering ------------------------------------------------------------
     @cached_property
     def table(self) -> tuple:
-        """``_fast._edge_table`` of the renumbered faces: (edges, counts, order, first, t, d),
+        """``_fast.edge_table_flat`` of the renumbered faces: (edges, counts, order, first, t, d),
         the first four in the faces' index type (int32: 240 MB fewer at 10M faces)."""
-        return _edge_table(self.flat, self.n_vertices, np.zeros(0, self.itype))
+        return edge_table_flat(self.flat, self.n_vertices, np.zeros(0, self.itype))
 
     @cached_property
     def kernel_links(self) -> tuple:

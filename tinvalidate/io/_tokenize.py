@@ -26,6 +26,7 @@ compiled, so small meshes pay neither numba's import nor a JIT compile.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import math
 import os
 import sys
@@ -460,47 +461,80 @@ def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndar
 BODY_CHUNK = 1 << 20
 
 
+def _block_ranges(n: int, first_done: int) -> list[tuple[int, int]]:
+    """Contiguous runs of whole blocks from ``first_done`` to ``n``, one per thread."""
+    from .. import _threads
+
+    blocks = list(range(first_done, n, BODY_CHUNK))
+    if not blocks:
+        return []
+    k = min(_threads.count(n), len(blocks))
+    cut = [blocks[len(blocks) * i // k] for i in range(k)] + [n]
+    return [(a, b) for a, b in itertools.pairwise(cut) if a < b]
+
+
 def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: int, n_p: int,
                 ne: int) -> tuple[np.ndarray, int, np.ndarray, np.ndarray] | None:
     """``(vertices, first node number, element labels, corner positions)`` of the usual
     fort.14 body (node numbers consecutive, triangles only, every corner defined; ``!`` and
     ``=`` start comments), or None for anything else, which the reader's general path then
     reads and reports. ``vertices`` is ``(x, y, -depth)`` and the corners are written in
-    place, block by block: no table of all fields, no copy."""
+    place, block by block: no table of all fields, no copy. Runs of blocks go to threads of
+    their own (``_threads``; the kernel releases the GIL), each with its own buffers; the
+    first node block goes first, as it gives the node numbering the others check."""
     if len(buf) == 0 or not ready(_tables, len(buf)):
         return None
+    from .. import _threads
+
     verts = np.empty((n_p, 3))
-    counts = np.empty(min(n_p, BODY_CHUNK), np.int64)
     label0 = -1
-    for c0 in range(0, n_p, BODY_CHUNK):
-        c1 = min(c0 + BODY_CHUNK, n_p)
-        got = _table(buf, starts, ends, np.arange(first + c0, first + c1), 3, 3, b"!=",
-                     False, False, numbered=-1 if c0 == 0 else label0 + c0,
-                     out=verts[c0:c1], counts=counts[:c1 - c0])
+
+    def nodes(lo: int, hi: int) -> bool:
+        counts = np.empty(min(hi - lo, BODY_CHUNK), np.int64)
+        for c0 in range(lo, hi, BODY_CHUNK):
+            c1 = min(c0 + BODY_CHUNK, hi)
+            got = _table(buf, starts, ends, np.arange(first + c0, first + c1), 3, 3, b"!=",
+                         False, False, numbered=-1 if c0 == 0 else label0 + c0,
+                         out=verts[c0:c1], counts=counts[:c1 - c0])
+            if got is None:
+                return False
+        return True
+
+    if n_p:
+        c1 = min(BODY_CHUNK, n_p)
+        got = _table(buf, starts, ends, np.arange(first, first + c1), 3, 3, b"!=", False,
+                     False, numbered=-1, out=verts[:c1], counts=np.empty(c1, np.int64))
         if got is None:
             return None
-        if c0 == 0:
-            label0 = got[2]
+        label0 = got[2]
+        if not all(_threads.run(nodes, _block_ranges(n_p, c1))):
+            return None
     np.negative(verts[:, 2], out=verts[:, 2])  # z = -depth, exact
     elabels = np.empty(ne, np.int64)
     conn = np.empty((ne, 3), np.int64)
-    block = np.empty((min(ne, BODY_CHUNK), 5), np.int64)
-    counts = np.empty(len(block), np.int64)
     e0 = first + n_p
-    for c0 in range(0, ne, BODY_CHUNK):
-        c1 = min(c0 + BODY_CHUNK, ne)
-        got = _table(buf, starts, ends, np.arange(e0 + c0, e0 + c1), 5, 5, b"!=", False, True,
-                     as_int=True, out=block[:c1 - c0], counts=counts[:c1 - c0])
-        if got is None:
-            return None
-        el = got[0]
-        if not (el[:, 1] == 3).all():
-            return None
-        elabels[c0:c1] = el[:, 0]
-        part = conn[c0:c1]
-        np.subtract(el[:, 2:5], label0, out=part)
-        if not (part.min() >= 0 and part.max() < n_p):
-            return None
+
+    def elements(lo: int, hi: int) -> bool:
+        block = np.empty((min(hi - lo, BODY_CHUNK), 5), np.int64)
+        counts = np.empty(len(block), np.int64)
+        for c0 in range(lo, hi, BODY_CHUNK):
+            c1 = min(c0 + BODY_CHUNK, hi)
+            got = _table(buf, starts, ends, np.arange(e0 + c0, e0 + c1), 5, 5, b"!=", False,
+                         True, as_int=True, out=block[:c1 - c0], counts=counts[:c1 - c0])
+            if got is None:
+                return False
+            el = got[0]
+            if not (el[:, 1] == 3).all():
+                return False
+            elabels[c0:c1] = el[:, 0]
+            part = conn[c0:c1]
+            np.subtract(el[:, 2:5], label0, out=part)
+            if not (part.min() >= 0 and part.max() < n_p):
+                return False
+        return True
+
+    if ne and not all(_threads.run(elements, _block_ranges(ne, 0))):
+        return None
     return verts, label0, elabels, conn
 
 
@@ -516,25 +550,27 @@ def _python_floats(buf: np.ndarray, slow: np.ndarray, out: np.ndarray) -> bool:
 
 
 @njit(cache=True, nogil=True)
-def _count_lines(buf):  # pragma: no cover - compiled
-    """Newlines in ``buf``, plus one for a last line without one."""
+def _count_lines(buf, lo, hi):  # pragma: no cover - compiled
+    """Newlines in ``buf[lo:hi]``."""
     n = 0
-    for i in range(buf.shape[0]):
+    for i in range(lo, hi):
         n += buf[i] == 10
-    return n + (buf.shape[0] > 0 and buf[buf.shape[0] - 1] != 10)
+    return n
 
 
 @njit(cache=True, nogil=True)
-def _line_bounds(words, buf, starts, ends):  # pragma: no cover - compiled
-    """Fill the start and end offset of every ``\\n``-terminated line of ``buf``; ``words``
-    is its head viewed as uint64, tested eight bytes at a time for a newline (the classic
-    has-zero-byte test on the word xor ``0x0A..0A``), so a line costs ~ its length / 8."""
+def _line_bounds(words, buf, lo, hi, k, starts, ends):  # pragma: no cover - compiled
+    """The end (its newline) of every line whose newline is in ``buf[lo:hi]``, from line
+    ``k`` on, and the start of each but the first (``line_bounds`` sets that one: it may
+    begin in an earlier range). ``lo`` is a multiple of 8; ``words`` is ``buf``'s head
+    viewed as uint64, tested eight bytes at a time for a newline (the classic has-zero-byte
+    test on the word xor ``0x0A..0A``), so a line costs ~ its length / 8."""
     ones = np.uint64(0x0101010101010101)
     highs = np.uint64(0x8080808080808080)
     newlines = np.uint64(0x0A0A0A0A0A0A0A0A)
-    k = 0
-    s = 0
-    for i in range(words.shape[0]):
+    s = -1
+    w_hi = min(hi, 8 * words.shape[0]) // 8
+    for i in range(lo // 8, w_hi):
         x = words[i] ^ newlines
         if (x - ones) & ~x & highs:
             for j in range(8 * i, 8 * i + 8):
@@ -543,24 +579,41 @@ def _line_bounds(words, buf, starts, ends):  # pragma: no cover - compiled
                     ends[k] = j
                     k += 1
                     s = j + 1
-    for j in range(8 * words.shape[0], buf.shape[0]):
+    for j in range(max(lo, 8 * w_hi), hi):
         if buf[j] == 10:
             starts[k] = s
             ends[k] = j
             k += 1
             s = j + 1
-    if s < buf.shape[0]:
-        starts[k] = s
-        ends[k] = buf.shape[0]
 
 
 def line_bounds(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """``(starts, ends)`` of the lines of ``buf`` as ``LineFile`` defines them (a last line
-    without a newline counts), or None when numba is not ``ready``."""
+    without a newline counts), or None when numba is not ``ready``. Counted and found on
+    byte ranges one thread each (``_threads``); a line's start is the byte after the
+    newline before it, so the first line of each range is set once all are done."""
     if not ready(_line_bounds, len(buf)):
         return None
-    n = _count_lines(buf)
+    from .. import _threads
+
+    size = len(buf)
+    n_ranges = _threads.count(size // 64)  # a mesh line is some 40-70 bytes
+    cuts = [size * i // n_ranges // 8 * 8 for i in range(n_ranges)] + [size]
+    ranges = list(itertools.pairwise(cuts))
+    per = _threads.run(_count_lines, [(buf, lo, hi) for lo, hi in ranges])
+    n_nl = int(sum(per))
+    last = size > 0 and buf[size - 1] != 10
+    n = n_nl + last
     starts = np.empty(n, np.int64)
     ends = np.empty(n, np.int64)
-    _line_bounds(buf[:len(buf) // 8 * 8].view(np.uint64), buf, starts, ends)
+    first = np.cumsum([0, *per])
+    words = buf[:size // 8 * 8].view(np.uint64)
+    _threads.run(_line_bounds, [(words, buf, lo, hi, int(first[i]), starts, ends)
+                                for i, (lo, hi) in enumerate(ranges)])
+    for k in first[:-1]:  # each range's first line (a range may hold no newline: k repeats)
+        if k < n:
+            starts[k] = 0 if k == 0 else ends[k - 1] + 1
+    if last:
+        starts[n - 1] = 0 if n == 1 else ends[n - 2] + 1
+        ends[n - 1] = size
     return starts, ends
