@@ -558,3 +558,26 @@ def test_threads_setting_and_errors(monkeypatch):
     with pytest.raises(ValueError, match="range 0"):
         _threads.run(boom, [(0,), (1,)])
     assert _threads.run(lambda i: i * i, [(1,), (2,), (3,)]) == [1, 4, 9]
+
+
+def test_row_range_kernels_on_threads_give_the_numpy_answer(monkeypatch):
+    """S101's index range, S102's repeated-index mask and S105's coincident candidates run
+    on ranges of rows one thread each: any number gives numpy's answer."""
+    rng = np.random.default_rng(5)
+    f = rng.integers(-3, 400, (1001, 3))
+    f[rng.choice(1001, 40, replace=False), 1] = f[rng.choice(1001, 40, replace=False), 0]
+    v = rng.integers(0, 30, (997, 3)).astype(float)  # many coincident (x, y) pairs
+    v[::7, 0] = -0.0
+    _, inverse, counts = np.unique(v[:, :2] + 0.0, axis=0, return_inverse=True,
+                                   return_counts=True)
+    shared = np.flatnonzero(counts[inverse.reshape(-1)] > 1)
+    for threads in ("1", "2", "3", "8"):
+        monkeypatch.setenv("TINVALIDATE_THREADS", threads)
+        for dt in (np.int32, np.int64):
+            assert _fast.index_range(f.astype(dt)) == (int(f.min()), int(f.max()))
+            mask = _fast.repeated_index(f.astype(dt))
+            assert mask.tolist() == ((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2])
+                                     | (f[:, 0] == f[:, 2])).tolist()
+        cand = _fast.xy_candidates(v)
+        assert set(shared.tolist()) <= set(cand.tolist()), threads
+        assert len(cand) - len(shared) <= 2, threads  # hash ties beyond equal points: rare

@@ -530,36 +530,47 @@ def components(edges: np.ndarray, faces: np.ndarray, n_vertices: int):
 
 
 @njit(cache=True, nogil=True)
-def _min_max(flat):  # pragma: no cover - compiled
-    lo = flat[0]
-    hi = flat[0]
-    for i in range(flat.shape[0]):
-        lo = min(lo, flat[i])
-        hi = max(hi, flat[i])
-    return lo, hi
+def _min_max(flat, lo, hi):  # pragma: no cover - compiled
+    """(smallest, largest) of ``flat[lo:hi]`` (not empty)."""
+    a = flat[lo]
+    b = flat[lo]
+    for i in range(lo, hi):
+        a = min(a, flat[i])
+        b = max(b, flat[i])
+    return a, b
 
 
 def index_range(faces: np.ndarray) -> tuple[int, int] | None:
     """(smallest, largest) index of int32 or int64 ``faces`` (not empty) in one pass (numpy
-    takes two); None for another dtype."""
+    takes two), on ranges of rows one thread each; None for another dtype."""
+    from . import _threads
+
     if faces.dtype not in (np.int32, np.int64):
         return None
-    lo, hi = _min_max(frozen(faces.reshape(-1), faces.dtype))
-    return int(lo), int(hi)
+    flat = frozen(faces.reshape(-1), faces.dtype)
+    parts = _threads.run(_min_max, [
+        (flat, 3 * lo, 3 * hi)
+        for lo, hi in _threads.vertex_ranges(len(faces), _threads.count(len(faces)))])
+    return int(min(p[0] for p in parts)), int(max(p[1] for p in parts))
 
 
 @njit(cache=True, nogil=True)
-def _repeated_index(faces):  # pragma: no cover - compiled
-    out = np.empty(faces.shape[0], np.bool_)
-    for i in range(faces.shape[0]):
+def _repeated_index(faces, lo, hi, out):  # pragma: no cover - compiled
+    for i in range(lo, hi):
         a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
         out[i] = (a == b) | (b == c) | (a == c)
-    return out
 
 
 def repeated_index(faces: np.ndarray) -> np.ndarray:
-    """Mask of the faces naming one vertex twice, in one pass (numpy's takes five)."""
-    return _repeated_index(frozen(faces, np.int32 if faces.dtype == np.int32 else np.int64))
+    """Mask of the faces naming one vertex twice, in one pass (numpy's takes five), on
+    ranges of rows one thread each."""
+    from . import _threads
+
+    f = frozen(faces, np.int32 if faces.dtype == np.int32 else np.int64)
+    out = np.empty(len(f), np.bool_)
+    _threads.run(_repeated_index, [
+        (f, lo, hi, out) for lo, hi in _threads.vertex_ranges(len(f), _threads.count(len(f)))])
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -664,15 +675,14 @@ def _xy_hash(bx, by):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _xy_words(bits, ibits):  # pragma: no cover - compiled
-    """Per point one uint64: a hash of its (x, y) bits (``bits``, the coordinates seen as
-    uint64; -0.0 taken as 0.0) in the high bits, its row in the low ``ibits``, so one plain
-    sort puts rows whose hashes tie next to each other (MurmurHash3's finaliser mixes)."""
-    n = bits.shape[0]
-    out = np.empty(n, np.uint64)
+def _xy_words(bits, ibits, lo, hi, out):  # pragma: no cover - compiled
+    """Per point of rows ``lo:hi`` one uint64 into ``out``: a hash of its (x, y) bits
+    (``bits``, the coordinates seen as uint64; -0.0 taken as 0.0) in the high bits, its row
+    in the low ``ibits``, so one plain sort puts rows whose hashes tie next to each other
+    (MurmurHash3's finaliser mixes)."""
     neg0 = np.uint64(1) << np.uint64(63)
     sh = np.uint64(ibits)
-    for i in range(n):
+    for i in range(lo, hi):
         bx, by = bits[i, 0], bits[i, 1]
         if bx == neg0:
             bx = np.uint64(0)
@@ -680,7 +690,6 @@ def _xy_words(bits, ibits):  # pragma: no cover - compiled
             by = np.uint64(0)
         h = _xy_hash(bx, by)
         out[i] = ((h >> sh) << sh) | np.uint64(i)
-    return out
 
 
 @njit(cache=True, nogil=True)
@@ -713,6 +722,11 @@ def xy_candidates(vertices: np.ndarray) -> np.ndarray:
     and one uint64 sort, without the (N, 2) copies and hash temporaries of numpy."""
     v = frozen(vertices, np.float64)
     ibits = max(1, (len(v) - 1).bit_length())
-    words = _xy_words(frozen(v.view(np.uint64), np.uint64), ibits)
+    from . import _threads
+
+    bits = frozen(v.view(np.uint64), np.uint64)
+    words = np.empty(len(v), np.uint64)
+    _threads.run(_xy_words, [(bits, ibits, lo, hi, words) for lo, hi in
+                             _threads.vertex_ranges(len(v), _threads.count(2 * len(v)))])
     words.sort()
     return _tied_rows(frozen(words, np.uint64), ibits)
