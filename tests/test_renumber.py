@@ -547,8 +547,8 @@ def test_threads_setting_and_errors(monkeypatch):
     monkeypatch.delenv("TINVALIDATE_THREADS")
     assert _threads.count(_threads.PARALLEL_MIN_FACES - 1) == 1
     assert 1 <= _threads.count(10**8) <= _threads.MAX_THREADS
-    assert _threads.vertex_ranges(10, 3) == [(0, 3), (3, 6), (6, 10)]
-    assert _threads.vertex_ranges(2, 7) == [(0, 1), (1, 2)]
+    assert _threads.ranges(10, 3) == [(0, 3), (3, 6), (6, 10)]
+    assert _threads.ranges(2, 7) == [(0, 1), (1, 2)]
 
     def boom(i):
         if i == 0:

@@ -238,7 +238,7 @@ def edge_table_flat(flat: np.ndarray, n_vertices: int, like: np.ndarray):
     the table is the same for any number of ranges."""
     from . import _threads
 
-    ranges = _threads.vertex_ranges(n_vertices, _threads.count(len(flat) // 3))
+    ranges = _threads.ranges(n_vertices, _threads.count(len(flat) // 3))
     cnt = np.zeros(n_vertices + 1, np.int64)
     t = np.zeros(n_vertices, np.int64)
     _threads.run(_bucket_counts, [(flat, lo, hi, cnt, t) for lo, hi in ranges])
@@ -471,7 +471,7 @@ def _links(flat, edges, counts, order, first, t, n_vertices, ids):
     any number of ranges."""
     from . import _threads
 
-    ranges = _threads.vertex_ranges(n_vertices, _threads.count(len(flat) // 3))
+    ranges = _threads.ranges(n_vertices, _threads.count(len(flat) // 3))
     lows = edges[:, 0]  # sorted: bisect reads 25 of them, searchsorted would copy them all
     bounds = [bisect.bisect_left(lows, lo) for lo, _ in ranges] + [len(lows)]
     parent, vparent, joins = _singletons(flat, n_vertices)
@@ -550,7 +550,7 @@ def index_range(faces: np.ndarray) -> tuple[int, int] | None:
     flat = frozen(faces.reshape(-1), faces.dtype)
     parts = _threads.run(_min_max, [
         (flat, 3 * lo, 3 * hi)
-        for lo, hi in _threads.vertex_ranges(len(faces), _threads.count(len(faces)))])
+        for lo, hi in _threads.ranges(len(faces), _threads.count(len(faces)))])
     return int(min(p[0] for p in parts)), int(max(p[1] for p in parts))
 
 
@@ -569,7 +569,7 @@ def repeated_index(faces: np.ndarray) -> np.ndarray:
     f = frozen(faces, np.int32 if faces.dtype == np.int32 else np.int64)
     out = np.empty(len(f), np.bool_)
     _threads.run(_repeated_index, [
-        (f, lo, hi, out) for lo, hi in _threads.vertex_ranges(len(f), _threads.count(len(f)))])
+        (f, lo, hi, out) for lo, hi in _threads.ranges(len(f), _threads.count(len(f)))])
     return out
 
 
@@ -727,6 +727,6 @@ def xy_candidates(vertices: np.ndarray) -> np.ndarray:
     bits = frozen(v.view(np.uint64), np.uint64)
     words = np.empty(len(v), np.uint64)
     _threads.run(_xy_words, [(bits, ibits, lo, hi, words) for lo, hi in
-                             _threads.vertex_ranges(len(v), _threads.count(2 * len(v)))])
+                             _threads.ranges(len(v), _threads.count(2 * len(v)))])
     words.sort()
     return _tied_rows(frozen(words, np.uint64), ibits)

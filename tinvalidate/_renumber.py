@@ -164,7 +164,7 @@ def _renumber_faces(faces: np.ndarray, inv: np.ndarray) -> tuple[np.ndarray, np.
 
     n_f = faces.shape[0]
     shift = max(0, max(1, (inv.shape[0] - 1).bit_length()) - 12)
-    ranges = _threads.vertex_ranges(n_f, _threads.count(n_f))
+    ranges = _threads.ranges(n_f, _threads.count(n_f))
     rows = np.empty((n_f, 3), faces.dtype)
     cnts = [np.zeros((1 << 12) + 1, np.int64) for _ in ranges]
     _threads.run(_gather_rows, [(faces, inv, lo, hi, shift, rows, c)

@@ -1,13 +1,14 @@
 """Running one compiled kernel on several ranges at once, one thread per range.
 
-The topology kernels are numba functions compiled with ``nogil=True``: called from Python
-threads they run truly in parallel. The edge table, the vertex links and the face
-renumbering split their work into ranges of vertices or faces whose writes never meet, and
+The kernels are numba functions compiled with ``nogil=True``: called from Python threads
+they run truly in parallel. The edge table, the vertex links, the face renumbering, the
+per-row passes of S101/S102/S105 and the reader's line index and fort.14 body split their
+work into ranges of vertices, faces, rows, bytes or blocks whose writes never meet, and
 merge the ranges in order, so every result is the same for any number of threads (tests
-compare 1, 2 and 3 on broken meshes). ``TINVALIDATE_THREADS`` sets the number (``1``: the
-calling thread alone); by default it is the CPUs this process may run on, at most
-MAX_THREADS, and one below PARALLEL_MIN_FACES, where starting threads costs more than it
-saves.
+compare 1, 2, 3 and 7 on broken meshes, and read every test file in 3-line blocks on 3
+threads). ``TINVALIDATE_THREADS`` sets the number (``1``: the calling thread alone); by
+default it is the CPUs this process may run on, at most MAX_THREADS, and one below
+PARALLEL_MIN_FACES, where starting threads costs more than it saves.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def count(n_faces: int) -> int:
     return max(1, min(MAX_THREADS, cpus))
 
 
-def vertex_ranges(n: int, k: int) -> list[tuple[int, int]]:
+def ranges(n: int, k: int) -> list[tuple[int, int]]:
     """``k`` consecutive ranges covering ``0..n`` (fewer when ``n`` is small)."""
     k = max(1, min(k, n))
     bounds = [n * i // k for i in range(k + 1)]
