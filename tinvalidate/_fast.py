@@ -727,6 +727,6 @@ def xy_candidates(vertices: np.ndarray) -> np.ndarray:
     bits = frozen(v.view(np.uint64), np.uint64)
     words = np.empty(len(v), np.uint64)
     _threads.run(_xy_words, [(bits, ibits, lo, hi, words) for lo, hi in
-                             _threads.ranges(len(v), _threads.count(2 * len(v)))])
+                             _threads.ranges(len(v), _threads.count(2 * len(v)))])  # 2V: about F
     words.sort()
     return _tied_rows(frozen(words, np.uint64), ibits)

@@ -170,7 +170,8 @@ def _renumber_faces(faces: np.ndarray, inv: np.ndarray) -> tuple[np.ndarray, np.
     _threads.run(_gather_rows, [(faces, inv, lo, hi, shift, rows, c)
                                 for (lo, hi), c in zip(ranges, cnts, strict=True)])
     per = np.stack([c[1:] for c in cnts])  # (ranges, runs)
-    run_start = np.cumsum(per.sum(axis=0)) - per.sum(axis=0)
+    total = per.sum(axis=0)
+    run_start = np.cumsum(total) - total
     below = np.cumsum(per, axis=0) - per  # this run's rows in the lower ranges
     out = np.empty((n_f, 3), faces.dtype)
     fperm = np.empty(n_f, faces.dtype)

@@ -26,7 +26,6 @@ compiled, so small meshes pay neither numba's import nor a JIT compile.
 from __future__ import annotations
 
 import hashlib
-import itertools
 import math
 import os
 import sys
@@ -461,16 +460,15 @@ def _table(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, lines: np.ndar
 BODY_CHUNK = 1 << 20
 
 
-def _block_ranges(n: int, first_done: int) -> list[tuple[int, int]]:
-    """Contiguous runs of whole blocks from ``first_done`` to ``n``, one per thread."""
+def _block_ranges(n: int, start: int) -> list[tuple[int, int]]:
+    """Runs of whole BODY_CHUNK blocks from line ``start`` to ``n``, one per thread."""
     from .. import _threads
 
-    blocks = list(range(first_done, n, BODY_CHUNK))
-    if not blocks:
+    n_blocks = -(-(n - start) // BODY_CHUNK)
+    if n_blocks <= 0:
         return []
-    k = min(_threads.count(n), len(blocks))
-    cut = [blocks[len(blocks) * i // k] for i in range(k)] + [n]
-    return [(a, b) for a, b in itertools.pairwise(cut) if a < b]
+    return [(start + a * BODY_CHUNK, min(n, start + b * BODY_CHUNK))
+            for a, b in _threads.ranges(n_blocks, _threads.count(n))]
 
 
 def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: int, n_p: int,
@@ -489,25 +487,25 @@ def fort14_body(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, first: in
     verts = np.empty((n_p, 3))
     label0 = -1
 
-    def nodes(lo: int, hi: int) -> bool:
+    def nodes(lo: int, hi: int) -> int | None:
+        """Node lines ``lo:hi`` into ``verts``; the node number of line 0 (the first block
+        finds it, the others check theirs against it), None when the path gives up."""
         counts = np.empty(min(hi - lo, BODY_CHUNK), np.int64)
+        base = label0
         for c0 in range(lo, hi, BODY_CHUNK):
             c1 = min(c0 + BODY_CHUNK, hi)
             got = _table(buf, starts, ends, np.arange(first + c0, first + c1), 3, 3, b"!=",
-                         False, False, numbered=-1 if c0 == 0 else label0 + c0,
+                         False, False, numbered=-1 if c0 == 0 else base + c0,
                          out=verts[c0:c1], counts=counts[:c1 - c0])
             if got is None:
-                return False
-        return True
+                return None
+            if c0 == 0:
+                base = got[2]
+        return base
 
     if n_p:
-        c1 = min(BODY_CHUNK, n_p)
-        got = _table(buf, starts, ends, np.arange(first, first + c1), 3, 3, b"!=", False,
-                     False, numbered=-1, out=verts[:c1], counts=np.empty(c1, np.int64))
-        if got is None:
-            return None
-        label0 = got[2]
-        if not all(_threads.run(nodes, _block_ranges(n_p, c1))):
+        label0 = nodes(0, min(BODY_CHUNK, n_p))
+        if label0 is None or None in _threads.run(nodes, _block_ranges(n_p, BODY_CHUNK)):
             return None
     np.negative(verts[:, 2], out=verts[:, 2])  # z = -depth, exact
     elabels = np.empty(ne, np.int64)
@@ -597,9 +595,9 @@ def line_bounds(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     from .. import _threads
 
     size = len(buf)
-    n_ranges = _threads.count(size // 64)  # a mesh line is some 40-70 bytes
-    cuts = [size * i // n_ranges // 8 * 8 for i in range(n_ranges)] + [size]
-    ranges = list(itertools.pairwise(cuts))
+    n_words = size // 8  # ranges start on a word: lo is a multiple of 8
+    ranges = [(8 * a, 8 * b if b < n_words else size) for a, b in
+              _threads.ranges(n_words, _threads.count(size // 64))]  # lines: 40-70 bytes
     per = _threads.run(_count_lines, [(buf, lo, hi) for lo, hi in ranges])
     n_nl = int(sum(per))
     last = size > 0 and buf[size - 1] != 10
