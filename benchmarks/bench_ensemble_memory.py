@@ -42,6 +42,9 @@ def main() -> None:
     ap.add_argument("--mesh", choices=["grid", "unstructured"], default="grid")
     ap.add_argument("--faces", type=float, default=4e7)
     ap.add_argument("--ignore-guard", action="store_true")
+    ap.add_argument("--whole", action="store_true",
+                    help="the whole strict rule set, not F501 alone (what a full run holds "
+                    "when F501's guard asks)")
     a = ap.parse_args()
     from tinvalidate import TriMesh, keep_freed_memory
     from tinvalidate import alternatives as alt
@@ -76,11 +79,14 @@ def main() -> None:
 
     alt.memory_needed = guard
     t = time.perf_counter()
-    rep = validate(mesh, "strict", select=["F501"])
+    rep = validate(mesh, "strict", select=None if a.whole else ["F501"])
     wall = time.perf_counter() - t
     f501 = next(c for layer in rep.layers for c in layer.checks if c.code == "F501")
     print(f"F501 {f501.status} in {rep.timings.get('F501', float('nan')):.1f} s (run "
           f"{wall:.1f} s): {f501.message}", flush=True)
+    if a.whole:
+        print("  " + ", ".join(f"{c.code} {c.status} {rep.timings.get(c.code, 0):.1f} s"
+                               for layer in rep.layers for c in layer.checks), flush=True)
     status("end")
 
 

@@ -286,10 +286,37 @@ def test_compiled_and_numpy_flips_keep_boundary_and_chi(mode):
 
 
 def test_memory_guard_skips_with_the_estimate(monkeypatch):
+    from tinvalidate import _memory
+
     monkeypatch.setattr(alt, "memory_available", lambda: 1000)
-    rep = validate(_grid_mesh(**ANNULUS), "strict", select=["F501"])
+    monkeypatch.setattr(_memory, "heap_free", lambda: 2**29)
+    m = _grid_mesh(**ANNULUS)
+    rep = validate(m, "strict", select=["F501"])
     r = next(c for layer in rep.layers for c in layer.checks)
-    assert r.status == "skipped" and "GiB available" in r.reason
+    need = alt.BYTES_PER_VERTEX * m.n_vertices
+    assert need < 2**29 and r.status == "pass"  # what this process freed counts
+    monkeypatch.setattr(_memory, "heap_free", lambda: need - 1001)
+    rep = validate(m, "strict", select=["F501"])
+    r = next(c for layer in rep.layers for c in layer.checks)
+    assert r.status == "skipped"
+    assert r.reason.endswith(f"needs about {need / 2**30:.1f} GiB, "
+                             f"{(need - 1) / 2**30:.1f} GiB available "
+                             f"({(need - 1001) / 2**30:.1f} GiB of it freed inside this "
+                             "process)")
+
+
+def test_heap_free_counts_what_this_process_freed():
+    """glibc's free heap grows by an array freed inside it (a fresh process that keeps
+    freed memory, as the command line's does)."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from tinvalidate._memory import heap_free, "
+            "keep_freed_memory; assert keep_freed_memory(); a = np.ones(2**24); "
+            "before = heap_free(); del a; print(heap_free() - before)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert abs(int(out) - 8 * 2**24) < 2**16  # the array, give or take a few small blocks
 
 
 @pytest.mark.parametrize("numba", ["0", "1"])  # numpy ranks / compiled sorts, shared
@@ -380,3 +407,26 @@ def test_repeated_points_hash_spreads_a_lattice(x0, step):
                                           np.ascontiguousarray(bits[:, 1]))
     assert repeats == 1 == alt.repeated_points(pts, compiled=False)
     assert probes < 2 * len(pts), probes  # load factor <= 1/2: ~1.25 probes a point
+
+
+def test_twins_pair_the_two_sides_of_each_two_face_edge():
+    """The flips' twin table against brute force on a mesh with a boundary, a fin (an edge
+    with three faces) and a reversed face: a half-edge's twin is the other side of its
+    edge exactly when the edge has two sides, else -1; int32, as the index type says."""
+    from tinvalidate._flip import twins
+    from tinvalidate.topology import edge_incidence
+
+    f = np.array([[0, 1, 2], [2, 1, 3], [1, 4, 3], [3, 4, 5], [1, 0, 6], [1, 6, 7],
+                  [1, 7, 0], [3, 5, 2]], np.int64)  # [1, 0] has 3 sides: a fin
+    f[5] = f[5, ::-1]  # reversed: its edges still pair by vertices
+    sides: dict[tuple[int, int], list[int]] = {}
+    for h in range(3 * len(f)):
+        a, b = f[h // 3, h % 3], f[h // 3, (h % 3 + 1) % 3]
+        sides.setdefault((min(a, b), max(a, b)), []).append(h)
+    want = np.full(3 * len(f), -1)
+    for hs in sides.values():
+        if len(hs) == 2:
+            want[hs[0]], want[hs[1]] = hs[1], hs[0]
+    got = twins(f, edge_incidence(f, 8))
+    assert got.dtype == np.int32 and got.tolist() == want.tolist()
+    assert (want >= 0).sum() == 2 * 7 and (want < 0).sum() == 3 + 7  # 7 pairs, 3 fin, 7 rim

@@ -53,7 +53,7 @@ def _incircle(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def _flip_kernel(f, twin, x, y, z, mode, rtol, max_flips):  # pragma: no cover - compiled
     n_he = twin.shape[0]
-    stack = np.empty(n_he, np.int64)  # each half-edge id at most once (``queued``)
+    stack = np.empty_like(twin)  # each half-edge id at most once (``queued``)
     queued = np.zeros(n_he, np.bool_)
     top = 0
     for h in range(n_he):
@@ -96,10 +96,10 @@ def _flip_kernel(f, twin, x, y, z, mode, rtol, max_flips):  # pragma: no cover -
                 continue
         if flips >= max_flips:
             return flips, True
-        a = twin[3 * f1 + (s1 + 1) % 3]  # outer side q-r1
-        b = twin[3 * f1 + (s1 + 2) % 3]  # outer side r1-p
-        c = twin[3 * f2 + (s2 + 1) % 3]  # outer side p-r2
-        d = twin[3 * f2 + (s2 + 2) % 3]  # outer side r2-q
+        a = np.int64(twin[3 * f1 + (s1 + 1) % 3])  # outer side q-r1
+        b = np.int64(twin[3 * f1 + (s1 + 2) % 3])  # outer side r1-p
+        c = np.int64(twin[3 * f2 + (s2 + 1) % 3])  # outer side p-r2
+        d = np.int64(twin[3 * f2 + (s2 + 2) % 3])  # outer side r2-q
         f[f1, 0], f[f1, 1], f[f1, 2] = p, r2, r1
         f[f2, 0], f[f2, 1], f[f2, 2] = r2, q, r1
         new_he = (3 * f1, 3 * f1 + 1, 3 * f1 + 2, 3 * f2, 3 * f2 + 1, 3 * f2 + 2)
@@ -126,16 +126,26 @@ def use_kernel(n_faces: int) -> bool:
     return _fast.HAVE_NUMBA and env != "0" and (env == "1" or n_faces >= FLIP_FAST_MIN_FACES)
 
 
+@njit(cache=True, nogil=True)
+def _twins_kernel(order, first, count, out):  # pragma: no cover - compiled
+    for h in range(out.shape[0]):
+        out[h] = -1
+    for e in range(count.shape[0]):
+        if count[e] == 2:
+            a, b = order[first[e]], order[first[e] + 1]
+            out[a] = b
+            out[b] = a
+    return out
+
+
 def twins(faces: np.ndarray, inc) -> np.ndarray:
     """Half-edge ``3 * face + slot`` (from corner ``slot`` to the next) to the half-edge of
-    the other face on the same edge, -1 on boundary and non-manifold edges."""
-    from .topology import twin_pairs
-
-    out = np.full(3 * len(faces), -1, np.int64)
-    _, h1, h2 = twin_pairs(inc)
-    out[h1] = h2
-    out[h2] = h1
-    return out
+    the other face on the same edge, -1 on boundary and non-manifold edges; in the index
+    type (int32 below 2^31 half-edges), read off the edge table in one compiled pass (the
+    flips' peak: numpy's pairs and an int64 table cost 96 B per vertex more)."""
+    it = _fast.index_dtype(3 * len(faces))
+    return _twins_kernel(_fast.frozen(inc.order, it), _fast.frozen(inc.first, np.int64),
+                         _fast.frozen(inc.face_count, np.int64), np.empty(3 * len(faces), it))
 
 
 def flip(faces: np.ndarray, n_vertices: int, xyz: np.ndarray, mode: int = DELAUNAY,

@@ -83,3 +83,31 @@ def no_numpy_hugepages() -> bool:
             return False
     _set_madvise_hugepage(False)
     return True
+
+
+def heap_free() -> int:
+    """Bytes free inside this process's malloc heap (glibc's ``mallinfo2().fordblks``; 0
+    where there is no glibc 2.33 or later): memory a later allocation here reuses without
+    asking the machine. With :func:`keep_freed_memory` every array a run has freed stays
+    there (resident, counted in the process's RSS, not in MemAvailable), so a guard that
+    asks whether a computation fits in this process counts it beside MemAvailable: in the
+    whole strict run on a 40M-face grid TIN the points ensemble's guard saw 16.48 GiB
+    available against its 16.77 GiB estimate while the process held 6.82 GiB, most of it
+    freed arrays."""
+    if not sys.platform.startswith("linux"):
+        return 0
+    import ctypes
+
+    class MallInfo2(ctypes.Structure):
+        _fields_ = [(name, ctypes.c_size_t) for name in (
+            "arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
+            "uordblks", "fordblks", "keepcost")]
+
+    try:
+        fn = ctypes.CDLL(None).mallinfo2
+    except (OSError, AttributeError):
+        return 0
+    fn.restype = MallInfo2
+    fn.argtypes = []
+    info = fn()
+    return int(info.fordblks - info.fsmblks)  # fast bins hold small chunks only

@@ -223,6 +223,7 @@ def _inside(tri: np.ndarray, nb: np.ndarray, segs: np.ndarray, n_pts: int) -> tu
     from scipy.sparse.csgraph import connected_components, shortest_path
 
     T = len(tri)
+    tri, nb = tri.astype(np.int64), nb.astype(np.int64)  # keys below are int64 products
     seg_keys = s[:, 0] * n_pts + s[:, 1]
     # side k of triangle t: the edge opposite corner k, neighbour nb[t, k] (-1: the hull)
     a, b = tri[:, [1, 2, 0]].reshape(-1), tri[:, [2, 0, 1]].reshape(-1)
@@ -359,8 +360,10 @@ def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
     """
     import triangle
 
-    used = np.flatnonzero(np.bincount(faces.reshape(-1), minlength=n_vertices) > 0)
-    loc = np.full(n_vertices, -1, np.int64)
+    it = np.int32 if n_vertices < 2**31 - 1 else np.int64
+    used = np.flatnonzero(np.bincount(faces.reshape(-1), minlength=n_vertices) > 0).astype(
+        it)
+    loc = np.full(n_vertices, -1, it)
     loc[used] = np.arange(len(used))
     pts = xy[used]
     segs = loc[boundary].astype(np.int32)
@@ -389,8 +392,10 @@ def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
     if n_out != len(pts):
         return None, (f"Triangle needed {n_out - len(pts)} Steiner points: boundary edges "
                       "cross each other or pass through a vertex in plan view")
-    tri = np.asarray(out["triangles"], np.int64)
-    nb = np.asarray(out["neighbors"], np.int64)
+    # Triangle's int32 arrays as they come (an int64 copy of both is 96 B per vertex)
+    tri = np.ascontiguousarray(out["triangles"], np.int32)
+    nb = np.ascontiguousarray(out["neighbors"], np.int32)
+    del out
     n_used = np.count_nonzero(np.bincount(tri.reshape(-1), minlength=len(pts)))
     if n_used != len(pts):
         return None, f"Triangle left {len(pts) - n_used:,} points out"
@@ -467,11 +472,12 @@ def point_alternatives(mesh: TriMesh | MeshContext, system: str = "projected",
         used_mask = np.bincount(faces.reshape(-1), minlength=n) > 0
         used = np.flatnonzero(used_mask)
         ids = np.concatenate([used[z_order(xy[used])], np.flatnonzero(~used_mask)])
-        inv = np.empty(n, np.int64)
+        inv = np.empty(n, np.int32 if n < 2**31 - 1 else np.int64)
         inv[ids] = np.arange(n)
         renumbered = inv[faces]
         chi, bkeys0 = topology_of(ctx)
-        boundary = np.sort(inv[np.column_stack([bkeys0 // n, bkeys0 % n])], axis=1)
+        boundary = np.sort(inv[np.column_stack([bkeys0 // n, bkeys0 % n])].astype(np.int64),
+                           axis=1)
         del used_mask, used, bkeys0
     verts = mesh.vertices[ids]
     xyz = np.column_stack([xy[ids], verts[:, 2]])
@@ -499,12 +505,13 @@ def point_alternatives(mesh: TriMesh | MeshContext, system: str = "projected",
     def adaptive(start: Alternative) -> Alternative | None:
         if start.refused is not None or start.context is None:
             return None
-        f2, k, ex = _flip.flip(start.context.mesh.faces, n, xyz, _flip.ADAPTIVE,
-                               cocircular_rtol, inc=start.context.incidence)
+        f, inc = start.context.mesh.faces, start.context.incidence
+        done(start)  # measured: its caches go now, its faces and edge table after the flips
+        f2, k, ex = _flip.flip(f, n, xyz, _flip.ADAPTIVE, cocircular_rtol, inc=inc)
+        del f, inc
         a = make("adaptive", f2, f"{start.name} with {k:,} near-co-circular quads given the "
                  "diagonal of smaller elevation difference"
                  + (" (flip budget exhausted)" if ex else ""))
-        done(start)
         done(a)
         return a
 

@@ -62,12 +62,17 @@ def _alternatives(ctx: MeshContext, mode: Ensemble, n: int, max_points: int) -> 
             raise CannotRun(f"points ensemble not built for {ctx.n_vertices:,} vertices "
                             f"(max_points_vertices={max_points:,})")
         from .. import alternatives as alt
+        from .._memory import heap_free
         from .geometry import setup
 
         need, avail = alt.memory_needed(ctx.n_vertices), alt.memory_available()
-        if avail is not None and need > avail:
-            raise CannotRun(f"points ensemble for {ctx.n_vertices:,} vertices needs about "
-                            f"{need / 2**30:.1f} GiB, {avail / 2**30:.1f} GiB available")
+        if avail is not None:  # the ensemble runs here: what this process freed counts too
+            held = heap_free()
+            if need > avail + held:
+                raise CannotRun(
+                    f"points ensemble for {ctx.n_vertices:,} vertices needs about "
+                    f"{need / 2**30:.1f} GiB, {(avail + held) / 2**30:.1f} GiB available "
+                    f"({held / 2**30:.1f} GiB of it freed inside this process)")
         try:
             ens = alt.point_alternatives(ctx, setup(ctx).system,
                                          measure=lambda c: fl.ecc(c, th))
