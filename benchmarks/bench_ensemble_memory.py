@@ -48,6 +48,7 @@ def main() -> None:
     a = ap.parse_args()
     from tinvalidate import TriMesh, keep_freed_memory
     from tinvalidate import alternatives as alt
+    from tinvalidate._memory import heap_free
     from tinvalidate.engine import validate
 
     keep_freed_memory()  # as the command line does
@@ -72,7 +73,8 @@ def main() -> None:
         need = estimate(n_vertices)
         avail = alt.memory_available()
         print(f"  guard: estimate {need / 2**30:.2f} GiB, available "
-              f"{avail / 2**30 if avail else float('nan'):.2f} GiB"
+              f"{avail / 2**30 if avail else float('nan'):.2f} GiB + "
+              f"{heap_free() / 2**30:.2f} GiB freed inside this process"
               + (" (ignored)" if a.ignore_guard else ""), flush=True)
         status("at the guard")
         return 0 if a.ignore_guard else need

@@ -293,7 +293,7 @@ def test_memory_guard_skips_with_the_estimate(monkeypatch):
     m = _grid_mesh(**ANNULUS)
     rep = validate(m, "strict", select=["F501"])
     r = next(c for layer in rep.layers for c in layer.checks)
-    need = alt.BYTES_PER_VERTEX * m.n_vertices
+    need = alt.memory_needed(m.n_vertices)
     assert need < 2**29 and r.status == "pass"  # what this process freed counts
     monkeypatch.setattr(_memory, "heap_free", lambda: need - 1001)
     rep = validate(m, "strict", select=["F501"])

@@ -36,12 +36,17 @@ from .context import MeshContext
 from .mesh import TriMesh
 from .topology import EdgeIncidence
 
-# peak memory beyond the mesh and its own edge table, per vertex, when the curves are
-# measured as the alternatives are built (F501/F502): Triangle's structures and output, at
-# most two alternative meshes with their edge tables, the ECC temporaries (measured 663 B
-# at 1M faces on benchmarks/bench_ensemble.py's mesh, peak RSS in a fresh process; with
-# margin)
-BYTES_PER_VERTEX = 900
+# memory the points ensemble needs beyond what the run holds when F501's guard asks, when
+# the curves are measured as the alternatives are built (F501/F502): Triangle's structures
+# and output, one alternative's faces and edge table beside the next one's flips, the ECC
+# temporaries, on the plain path the file-order edge table. Measured with
+# ``benchmarks/bench_ensemble_memory.py`` (peak RSS over RSS at the guard, plus what was
+# free in the heap there, which the ensemble reused): 10.47 GiB (562 B per vertex) for F501
+# alone on the 40M-face grid TIN, 8.04 GiB in the whole strict run on it (its edge table
+# built before), 494 B per vertex at 10M faces, 369 at 4M unstructured, 0.31 GiB at 1M
+# unstructured (mostly fixed costs); the estimate is 16 % above the largest at 40M faces
+BYTES_PER_VERTEX = 640
+FIXED_BYTES = 256 * 2**20
 
 
 class NoPlanViewError(Exception):
@@ -87,8 +92,8 @@ class PointsEnsemble:
 
 
 def memory_needed(n_vertices: int) -> int:
-    """Bytes the points ensemble needs beyond the mesh, a conservative estimate."""
-    return BYTES_PER_VERTEX * n_vertices
+    """Bytes the points ensemble needs beyond what the run holds, a conservative estimate."""
+    return FIXED_BYTES + BYTES_PER_VERTEX * n_vertices
 
 
 def memory_available() -> int | None:
