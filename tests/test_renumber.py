@@ -581,3 +581,74 @@ def test_row_range_kernels_on_threads_give_the_numpy_answer(monkeypatch):
         cand = _fast.xy_candidates(v)
         assert set(shared.tolist()) <= set(cand.tolist()), threads
         assert len(cand) - len(shared) <= 2, threads  # hash ties beyond equal points: rare
+
+
+def test_components_and_holes_found_without_the_file_order_tables(monkeypatch):
+    """T302's components and T303's holes on a scattered mesh of three grids, two holes
+    in one (vertices and faces shuffled, so the components' faces interleave): the
+    renumbered path lists them without the file-order edge table (T303's findings built it:
+    21 s on a 39.5M-face mesh), as the plain path does,
+    and both give brute force's face counts, first faces, bounding boxes and hole rings."""
+    parts, off = [], 0
+    for n, dx in ((6, 0.0), (3, 20.0), (4, 40.0)):
+        v, f = _grid(n)
+        v[:, 0] += dx
+        if n == 6:  # two holes: one cell (2 faces) each, far from the rim and each other
+            cells = [1 * 5 + 1, 3 * 5 + 3]
+            f = np.delete(f, cells + [25 + c for c in cells], axis=0)
+        parts.append((v, f + off))
+        off += len(v)
+    v = np.concatenate([p[0] for p in parts])
+    f = np.concatenate([p[1] for p in parts])
+    rng = np.random.default_rng(8)
+    vp = rng.permutation(len(v))
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    v, f = v[vp], inv[f][rng.permutation(len(f))]
+    # brute force: components by union-find over faces' vertices, holes as vertex rings
+    parent = list(range(len(v)))
+
+    def find(x):
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for a, b, c in f.tolist():
+        parent[find(b)] = find(a)
+        parent[find(c)] = find(a)
+    comp: dict[int, list[int]] = defaultdict(list)
+    for i, row in enumerate(f.tolist()):
+        comp[find(row[0])].append(i)
+    want_notes = []
+    for fs in sorted(comp.values(), key=len):
+        pts = v[np.unique(f[fs])]
+        lo, hi = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
+        want_notes.append(f"component of {len(fs)} faces, bbox ({lo[0]:g}, {lo[1]:g})-"
+                          f"({hi[0]:g}, {hi[1]:g}), face {min(fs)}")
+    holes = []
+    for cx, cy in ((1, 1), (3, 3)):  # each hole's four corners, in the shuffled numbering
+        ring = [y * 6 + x for x, y in ((cx, cy), (cx + 1, cy), (cx + 1, cy + 1),
+                                         (cx, cy + 1))]
+        holes.append(sorted(inv[ring].tolist()))
+    import tinvalidate._renumber as ren_mod
+
+    texts = []
+    for ren in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        assert (MeshContext(TriMesh(v, f)).renumbering is not None) == (ren == "1")
+        if ren == "1":  # no file-order edge table (the vertices' components map back)
+            for name in ("_records", "_edges_back"):
+                monkeypatch.setattr(ren_mod, name, None)
+        rep = validate(TriMesh(v, f), "strict", select=["S", "M", "T"],
+                       expected={"components": 1, "holes": 0})
+        r = {c.code: c for ly in rep.layers for c in ly.checks}
+        assert rep.summary.check_errors == 0, [(c.code, c.message) for c in r.values()
+                                               if c.status == "error"]
+        assert [x.note for x in r["T302"].findings] == want_notes
+        assert r["T303"].finding_count == 2 and r["T303"].measured["holes"] == 2
+        assert [sorted(x.vertices) for x in r["T303"].findings] == holes
+        assert [x.note.split(",")[0] for x in r["T303"].findings] == [
+            "hole: 4 boundary vertices"] * 2
+        texts.append(rep.to_json(timings=False))
+    assert texts[0] == texts[1]

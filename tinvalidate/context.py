@@ -345,6 +345,7 @@ class MeshContext:
             b, inc = self.boundary, self.incidence
             return topo.boundary_sides(self.faces.reshape(-1), inc.order, inc.first,
                                        b.edges, b.loop_of_edge, b.n_loops)
+        self._stands_for.update(("incidence", "boundary"))  # what the plain path builds
         kb = self._kernel_boundary
         _, _, order, first = r.table[:4]
         return topo.boundary_sides(r.flat, order, first, kb.edges, kb.loop_of_edge,

@@ -106,9 +106,10 @@ class _FindingBuilder:
             elif fs.kind == "face":
                 vids = self.mesh.faces[i]
                 label = _py(self.mesh.face_label(np.array([i]))[0])
-            elif fs.kind == "loop":
-                b = self.ctx.boundary
-                vids = np.unique(self.ctx.edges[b.edges[b.loop_of_edge == i]].reshape(-1))
+            elif fs.kind == "loop":  # its edges' ends, without the file-order edge table
+                b = self.ctx.boundary_sides
+                on = b.loop_of_edge == i
+                vids = np.unique(np.concatenate([b.start[on], b.end[on]]))
             else:
                 vids = np.zeros(0, np.int64)
             coords = self._xy(np.asarray(vids))

@@ -35,13 +35,23 @@ def _frac(x: Fraction) -> str:
     return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
 
 
+def _run_starts(labels: np.ndarray) -> np.ndarray:
+    """Where each run of equal consecutive ``labels`` starts (a non-empty array): what is
+    per label can be reduced per run first, and components come in long runs in file
+    order (np.unique's sort and ``ufunc.at`` over every face and vertex cost T303's
+    findings 0.7 s at 4M faces)."""
+    return np.flatnonzero(np.concatenate([[True], labels[1:] != labels[:-1]]))
+
+
 def component_table(ctx: MeshContext) -> dict[str, np.ndarray]:
     """Per face component: element count, bounding box, its first face (the element a
     finding names) and its outer boundary loop (-1 for a closed component)."""
     def compute() -> dict[str, np.ndarray]:
         fc = ctx.vertex_component[ctx.mesh.faces[:, 0]]
         count = np.bincount(fc, minlength=ctx.n_components)
-        return component_table_from(ctx, count, np.unique(fc, return_index=True)[1])
+        starts = _run_starts(fc)  # a component's first face starts a run of its label
+        first = starts[np.unique(fc[starts], return_index=True)[1]]
+        return component_table_from(ctx, count, first)
 
     return ctx.cached("topology.components", compute)
 
@@ -51,13 +61,15 @@ def component_table_from(ctx: MeshContext, count: np.ndarray, first: np.ndarray)
     """:func:`component_table` from each component's element count and first face (what a
     partitioned engine merges without the face table)."""
     n = ctx.n_components
-    xy = ctx.mesh.vertices[:, :2]
     vc = ctx.vertex_component
-    used = vc >= 0
+    used = np.flatnonzero(vc >= 0)
+    xy, vc = ctx.mesh.vertices[used, :2], vc[used]
     lo = np.full((n, 2), np.inf)
     hi = np.full((n, 2), -np.inf)
-    np.minimum.at(lo, vc[used], xy[used])
-    np.maximum.at(hi, vc[used], xy[used])
+    if len(used):  # each run of one label reduced first: few runs, few scattered updates
+        starts = _run_starts(vc)
+        np.minimum.at(lo, vc[starts], np.minimum.reduceat(xy, starts, axis=0))
+        np.maximum.at(hi, vc[starts], np.maximum.reduceat(xy, starts, axis=0))
     outer = np.full(n, -1, np.int64)
     repeated = bool(ctx.repeated_index.any())
     loops = loop_table(ctx) if not repeated else {"area": np.zeros(0)}  # S102 gates
@@ -71,19 +83,17 @@ def component_table_from(ctx: MeshContext, count: np.ndarray, first: np.ndarray)
 
 def loop_table(ctx: MeshContext) -> dict[str, np.ndarray]:
     """Per boundary loop: plan-view area (shoelace over its half-edges), perimeter, node
-    count and face component."""
+    count and face component. From the boundary's sides (``MeshContext.boundary_sides``),
+    so on the renumbered path without the file-order edge table (T303's findings on a
+    39.5M-face random-order mesh spent 21 s building it)."""
     def compute() -> dict[str, np.ndarray]:
-        b = ctx.boundary
+        b = ctx.boundary_sides
         if b.n_loops == 0:
             z = np.zeros(0)
             return {"area": z, "perimeter": z, "nodes": z.astype(np.int64),
                     "component": z.astype(np.int64)}
-        inc = ctx.incidence
-        h = inc.order[inc.first[b.edges]]
-        fi, si = h // 3, h % 3
-        faces = ctx.mesh.faces
         xy = ctx.mesh.vertices[:, :2]
-        p, q = xy[faces[fi, si]], xy[faces[fi, (si + 1) % 3]]
+        p, q = xy[b.start], xy[b.end]
         ref = p.min(axis=0)
         pr, qr = p - ref, q - ref
         cross = pr[:, 0] * qr[:, 1] - qr[:, 0] * pr[:, 1]
@@ -91,7 +101,7 @@ def loop_table(ctx: MeshContext) -> dict[str, np.ndarray]:
         per = np.bincount(b.loop_of_edge, np.hypot(*(q - p).T), b.n_loops)
         nodes = np.bincount(b.loop_of_edge, minlength=b.n_loops)  # edges = nodes on a ring
         comp = np.zeros(b.n_loops, np.int64)
-        comp[b.loop_of_edge] = ctx.vertex_component[faces[fi, si]]
+        comp[b.loop_of_edge] = ctx.vertex_component[b.start]
         return {"area": area, "perimeter": per, "nodes": nodes, "component": comp}
 
     return ctx.cached("topology.loops", compute)

@@ -77,6 +77,12 @@ def boundary(res: list[dict[str, Any]], edge_offsets: np.ndarray, n_vertices: in
     return dataclasses.replace(loops, edges=ids), lo, hi, p, q
 
 
+def sides(b: topo.BoundaryLoops, p: np.ndarray, q: np.ndarray) -> Any:
+    """What ``MeshContext.boundary_sides`` gives of each boundary edge (its half-edge's
+    start and end, its loop), from the merged pieces; no half-edge ids (no face table)."""
+    return SimpleNamespace(start=p, end=q, loop_of_edge=b.loop_of_edge, n_loops=b.n_loops)
+
+
 def loop_view(b: topo.BoundaryLoops, p: np.ndarray, q: np.ndarray, vertices: np.ndarray,
               vertex_component: np.ndarray) -> Any:
     """What ``checks.topology.loop_table`` reads of a context, over the boundary half-edges
@@ -84,6 +90,7 @@ def loop_view(b: topo.BoundaryLoops, p: np.ndarray, q: np.ndarray, vertices: np.
     nb = len(p)
     return SimpleNamespace(
         boundary=dataclasses.replace(b, edges=np.arange(nb)),
+        boundary_sides=sides(b, p, q),
         incidence=SimpleNamespace(order=np.arange(3 * nb), first=3 * np.arange(nb)),
         mesh=SimpleNamespace(faces=np.column_stack([p, q, p]), vertices=vertices),
         vertex_component=vertex_component, cached=lambda _name, compute: compute())

@@ -200,6 +200,11 @@ class StoreContext(MeshContext):
                                                  self.n_vertices)
         return b
 
+    @cached_property
+    def boundary_sides(self) -> Any:  # type: ignore[override]
+        b = self.boundary
+        return merge.sides(b, *self._boundary_ends[2:])
+
     def cached(self, name: str, compute: Any) -> Any:
         """The component and loop tables from the merged pieces, through the in-memory
         functions (checks.topology); everything else as in memory."""
