@@ -4,7 +4,7 @@ numpy's path ranks the elevations with ``np.unique`` (an argsort) and counts bir
 three ``np.bincount`` passes over the ranks. Both are cache-bound and grow faster than the
 mesh: from 5M to 20M vertices the argsort cost 5.3x and the bincounts 6.3x
 (``benchmarks/bench_scaling.py``'s ECC row, issue 16). Here an LSD radix sort of the
-elevations' order-preserving bit patterns (11-bit digits; a pass whose digit is the same for
+elevations' order-preserving bit patterns (8-bit digits; a pass whose digit is the same for
 every value is skipped) orders them in a fixed number of sequential passes, and one pass adds
 every vertex, edge and face into the single count of its birth rank. Same values and ranks
 as ``np.unique`` (the sort is stable, so a level holding both +0.0 and -0.0 takes the sign of
@@ -19,7 +19,12 @@ import numpy as np
 
 from ._fast import frozen, index_dtype, njit
 
-DIGIT_BITS = 11
+#: 8-bit digits: each pass writes to 256 places at once, which the caches and the TLB hold.
+#: 11-bit digits (2048 places, 3 fewer passes) are as fast at 0.5M keys and twice as slow
+#: from 5M on: 81 / 218 / 219 ns per key at 0.5M / 5M / 20M grid elevations against 81 /
+#: 101 / 93 with 8 bits (``python benchmarks/bench_radix.py``; 9 and 10 bits in between, 7
+#: slower)
+DIGIT_BITS = 8
 
 
 @njit(cache=True, nogil=True)
