@@ -249,6 +249,15 @@ def _brute_boundary(f: np.ndarray, n_v: int) -> tuple[list[int], list[int], int,
         if k == 1:
             bdeg[a] += 1
             bdeg[b] += 1
+    root = _vertex_roots(f, n_v)
+    used = set(f.reshape(-1).tolist())
+    pinched = [i for i in range(n_v) if bdeg[i] > 2]
+    return (pinched, [bdeg[i] for i in pinched], len({root[i] for i in used}),
+            n_v - len(edge_faces) + len(f))
+
+
+def _vertex_roots(f: np.ndarray, n_v: int) -> list[int]:
+    """Each vertex's component root, by union-find over the faces' vertices."""
     parent = list(range(n_v))
 
     def find(x):
@@ -259,10 +268,7 @@ def _brute_boundary(f: np.ndarray, n_v: int) -> tuple[list[int], list[int], int,
     for a, b, c in f.tolist():
         parent[find(b)] = find(a)
         parent[find(c)] = find(a)
-    used = set(f.reshape(-1).tolist())
-    pinched = [i for i in range(n_v) if bdeg[i] > 2]
-    return (pinched, [bdeg[i] for i in pinched], len({find(i) for i in used}),
-            n_v - len(edge_faces) + len(f))
+    return [find(x) for x in range(n_v)]
 
 
 def _reported(v, f, monkeypatch, numba: str, renumber: str) -> tuple[dict, MeshContext]:
@@ -606,19 +612,10 @@ def test_components_and_holes_found_without_the_file_order_tables(monkeypatch):
     inv[vp] = np.arange(len(vp))
     v, f = v[vp], inv[f][rng.permutation(len(f))]
     # brute force: components by union-find over faces' vertices, holes as vertex rings
-    parent = list(range(len(v)))
-
-    def find(x):
-        while parent[x] != x:
-            x = parent[x]
-        return x
-
-    for a, b, c in f.tolist():
-        parent[find(b)] = find(a)
-        parent[find(c)] = find(a)
+    root = _vertex_roots(f, len(v))
     comp: dict[int, list[int]] = defaultdict(list)
     for i, row in enumerate(f.tolist()):
-        comp[find(row[0])].append(i)
+        comp[root[row[0]]].append(i)
     want_notes = []
     for fs in sorted(comp.values(), key=len):
         pts = v[np.unique(f[fs])]
