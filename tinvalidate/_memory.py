@@ -90,10 +90,9 @@ def heap_free() -> int:
     where there is no glibc 2.33 or later): memory a later allocation here reuses without
     asking the machine. With :func:`keep_freed_memory` every array a run has freed stays
     there (resident, counted in the process's RSS, not in MemAvailable), so a guard that
-    asks whether a computation fits in this process counts it beside MemAvailable: in the
-    whole strict run on a 40M-face grid TIN the points ensemble's guard saw 16.48 GiB
-    available against its 16.77 GiB estimate while the process held 6.82 GiB, most of it
-    freed arrays."""
+    asks whether a computation fits in this process counts it beside MemAvailable (in the
+    whole strict run on a 40M-face grid TIN, 0.95 GiB of the process's 6.75 GiB at the
+    points ensemble's guard, all of it reused by the ensemble)."""
     if not sys.platform.startswith("linux"):
         return 0
     import ctypes

@@ -38,8 +38,8 @@ def _frac(x: Fraction) -> str:
 def _run_starts(labels: np.ndarray) -> np.ndarray:
     """Where each run of equal consecutive ``labels`` starts (a non-empty array): what is
     per label can be reduced per run first, and components come in long runs in file
-    order (np.unique's sort and ``ufunc.at`` over every face and vertex cost T303's
-    findings 0.7 s at 4M faces)."""
+    order (with np.unique's sort and ``ufunc.at`` over every face and vertex, the
+    component table took 0.73 s of T303's 2.6 s at 4M faces)."""
     return np.flatnonzero(np.concatenate([[True], labels[1:] != labels[:-1]]))
 
 

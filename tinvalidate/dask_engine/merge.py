@@ -85,12 +85,9 @@ def sides(b: topo.BoundaryLoops, p: np.ndarray, q: np.ndarray) -> Any:
 
 def loop_view(b: topo.BoundaryLoops, p: np.ndarray, q: np.ndarray, vertices: np.ndarray,
               vertex_component: np.ndarray) -> Any:
-    """What ``checks.topology.loop_table`` reads of a context, over the boundary half-edges
-    as faces (p, q, p) of their own (each edge's half-edge is its face's first side)."""
-    nb = len(p)
-    return SimpleNamespace(
-        boundary=dataclasses.replace(b, edges=np.arange(nb)),
-        boundary_sides=sides(b, p, q),
-        incidence=SimpleNamespace(order=np.arange(3 * nb), first=3 * np.arange(nb)),
-        mesh=SimpleNamespace(faces=np.column_stack([p, q, p]), vertices=vertices),
-        vertex_component=vertex_component, cached=lambda _name, compute: compute())
+    """What ``checks.topology.loop_table`` reads of a context: the boundary's sides, the
+    vertices and their components."""
+    return SimpleNamespace(boundary_sides=sides(b, p, q),
+                           mesh=SimpleNamespace(vertices=vertices),
+                           vertex_component=vertex_component,
+                           cached=lambda _name, compute: compute())
