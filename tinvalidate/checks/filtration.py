@@ -131,7 +131,9 @@ class EccEnvelope(Check["EccEnvelope.Params"]):
     alternative whose chi or boundary edges differ from the mesh's is refused and listed in
     ``refused``, never counted; a mesh that covers every longitude (no plan view) or for
     which every alternative is refused skips the check, as does one whose ensemble would
-    not fit in the memory available. Geographic meshes are triangulated in raw
+    not fit in the memory available (MemAvailable plus what the run has freed inside its
+    own heap; estimate 256 MiB + 640 B per vertex, measured up to 562 at 40M faces).
+    Geographic meshes are triangulated in raw
     longitude/latitude from a meridian no face crosses (the geometry layer's plan map). A
     wide envelope means that sublevel topology (and anything derived
     from it) depends on diagonal choices more than the data support. Defaults (25 units, 25
