@@ -98,9 +98,9 @@ def heap_free() -> int:
     import ctypes
 
     class MallInfo2(ctypes.Structure):
-        _fields_ = [(name, ctypes.c_size_t) for name in (
+        _fields_ = tuple((name, ctypes.c_size_t) for name in (
             "arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
-            "uordblks", "fordblks", "keepcost")]
+            "uordblks", "fordblks", "keepcost"))
 
     try:
         fn = ctypes.CDLL(None).mallinfo2
