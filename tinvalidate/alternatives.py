@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from . import _flip
-from ._fast import _xy_hash, njit
+from ._fast import _xy_hash, index_dtype, njit
 from .context import MeshContext
 from .mesh import TriMesh
 from .topology import EdgeIncidence
@@ -365,7 +365,7 @@ def constrained_delaunay(xy: np.ndarray, faces: np.ndarray, n_vertices: int,
     """
     import triangle
 
-    it = np.int32 if n_vertices < 2**31 - 1 else np.int64
+    it = index_dtype(n_vertices)
     used = np.flatnonzero(np.bincount(faces.reshape(-1), minlength=n_vertices) > 0).astype(
         it)
     loc = np.full(n_vertices, -1, it)
@@ -477,7 +477,7 @@ def point_alternatives(mesh: TriMesh | MeshContext, system: str = "projected",
         used_mask = np.bincount(faces.reshape(-1), minlength=n) > 0
         used = np.flatnonzero(used_mask)
         ids = np.concatenate([used[z_order(xy[used])], np.flatnonzero(~used_mask)])
-        inv = np.empty(n, np.int32 if n < 2**31 - 1 else np.int64)
+        inv = np.empty(n, index_dtype(n))
         inv[ids] = np.arange(n)
         renumbered = inv[faces]
         chi, bkeys0 = topology_of(ctx)
