@@ -158,3 +158,61 @@ def test_confined_search_finds_the_pairs_of_the_full_search(monkeypatch, case):
     assert {x.index for x in shipped.findings} == {i for p in brute for i in p}
     pa, pb = overlapping_face_pairs(v[f][:, :, :2])
     assert {(int(a), int(b)) for a, b in zip(pa, pb, strict=True)} == brute
+
+
+def _brute_edge_ids(f: np.ndarray) -> tuple[list[int], list[int], list[tuple[int, int]]]:
+    """(ids of the edges with more than two faces; of the two-face edges both faces traverse
+    the same way; the sorted unique edges whose positions those are), by plain Python."""
+    faces_of: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for a, b, c in f.tolist():
+        for x, y in ((a, b), (b, c), (c, a)):
+            faces_of.setdefault((min(x, y), max(x, y)), []).append((x, y))
+    edges = sorted(faces_of)
+    fins = [i for i, e in enumerate(edges) if len(faces_of[e]) > 2]
+    same = [i for i, e in enumerate(edges)
+            if len(faces_of[e]) == 2 and faces_of[e][0] == faces_of[e][1]]
+    return fins, same, edges
+
+
+@pytest.mark.parametrize("case", list(_cases()), ids=lambda c: c[0])
+def test_scattered_copy_finds_the_same_without_the_file_order_table(monkeypatch, case):
+    """The cases in random vertex and face order: on the renumbered path (numba's Z-order
+    copy) with the mappings to the file-order edge table disabled, M201's and M203's edge
+    findings (ids and vertices) and G406's pairs are brute force's and the report is the
+    plain path's, byte for byte."""
+    pytest.importorskip("numba")
+    import tinvalidate._renumber as ren_mod
+    from tinvalidate.context import MeshContext
+
+    name, v, f, _ = case
+    rng = np.random.default_rng(11)
+    vp = rng.permutation(len(v))
+    inv = np.empty_like(vp)
+    inv[vp] = np.arange(len(vp))
+    fp = rng.permutation(len(f))
+    v, f = v[vp], inv[f][fp]
+    brute = _brute_pairs(v, f)
+    fins, same, edges = _brute_edge_ids(f)
+    rules = {"extends": "default", "expected": None}
+    texts = []
+    for ren in ("0", "1"):
+        monkeypatch.setenv("TINVALIDATE_NUMBA", "1")
+        monkeypatch.setenv("TINVALIDATE_RENUMBER", ren)
+        mesh = TriMesh(v, f, coordinates="projected")
+        assert (MeshContext(mesh).renumbering is not None) == (ren == "1")
+        if ren == "1":
+            for fn in ("_records", "_edges_back", "_per_vertex_back"):
+                monkeypatch.setattr(ren_mod, fn, None)
+        rep = validate(mesh, rules=rules, select=["S", "M", "G406"])
+        got = {c.code: c for layer in rep.layers for c in layer.checks}
+        assert not [c.code for c in got.values() if c.status == "error"], name
+        g = got["G406"]
+        assert g.measured["overlapping_pairs"] == len(brute), name
+        assert {x.index for x in g.findings} == {i for p in brute for i in p}, name
+        for code, want in (("M201", fins), ("M203", same)):
+            found = got[code].findings
+            assert [x.index for x in found] == want, (name, code)
+            assert [tuple(sorted(x.vertices)) for x in found] == [edges[i] for i in want]
+        texts.append(rep.to_json(timings=False))
+    assert texts[0] == texts[1], name
+    assert fins or same, name

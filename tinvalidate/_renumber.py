@@ -7,8 +7,9 @@ mesh in Z-order. When a cheap test says the numbering is scattered, MeshContext 
 vertices once along a Z-order (Morton) curve of their plan position and groups the faces by
 their lowest new vertex (counting sorts, linear time) and runs the kernels on that copy. The
 results stay in the new numbering; what a check reports is mapped back to the file's numbering
-and order when asked for (counts need nothing, findings are few vertices or faces, the
-file-order edge table is built only for edge findings and other layers), so reports are the
+and order when asked for (counts need nothing, findings are few vertices or faces, M201's
+and M203's edges get their file-order ids by counting, G406 reads this copy's edge table;
+the file-order edge table is built only for the other layers' edge ids), so reports are the
 same byte for byte (tests/test_renumber.py compares both paths on broken meshes and on
 permuted copies).
 numba only: the numpy kernels never take this path (a numpy renumbering costs more than it
@@ -345,6 +346,50 @@ def _edges_back(rec, fin_h, fin_start, flat, n_vertices):  # pragma: no cover - 
     return edges, counts, order, first, rec[:n_bad, 0].copy()
 
 
+@njit(cache=True, nogil=True)
+def _file_edge_ids(edges, perm, inv, ks, n_vertices):  # pragma: no cover - compiled
+    """(file-order edge ids, ascending; their lo and hi file vertex numbers; the order that
+    sorts ``ks`` so) of the renumbered edges ``ks``, without the file-order table. That
+    table is sorted by (lo, hi) of file numbers, so an edge's id is the number of edges
+    whose lo is smaller plus those with its lo and a smaller hi: one pass over the edges
+    counts, per new vertex, the edges it is the lo of (local writes), and one pass over the
+    vertices sums those below each query's lo (a binary search among the queries)."""
+    m = ks.shape[0]
+    qlo = np.empty(m, np.int64)
+    qhi = np.empty(m, np.int64)
+    for j in range(m):
+        a, b = np.int64(perm[edges[ks[j], 0]]), np.int64(perm[edges[ks[j], 1]])
+        qlo[j], qhi[j] = min(a, b), max(a, b)
+    o = np.argsort(qlo * n_vertices + qhi)
+    qlo, qhi = qlo[o], qhi[o]
+    ups = np.zeros(n_vertices, np.int32)  # per new vertex: the edges it is the file lo of
+    mark = np.zeros(n_vertices, np.bool_)  # new vertices that are some query's lo
+    for j in range(m):
+        mark[inv[qlo[j]]] = True
+    ids = np.zeros(m, np.int64)
+    for e in range(edges.shape[0] if m else 0):
+        x, y = edges[e, 0], edges[e, 1]
+        a, b = np.int64(perm[x]), np.int64(perm[y])
+        if b < a:
+            x, a, b = y, b, a
+        ups[x] += 1
+        if mark[x]:  # an edge from a query's lo: count it where its hi is smaller
+            for j in range(np.searchsorted(qlo, a), m):
+                if qlo[j] != a:
+                    break
+                if b < qhi[j]:
+                    ids[j] += 1
+    below = np.zeros(m + 1, np.int64)
+    for x in range(n_vertices if m else 0):
+        if ups[x]:
+            below[np.searchsorted(qlo, np.int64(perm[x]), side="right")] += ups[x]
+    run = np.int64(0)
+    for j in range(m):
+        run += below[j]
+        ids[j] += run
+    return ids, qlo, qhi, o
+
+
 class Renumbering:
     """A mesh's faces in Z-order vertex numbers, the compiled kernels' results on them, and
     those results in the file's numbering, each mapped back only when asked for.
@@ -353,7 +398,7 @@ class Renumbering:
     faces (corner order within a row kept, so corner ``3 r + s`` is old ``3 fperm[r] + s``).
     What the S, M and T layers report needs little of the mapping: counts are the same in
     either numbering, and findings are few vertices or faces (``to_file``); only the edge
-    table in the file's order (edge ids, for edge findings and other layers) costs a sort.
+    table in the file's order (edge ids, for the other layers' edge findings) costs a sort.
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, n_vertices: int):
@@ -421,6 +466,14 @@ class Renumbering:
         return old, fans[bad][o], top
 
     # --- in the file's numbering ---------------------------------------------------------
+    def file_edges(self, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(file-order edge ids, ascending; their (lo, hi) file vertex numbers; the order
+        that sorts ``ks`` so) of renumbered edges ``ks``, without building the file-order
+        edge table (``_file_edge_ids``): M201's and M203's findings on a scattered mesh."""
+        ids, lo, hi, o = _file_edge_ids(self.table[0], self.perm, self.inv,
+                                        np.asarray(ks, np.int64), self.n_vertices)
+        return ids, np.column_stack([lo, hi]), o
+
     @cached_property
     def _file_table(self) -> tuple:
         edges, counts, order, first = self.table[:4]

@@ -50,6 +50,9 @@ class MeshContext:
         # what the renumbered path's answers stand for (``computed``): the properties the
         # file-order path would have derived to give them
         self._stands_for: set[str] = set()
+        # file-order edge ids located without the file-order table, and their ends
+        self._edge_ends: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64),
+                                                          np.zeros((0, 2), np.int64))
 
     def computed(self, name: str) -> bool:
         """Whether property ``name`` (or a :meth:`cached` entry) has been computed already:
@@ -168,9 +171,35 @@ class MeshContext:
         top = int((r.table[1] if r is not None else self.edge_face_count).max(initial=0))
         if top <= 2:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), top
+        if r is not None and "incidence" not in self.__dict__:
+            ks = np.flatnonzero(r.table[1] > 2)
+            ids, _, o = self._located_edges(ks)
+            return ids, r.table[1][ks][o].astype(np.int64), top
         cnt = self.edge_face_count
         bad = np.flatnonzero(cnt > 2)
         return bad, cnt[bad], top
+
+    def _located_edges(self, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``Renumbering.file_edges`` of renumbered edges ``ks`` (M201's, M203's), their
+        ends kept for :meth:`edge_vertices`: edge findings without the file-order table."""
+        ids, ends, o = self.renumbering.file_edges(ks)
+        kid, kends = self._edge_ends
+        allid = np.concatenate([kid, ids])
+        keep = np.unique(allid, return_index=True)[1]
+        self._edge_ends = (allid[keep], np.concatenate([kends, ends])[keep])
+        return ids, ends, o
+
+    def edge_vertices(self, ids: np.ndarray) -> np.ndarray:
+        """(K, 2) file vertex numbers of file-order edge ids ``ids``: from the edges M201 and
+        M203 located on the renumbered path when the file-order table is not built (and
+        every id is one of them), else from that table."""
+        ids = np.asarray(ids, np.int64)
+        kid, kends = self._edge_ends
+        if "incidence" not in self.__dict__ and len(kid):
+            pos = np.minimum(np.searchsorted(kid, ids), len(kid) - 1)
+            if np.array_equal(kid[pos], ids):
+                return kends[pos]
+        return self.edges[ids]
 
     @cached_property
     def _vertex_counts(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -371,8 +400,10 @@ class MeshContext:
             if not len(r.kernel_links[5]):
                 self._stands_for.add("incidence")
                 return np.zeros(0, np.int64)
-            _ = self.incidence  # mapping the renumbered edges back finds their file ids
-            return r.inconsistent
+            if "incidence" in self.__dict__:
+                return r.inconsistent
+            self._stands_for.add("incidence")
+            return self._located_edges(r.kernel_links[5])[0]
         inc = self.incidence
         if _fast.use_fast(self.n_faces) and self.n_faces:
             return topo.kernel_links(self.faces, inc, self.n_vertices)[5]

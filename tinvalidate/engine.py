@@ -102,7 +102,7 @@ class _FindingBuilder:
                 vids = np.array([i])
                 label = _py(self.mesh.vertex_label(vids)[0])
             elif fs.kind == "edge":
-                vids = self.ctx.edges[i]
+                vids = self.ctx.edge_vertices(np.array([i]))[0]
             elif fs.kind == "face":
                 vids = self.mesh.faces[i]
                 label = _py(self.mesh.face_label(np.array([i]))[0])

@@ -539,9 +539,7 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
             hs, he, interior_ok = self._boundary_half_edges(ctx)
             cert = certify_embedding(xy, g.orient, hs, he, interior_ok)
             if not interior_ok:  # reversed faces, fins, duplicates: turned around
-                inc = ctx.incidence
-                suspects = reoriented_suspects(xy, g.orient, faces, inc.face_count,
-                                               inc.first, inc.order)
+                suspects = self._suspects(ctx, xy, g.orient)
         self._record_certificate(cert, measured)
         if cert.certified:
             return Outcome(True, f"plan view is an embedding: {cert.reason}",
@@ -585,6 +583,21 @@ class PlanViewOverlap(Check["PlanViewOverlap.Params"]):
         if rep is not None:
             keep &= ~rep
         return keep
+
+    @staticmethod
+    def _suspects(ctx: MeshContext, xy: np.ndarray, orient: np.ndarray) -> np.ndarray | None:
+        """``reoriented_suspects`` (file face rows, ascending), on the renumbered copy and its
+        edge table when the context has one: the same faces (the proof is about faces and
+        vertices, not their numbers), without the file-order edge table."""
+        r = ctx.renumbering
+        if r is None or "incidence" in ctx.__dict__:
+            inc = ctx.incidence
+            return reoriented_suspects(xy, orient, ctx.faces, inc.face_count, inc.first,
+                                       inc.order)
+        _, counts, order, first = r.table[:4]
+        got = reoriented_suspects(xy, orient[r.fperm], r.faces, counts, first, order,
+                                  vertex_of=r.perm)
+        return None if got is None else np.sort(r.fperm[got].astype(np.int64))
 
     @staticmethod
     def _boundary_half_edges(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, bool]:

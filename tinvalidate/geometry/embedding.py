@@ -103,7 +103,8 @@ def certify_embedding(xy: np.ndarray, orient: np.ndarray | tuple[int, int, int],
 
 def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
                         edge_face_count: np.ndarray, first: np.ndarray, order: np.ndarray,
-                        max_rounds: int = 8) -> np.ndarray | None:
+                        max_rounds: int = 8, vertex_of: np.ndarray | None = None
+                        ) -> np.ndarray | None:
     """The faces an overlap must lie in, proven on the faces all turned counter-clockwise,
     or None when the proof does not go through. For meshes that ``certify_embedding``
     cannot certify because faces are reversed (corner order swapped), duplicated or
@@ -132,6 +133,8 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
     with a repeated vertex index are not handled here (the caller does not ask).
     ``faces`` (M, 3); ``edge_face_count``, ``first``, ``order``: the edge incidence
     (half-edges ``3 f + side`` of edge ``e`` at ``order[first[e]:first[e] + count]``).
+    ``vertex_of`` maps the faces' vertex numbers to rows of ``xy`` when they differ (a
+    renumbered copy's faces; only the boundary rings' ends are looked up).
     """
     m = len(orient)
     if m == 0:
@@ -169,6 +172,8 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
     if suspect.all():
         return np.arange(m)
     end = np.where(turned, flat[h], flat[nxt]).astype(np.int64)
+    if vertex_of is not None:
+        start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
     return np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified else None
 
 
@@ -250,17 +255,26 @@ def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.nda
     tree = shapely.STRtree(shapely.box(tl[:, 0], tl[:, 1], th[:, 0], th[:, 1]))
     union_lo, union_hi = tl.min(axis=0), th.max(axis=0)
     x, y = xy[:, 0], xy[:, 1]
+    # a face can only meet a target box if its own box meets the targets' overall box; it
+    # misses that box when its corners share an outside bit (Cohen-Sutherland outcodes, one
+    # byte a vertex), so only the faces left get their boxes
+    code = ((x < union_lo[0]).view(np.uint8) | ((x > union_hi[0]).view(np.uint8) << 1)
+            | ((y < union_lo[1]).view(np.uint8) << 2) | ((y > union_hi[1]).view(np.uint8) << 3))
     out = []
     for c in range(0, len(faces), _CHUNK):
-        i0, i1, i2 = faces[c:c + _CHUNK].T.astype(np.intp)
+        rows = faces[c:c + _CHUNK]
+        near = np.flatnonzero((code[rows[:, 0]] & code[rows[:, 1]] & code[rows[:, 2]]) == 0)
+        if len(near) == 0:
+            continue
+        i0, i1, i2 = rows[near].T.astype(np.intp)
         lo_x, hi_x = _min3(x[i0], x[i1], x[i2])
         lo_y, hi_y = _min3(y[i0], y[i1], y[i2])
-        # a face can only meet a target box if its own box meets the targets' overall box
-        cand = np.flatnonzero((lo_x <= union_hi[0]) & (hi_x >= union_lo[0]) &
-                              (lo_y <= union_hi[1]) & (hi_y >= union_lo[1]))
+        keep = ((lo_x <= union_hi[0]) & (hi_x >= union_lo[0]) &
+                (lo_y <= union_hi[1]) & (hi_y >= union_lo[1]))  # as before (NaN: out)
+        cand, lo_x, hi_x, lo_y, hi_y = (a[keep] for a in (near, lo_x, hi_x, lo_y, hi_y))
         if len(cand) == 0:
             continue
-        boxes = shapely.box(lo_x[cand], lo_y[cand], hi_x[cand], hi_y[cand])
+        boxes = shapely.box(lo_x, lo_y, hi_x, hi_y)
         hit, _ = tree.query(boxes)
         out.append(c + cand[np.unique(hit)])
     return np.concatenate(out) if out else np.zeros(0, np.int64)
