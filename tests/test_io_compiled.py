@@ -355,3 +355,56 @@ def test_warm_fills_the_cache_so_mid_size_files_use_the_tokenizer(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
     assert out == ["True", "True", "True"], out
+
+
+_NO_COMPILE_AFTER_WARM = r"""
+import os, sys
+os.environ["TINVALIDATE_NUMBA"] = "1"
+import numpy as np
+from tinvalidate import TriMesh, validate, _fast
+from tinvalidate.triangulate import grid_tin
+
+# not warm's mesh: 30 x 40 nodes, shuffled, with a fin, a reversed face and a copy
+rng = np.random.default_rng(7)
+z = -5.0 - np.abs(rng.normal(size=(30, 40)).cumsum(axis=0))
+v, f = grid_tin(z, np.arange(40) * 12.5 + 3e5, 6e6 - np.arange(30) * 12.5, "main")
+f = np.concatenate([f, [[f[40, 0], f[40, 1], len(v)]], f[[77]]])
+f[300] = f[300, ::-1]
+v = np.concatenate([v, v[:1] + [40.0, 9.0, 0.0]])
+vp = rng.permutation(len(v))
+inv = np.empty_like(vp)
+inv[vp] = np.arange(len(vp))
+v, f = v[vp], inv[f][rng.permutation(len(f))]
+mesh = TriMesh(v, f, coordinates="projected")
+for renumber in ("1", "0"):
+    os.environ["TINVALIDATE_RENUMBER"] = renumber
+    validate(mesh, "default")
+    validate(mesh, "strict", ignore=["X601", "X602"])
+    validate(mesh, "adcirc", dt=2.0)
+    validate(mesh, "schism", dt=2.0)
+import gc
+compiled = sorted({k.__name__ for k in gc.get_objects() if isinstance(k, _fast.LazyKernel)
+                   and k.dispatcher is not None and sum(k.dispatcher.stats.cache_misses.values())})
+used = sum(1 for k in gc.get_objects() if isinstance(k, _fast.LazyKernel) and k.dispatcher is not None)
+print(used, compiled)
+"""
+
+
+def test_after_warm_a_run_on_a_broken_scattered_mesh_compiles_nothing(tmp_path):
+    """``python -m tinvalidate.warm`` (all) compiles every kernel a run takes, so a mesh it
+    never saw - scattered, with a fin, a reversed face and a copy, on the renumbered and
+    the plain kernels, under the default, strict, adcirc and schism rules with a time
+    step - loads each from numba's cache and compiles none (numba counts cache misses)."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("numba")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "nc"))
+    env.pop("TINVALIDATE_NUMBA", None)
+    subprocess.run([sys.executable, "-m", "tinvalidate.warm"], env=env, check=True,
+                   capture_output=True)
+    out = subprocess.run([sys.executable, "-c", _NO_COMPILE_AFTER_WARM], env=env,
+                         capture_output=True, text=True, check=True).stdout.split(" ", 1)
+    assert int(out[0]) > 40, out  # the run used the kernels
+    assert out[1].strip() == "[]", out

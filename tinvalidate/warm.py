@@ -50,21 +50,41 @@ def _kernels() -> None:
     mesh = TriMesh(v, f, coordinates="projected")
     for rules in ("strict", "adcirc"):
         validate(mesh, rules)
+    # every R8xx; on coordinates float32 moves (R806's rounding groups), R806 alone (its
+    # own candidate search) and on longitude/latitude
+    odd = v + np.column_stack([rng.random((len(v), 2)) * 1e-3, np.zeros(len(v))])
+    lonlat = v * [1e-4, 1e-4, 1.0] - [120.0, 420.0, 0.0]
+    for m in (mesh, TriMesh(odd, f, coordinates="projected"),
+              TriMesh(lonlat, f, coordinates="geographic")):
+        validate(m, "adcirc", select=["S", "M", "T", "G", "B", "R"], dt=1.0)
+        validate(m, "adcirc", select=["R806"])
+    # a broken copy (a fin, a reversed face): the kernels that locate edge findings
+    bad = np.concatenate([f, [[f[5, 0], f[5, 1], len(v)]]])
+    bad[9] = bad[9, ::-1]
+    broken = TriMesh(np.concatenate([v, v[:1] + [7.0, 3.0, 0.0]]), bad,
+                     coordinates="projected")
+    validate(broken, "default")
     # a mesh this small takes the renumbered path (its locality measure is above 0.01), a
     # large well-ordered one the plain kernels (``_fast._links`` ...): compile those too
     saved = os.environ.get("TINVALIDATE_RENUMBER")
     os.environ["TINVALIDATE_RENUMBER"] = "0"
     try:
         validate(mesh, "default")
+        validate(broken, "default")
+        validate(mesh, "default", select=["S"])  # S103 without the fans pass
     finally:
         if saved is None:
             del os.environ["TINVALIDATE_RENUMBER"]
         else:
             os.environ["TINVALIDATE_RENUMBER"] = saved
-    from .geometry.summary import summarize
+    from .geometry.summary import smallest, summarize
 
-    # the fused float32 statistics pass runs from 65,537 values only: not on the mesh above
-    summarize(np.linspace(0.0, 1.0, 70_000, dtype=np.float32))
+    # the fused statistics passes and the smallest-k scan run from 65,537 values only: not
+    # on the meshes above
+    for dtype in (np.float32, np.float64):
+        values = np.linspace(0.0, 1.0, 70_000, dtype=dtype)
+        summarize(values)
+        smallest(values, 10)
 
 
 def main(argv: list[str] | None = None) -> int:
