@@ -383,10 +383,10 @@ for renumber in ("1", "0"):
     validate(mesh, "adcirc", dt=2.0)
     validate(mesh, "schism", dt=2.0)
 import gc
-compiled = sorted({k.__name__ for k in gc.get_objects() if isinstance(k, _fast.LazyKernel)
-                   and k.dispatcher is not None and sum(k.dispatcher.stats.cache_misses.values())})
-used = sum(1 for k in gc.get_objects() if isinstance(k, _fast.LazyKernel) and k.dispatcher is not None)
-print(used, compiled)
+used = [k for k in gc.get_objects()
+        if isinstance(k, _fast.LazyKernel) and k.dispatcher is not None]
+compiled = sorted({k.__name__ for k in used if sum(k.dispatcher.stats.cache_misses.values())})
+print(len(used), compiled)
 """
 
 

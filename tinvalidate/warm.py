@@ -61,7 +61,7 @@ def _kernels() -> None:
     # a broken copy (a fin, a reversed face): the kernels that locate edge findings
     bad = np.concatenate([f, [[f[5, 0], f[5, 1], len(v)]]])
     bad[9] = bad[9, ::-1]
-    broken = TriMesh(np.concatenate([v, v[:1] + [7.0, 3.0, 0.0]]), bad,
+    broken = TriMesh(np.concatenate([v, v[:1] + np.array([7.0, 3.0, 0.0])]), bad,
                      coordinates="projected")
     validate(broken, "default")
     # a mesh this small takes the renumbered path (its locality measure is above 0.01), a
