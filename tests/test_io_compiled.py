@@ -362,6 +362,8 @@ import os, sys
 os.environ["TINVALIDATE_NUMBA"] = "1"
 import numpy as np
 from tinvalidate import TriMesh, validate, _fast
+from tinvalidate.fixer import resolve_codes, run_repairs
+from tinvalidate.rules import load_rules
 from tinvalidate.triangulate import grid_tin
 
 # not warm's mesh: 30 x 40 nodes, shuffled, with a fin, a reversed face and a copy
@@ -382,6 +384,7 @@ for renumber in ("1", "0"):
     validate(mesh, "strict", ignore=["X601", "X602"])
     validate(mesh, "adcirc", dt=2.0)
     validate(mesh, "schism", dt=2.0)
+    run_repairs(mesh, resolve_codes(None), load_rules("default").geometry)
 import gc
 used = [k for k in gc.get_objects()
         if isinstance(k, _fast.LazyKernel) and k.dispatcher is not None]
@@ -394,7 +397,8 @@ def test_after_warm_a_run_on_a_broken_scattered_mesh_compiles_nothing(tmp_path):
     """``python -m tinvalidate.warm`` (all) compiles every kernel a run takes, so a mesh it
     never saw - scattered, with a fin, a reversed face and a copy, on the renumbered and
     the plain kernels, under the default, strict, adcirc and schism rules with a time
-    step - loads each from numba's cache and compiles none (numba counts cache misses)."""
+    step, and repaired - loads each from numba's cache and compiles none (numba counts
+    cache misses)."""
     import os
     import subprocess
     import sys

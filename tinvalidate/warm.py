@@ -5,8 +5,8 @@ mid-size meshes on numpy and pandas (the first run after install costs about a w
 issue 22) and only large ones compile. Running this once - at install time, in a container
 build or a CI cache step - compiles every kernel for the one argument type each is called
 with, so later runs of any size use them. ``io`` compiles the reader's tokenizer only, ``all``
-(the default) also the topology, geometry, readiness and flip kernels, by validating a small
-mesh with the kernels forced on.
+(the default) also the topology, geometry, readiness, flip and repair kernels, by validating
+small meshes, clean and broken, and repairing a broken one, with the kernels forced on.
 """
 
 from __future__ import annotations
@@ -64,6 +64,10 @@ def _kernels() -> None:
     broken = TriMesh(np.concatenate([v, v[:1] + np.array([7.0, 3.0, 0.0])]), bad,
                      coordinates="projected")
     validate(broken, "default")
+    from .fixer import resolve_codes, run_repairs
+    from .rules import load_rules
+
+    run_repairs(broken, resolve_codes(None), load_rules("default").geometry)  # fix's kernels
     # a mesh this small takes the renumbered path (its locality measure is above 0.01), a
     # large well-ordered one the plain kernels (``_fast._links`` ...): compile those too
     saved = os.environ.get("TINVALIDATE_RENUMBER")
