@@ -56,10 +56,13 @@ def broken_mesh(n_faces: float, folder: str) -> tuple[str, str]:
 
         mesh, _ = unstructured(n_faces)
         v, f = mesh.vertices, mesh.faces
-        a, b = f[0, 0], f[0, 1]  # a fin on face 0's first side, standing off in plan
+        for row in range(len(f)):  # a fin on the first face's first side that is interior
+            a, b = f[row, 0], f[row, 1]
+            if np.count_nonzero((f == a).any(axis=1) & (f == b).any(axis=1)) == 2:
+                break
         v = np.vstack([v, (v[a] + v[b]) / 2 + [1e-4, 1e-4, 5.0]])
         f = np.vstack([f, [[a, b, len(v) - 1]]])
-        f[1] = f[1, ::-1]  # and face 1 reversed
+        f[row + 1] = f[row + 1, ::-1]  # and the next face reversed
         np.save(vp, v)
         np.save(fp, f)
     return vp, fp
@@ -85,7 +88,10 @@ def main() -> None:
             trees.insert(0, (a.before, old))
         for i in range(-1, a.repeat):  # run 0: a warm-up (an extracted tree compiles)
             for name, tree in trees:
-                env = dict(os.environ, PYTHONPATH=tree)
+                # the numba kernels on both trees at any size (an extracted tree's cache
+                # starts cold, and below 5M faces a cold cache means the numpy kernels)
+                env = dict(os.environ, PYTHONPATH=tree,
+                           TINVALIDATE_NUMBA=os.environ.get("TINVALIDATE_NUMBA", "1"))
                 out = subprocess.run([sys.executable, "-c", CHILD, vp, fp], env=env,
                                      cwd=tree, capture_output=True, text=True)
                 said = out.stdout.strip() or out.stderr.strip().splitlines()[-1]

@@ -144,8 +144,13 @@ def _cases():
     yield "zero-area", vz, _reverse(fz, rev), True
 
 
+@pytest.mark.parametrize("numba", ["0", "1"])
 @pytest.mark.parametrize("case", list(_cases()), ids=lambda c: c[0])
-def test_confined_search_finds_the_pairs_of_the_full_search(monkeypatch, case):
+def test_confined_search_finds_the_pairs_of_the_full_search(monkeypatch, case, numba):
+    """Each case on the numpy passes and on the compiled ``_suspects_kernel``."""
+    if numba == "1":
+        pytest.importorskip("numba")
+    monkeypatch.setenv("TINVALIDATE_NUMBA", numba)
     name, v, f, confined = case
     brute = _brute_pairs(v, f)
     assert bool(brute) == (name != "zero-area"), name

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._fast import njit
 from . import CHUNK as _CHUNK
 from .frames import _min3
 
@@ -139,6 +140,22 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
     m = len(orient)
     if m == 0:
         return None
+    from .._fast import HAVE_NUMBA, frozen, index_dtype, use_fast
+
+    if HAVE_NUMBA and use_fast(m):
+        it = index_dtype(3 * m)
+        suspect, start, end, proven = _suspects_kernel(
+            frozen(faces.reshape(-1), it), frozen(orient, orient.dtype),
+            frozen(edge_face_count, edge_face_count.dtype), frozen(first, first.dtype),
+            frozen(order, order.dtype), len(xy), max_rounds)
+        if not proven:
+            return None
+        if suspect.all():
+            return np.arange(m)
+        if vertex_of is not None:
+            start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
+        return (np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified
+                else None)
     flat = faces.reshape(-1)
     flip = orient < 0
     suspect = orient == 0
@@ -175,6 +192,84 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
     if vertex_of is not None:
         start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
     return np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified else None
+
+
+@njit(cache=True, nogil=True)
+def _suspects_kernel(flat, orient, counts, first, order, n_vertices,
+                     max_rounds):  # pragma: no cover - compiled
+    """``reoriented_suspects``'s numpy passes in a few passes over the edges: (suspect
+    mask, start and end vertices of the rest's boundary half-edges in edge order, whether
+    the rounds ended without touching loops)."""
+    m = orient.shape[0]
+    n_e = counts.shape[0]
+    suspect = np.zeros(m, np.bool_)
+    for f in range(m):
+        suspect[f] = orient[f] == 0
+    for e in range(n_e):  # folds and copies (same way after the reordering), fins
+        c, i = counts[e], first[e]
+        if c == 2:
+            h1, h2 = order[i], order[i + 1]
+            f1, f2 = h1 // 3, h2 // 3
+            if (flat[h1] == flat[h2]) != ((orient[f1] < 0) != (orient[f2] < 0)):
+                suspect[f1] = True
+                suspect[f2] = True
+        elif c > 2:
+            for j in range(c):
+                suspect[order[i + j] // 3] = True
+    outs = np.zeros(n_vertices, np.int32)
+    for _ in range(max_rounds):
+        outs[:] = 0
+        n_b = 0
+        pinched = False
+        for e in range(n_e):  # the rest's boundary: its half-edges' start vertices
+            h = _rest_side(counts, first, order, suspect, e)
+            if h < 0:
+                continue
+            s, _t = _side_ends(flat, orient, h)
+            outs[s] += 1
+            pinched |= outs[s] > 1
+            n_b += 1
+        if not pinched:
+            start = np.empty(n_b, np.int64)
+            end = np.empty(n_b, np.int64)
+            k = 0
+            for e in range(n_e):
+                h = _rest_side(counts, first, order, suspect, e)
+                if h >= 0:
+                    start[k], end[k] = _side_ends(flat, orient, h)
+                    k += 1
+            return suspect, start, end, True
+        for f in range(m):  # loops touch: the faces round those vertices join the suspects
+            if outs[flat[3 * f]] > 1 or outs[flat[3 * f + 1]] > 1 or outs[flat[3 * f + 2]] > 1:
+                suspect[f] = True
+    return suspect, np.zeros(0, np.int64), np.zeros(0, np.int64), False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rest_side(counts, first, order, suspect, e):  # pragma: no cover - compiled
+    """The half-edge of edge ``e`` on the boundary of the faces that are not suspects, or
+    -1: a one-face edge's of a non-suspect face, a two-face edge's non-suspect side when
+    the other is a suspect."""
+    c, i = counts[e], first[e]
+    if c == 1:
+        h = order[i]
+        return -1 if suspect[h // 3] else h
+    if c == 2:
+        h1, h2 = order[i], order[i + 1]
+        s1, s2 = suspect[h1 // 3], suspect[h2 // 3]
+        if s1 == s2:
+            return -1
+        return h2 if s1 else h1
+    return -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _side_ends(flat, orient, h):  # pragma: no cover - compiled
+    """(from, to) vertex of half-edge ``h`` with its face turned counter-clockwise."""
+    nxt = h - h % 3 + (h % 3 + 1) % 3
+    if orient[h // 3] < 0:
+        return np.int64(flat[nxt]), np.int64(flat[h])
+    return np.int64(flat[h]), np.int64(flat[nxt])
 
 
 def _certify_rings(xy: np.ndarray, sign: int, he_start: np.ndarray,
