@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._fast import njit
+from .._fast import HAVE_NUMBA, frozen, index_dtype, njit, use_fast
 from . import CHUNK as _CHUNK
 from .frames import _min3
 
@@ -140,26 +140,33 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
     m = len(orient)
     if m == 0:
         return None
-    from .._fast import HAVE_NUMBA, frozen, index_dtype, use_fast
-
     if HAVE_NUMBA and use_fast(m):
         it = index_dtype(3 * m)
         suspect, start, end, proven = _suspects_kernel(
             frozen(faces.reshape(-1), it), frozen(orient, orient.dtype),
             frozen(edge_face_count, edge_face_count.dtype), frozen(first, first.dtype),
             frozen(order, order.dtype), len(xy), max_rounds)
-        if not proven:
-            return None
-        if suspect.all():
-            return np.arange(m)
-        if vertex_of is not None:
-            start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
-        return (np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified
-                else None)
+    else:
+        suspect, start, end, proven = _suspect_faces(faces, orient, edge_face_count, first,
+                                                     order, len(xy), max_rounds)
+    if not proven:
+        return None
+    if suspect.all():
+        return np.arange(m)
+    if vertex_of is not None:
+        start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
+    return np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified else None
+
+
+def _suspect_faces(faces: np.ndarray, orient: np.ndarray, cnt: np.ndarray, first: np.ndarray,
+                   order: np.ndarray, n_vertices: int, max_rounds: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``_suspects_kernel`` in numpy passes (no numba): (suspect mask, start and end
+    vertices of the rest's boundary half-edges, whether the rounds ended without touching
+    loops)."""
     flat = faces.reshape(-1)
     flip = orient < 0
     suspect = orient == 0
-    cnt = edge_face_count
     e2 = np.flatnonzero(cnt == 2)
     h1, h2 = order[first[e2]], order[first[e2] + 1]
     del e2
@@ -173,7 +180,6 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
         pos = np.repeat(first[ek] - np.cumsum(k) + k, k) + np.arange(int(k.sum()))
         suspect[order[pos] // 3] = True
     e1 = order[first[np.flatnonzero(cnt == 1)]]
-    n_vertices = len(xy)
     for _ in range(max_rounds):
         r1, r2 = ~suspect[f1], ~suspect[f2]
         h = np.concatenate([e1[~suspect[e1 // 3]], h1[r1 & ~r2], h2[r2 & ~r1]])
@@ -182,24 +188,19 @@ def reoriented_suspects(xy: np.ndarray, orient: np.ndarray, faces: np.ndarray,
         start = np.where(turned, flat[nxt], flat[h]).astype(np.int64)
         pinch = np.bincount(start, minlength=n_vertices) > 1
         if not pinch.any():
-            break
+            end = np.where(turned, flat[h], flat[nxt]).astype(np.int64)
+            return suspect, start, end, True
         suspect |= pinch[faces].any(axis=1)
-    else:
-        return None
-    if suspect.all():
-        return np.arange(m)
-    end = np.where(turned, flat[h], flat[nxt]).astype(np.int64)
-    if vertex_of is not None:
-        start, end = vertex_of[start].astype(np.int64), vertex_of[end].astype(np.int64)
-    return np.flatnonzero(suspect) if _certify_rings(xy, 1, start, end).certified else None
+    none = np.zeros(0, np.int64)
+    return suspect, none, none, False
 
 
 @njit(cache=True, nogil=True)
 def _suspects_kernel(flat, orient, counts, first, order, n_vertices,
                      max_rounds):  # pragma: no cover - compiled
-    """``reoriented_suspects``'s numpy passes in a few passes over the edges: (suspect
-    mask, start and end vertices of the rest's boundary half-edges in edge order, whether
-    the rounds ended without touching loops)."""
+    """The suspects of ``reoriented_suspects`` and the rest's boundary in a few compiled
+    passes over the edges: (suspect mask, start and end vertices of the rest's boundary
+    half-edges in edge order, whether the rounds ended without touching loops)."""
     m = orient.shape[0]
     n_e = counts.shape[0]
     suspect = np.zeros(m, np.bool_)
@@ -350,9 +351,9 @@ def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.nda
     tree = shapely.STRtree(shapely.box(tl[:, 0], tl[:, 1], th[:, 0], th[:, 1]))
     union_lo, union_hi = tl.min(axis=0), th.max(axis=0)
     x, y = xy[:, 0], xy[:, 1]
-    # a face can only meet a target box if its own box meets the targets' overall box; it
-    # misses that box when its corners share an outside bit (Cohen-Sutherland outcodes, one
-    # byte a vertex), so only the faces left get their boxes
+    # a face can only meet a target box if its own box meets the targets' overall box; with
+    # finite coordinates (S106) it misses that closed box exactly when its corners share an
+    # outside bit (Cohen-Sutherland outcodes, one byte a vertex): only the rest get boxes
     code = ((x < union_lo[0]).view(np.uint8) | ((x > union_hi[0]).view(np.uint8) << 1)
             | ((y < union_lo[1]).view(np.uint8) << 2) | ((y > union_hi[1]).view(np.uint8) << 3))
     out = []
@@ -364,14 +365,8 @@ def faces_near(xy: np.ndarray, faces: np.ndarray, targets: np.ndarray) -> np.nda
         i0, i1, i2 = rows[near].T.astype(np.intp)
         lo_x, hi_x = _min3(x[i0], x[i1], x[i2])
         lo_y, hi_y = _min3(y[i0], y[i1], y[i2])
-        keep = ((lo_x <= union_hi[0]) & (hi_x >= union_lo[0]) &
-                (lo_y <= union_hi[1]) & (hi_y >= union_lo[1]))  # as before (NaN: out)
-        cand, lo_x, hi_x, lo_y, hi_y = (a[keep] for a in (near, lo_x, hi_x, lo_y, hi_y))
-        if len(cand) == 0:
-            continue
-        boxes = shapely.box(lo_x, lo_y, hi_x, hi_y)
-        hit, _ = tree.query(boxes)
-        out.append(c + cand[np.unique(hit)])
+        hit, _ = tree.query(shapely.box(lo_x, lo_y, hi_x, hi_y))
+        out.append(c + near[np.unique(hit)])
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
