@@ -7,9 +7,12 @@ the hull has no slivers), bathymetry deepening away from the coast, and - like a
 went through a generator and an editor - vertices and faces in random order
 (``order="random"``), or in the generator's spatial order (``order="sorted"``: vertices by
 x then y). ``grid(nr, nc)`` is the grid TIN of the other benchmarks. Both are deterministic
-for a given seed; ``write_fort14`` writes either as a fort.14 with the project's writer.
+for a given seed; ``write_fort14`` writes either as a fort.14 with the project's writer, and
+``square_boundaries`` gives the unstructured mesh the boundary section a coastal fort.14 has
+(an open boundary along the east side, a mainland boundary around the other three), so the
+boundary layer runs on it as it does on a real grid.
 
-Run ``python benchmarks/meshgen.py N out.14`` to write one.
+Run ``python benchmarks/meshgen.py N out.14 [--boundaries]`` to write one.
 """
 
 from __future__ import annotations
@@ -105,12 +108,39 @@ def mesh_files(kind: str, rows: int, cols: int, folder: str) -> tuple[str, str]:
     return vp, fp
 
 
-def write_fort14(path: str, v: np.ndarray, f: np.ndarray, title: str = "benchmark") -> int:
-    """Write (v, f) as a fort.14 (no boundary section); returns the file size in bytes."""
+def square_boundaries(v: np.ndarray):
+    """The boundary section of ``unstructured``'s square, as an ADCIRC modeller declares a
+    coastal domain: open boundary 1 along the east side (x = 100 km, south to north, both
+    corners included), land boundary 1 of type 20 (mainland, natural) from the north-east
+    corner counter-clockwise round the other three sides back to the south-east corner, so
+    every boundary edge is declared once. Found from the coordinates (the sides' points lie
+    exactly on the square, every other point strictly inside), so any vertex order works."""
+    from tinvalidate.boundaries import BoundaryDeclarations, BoundarySegment
+
+    x, y = v[:, 0], v[:, 1]
+    side = 100_000.0
+    east = np.flatnonzero(x == side)
+    east = east[np.argsort(y[east])]
+    north = np.flatnonzero((y == side) & (x < side))
+    west = np.flatnonzero((x == 0.0) & (y < side))
+    south = np.flatnonzero((y == 0.0) & (x > 0.0) & (x < side))
+    land = np.concatenate([[east[-1]], north[np.argsort(-x[north])], west[np.argsort(-y[west])],
+                           south[np.argsort(x[south])], [east[0]]])
+    return BoundaryDeclarations(
+        open=[BoundarySegment("open", 1, None, east.astype(np.int64), 0)],
+        land=[BoundarySegment("land", 1, 20, land.astype(np.int64), 0)],
+        neta=len(east), nvel=len(land), neta_line=0, nvel_line=0)
+
+
+def write_fort14(path: str, v: np.ndarray, f: np.ndarray, title: str = "benchmark",
+                 boundaries: bool = False) -> int:
+    """Write (v, f) as a fort.14, with ``square_boundaries`` when ``boundaries`` (else no
+    boundary section); returns the file size in bytes."""
     from tinvalidate.io.writers import fort14_text
     from tinvalidate.mesh import TriMesh
 
-    text = fort14_text(TriMesh(v, f), title=title)
+    text = fort14_text(TriMesh(v, f), square_boundaries(v) if boundaries else None,
+                       title=title)
     with open(path, "w", encoding="ascii") as fh:
         fh.write(text)
     return len(text)
@@ -122,9 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out")
     ap.add_argument("--order", choices=["random", "sorted"], default="random")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--boundaries", action="store_true",
+                    help="add the boundary section of square_boundaries")
     a = ap.parse_args(argv)
     v, f = unstructured(a.n_vertices, a.seed, a.order)
-    size = write_fort14(a.out, v, f)
+    size = write_fort14(a.out, v, f, boundaries=a.boundaries)
     print(f"{a.out}: {len(v)} vertices, {len(f)} faces, {size / 1e6:.1f} MB")
     return 0
 

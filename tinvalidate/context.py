@@ -189,6 +189,35 @@ class MeshContext:
         self._edge_ends = (allid[keep], np.concatenate([kends, ends])[keep])
         return ids, ends, o
 
+    def find_edges(self, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(file-order edge ids, face counts) of the (P, 2) file vertex pairs ``pairs``
+        (any order within a pair), -1 and 0 where the two vertices share no edge: the
+        boundary layer's declared segments, on the renumbered path without the file-order
+        edge table (the pairs found there are located as :meth:`edge_vertices` knows)."""
+        p = np.asarray(pairs, np.int64).reshape(-1, 2)
+        lo, hi = p.min(axis=1), p.max(axis=1)
+        n = max(self.n_vertices, 1)
+        r = self.renumbering
+        on_file_table = r is None or "incidence" in self.__dict__
+        if on_file_table:
+            edges, counts = self.edges, self.edge_face_count
+        else:
+            self._stands_for.add("incidence")
+            edges, counts = r.table[:2]
+            lo, hi = np.minimum(r.inv[lo], r.inv[hi]), np.maximum(r.inv[lo], r.inv[hi])
+        keys = edges[:, 0].astype(np.int64) * n + edges[:, 1]
+        want = lo.astype(np.int64) * n + hi
+        pos = np.minimum(np.searchsorted(keys, want), max(len(keys) - 1, 0))
+        found = keys[pos] == want if len(keys) else np.zeros(len(want), bool)
+        del keys
+        ids = np.where(found, pos, -1)
+        face_counts = np.where(found, counts[pos] if len(counts) else 0, 0).astype(np.int64)
+        if not on_file_table and found.any():
+            at = np.flatnonzero(found)
+            file_ids, _, o = self._located_edges(pos[at])
+            ids[at[o]] = file_ids
+        return ids, face_counts
+
     def edge_vertices(self, ids: np.ndarray) -> np.ndarray:
         """(K, 2) file vertex numbers of file-order edge ids ``ids``: from the edges M201 and
         M203 located on the renumbered path when the file-order table is not built (and
@@ -342,10 +371,11 @@ class MeshContext:
         if r is None:
             return topo.boundary_loops(self.faces, self.incidence, self.fans, self.n_vertices)
         kb = self._kernel_boundary
-        ends = r.perm[r.table[0][kb.edges]].astype(np.int64)
-        n = self.n_vertices
-        keys = self.edges[:, 0] * n + self.edges[:, 1]
-        ids = np.searchsorted(keys, ends.min(axis=1) * n + ends.max(axis=1))
+        # located: B709's and the renderers' boundary edges need no file-order table either
+        located, _, o = self._located_edges(kb.edges)
+        ids = np.empty_like(located)
+        ids[o] = located  # kb.edges run in file edge order already: o is the identity
+        self._stands_for.add("incidence")
         return topo.BoundaryLoops(ids, kb.loop_of_edge, kb.n_loops, kb.closed,
                                   kb.vertex_boundary_degree[r.inv])
 
@@ -380,10 +410,26 @@ class MeshContext:
         return topo.boundary_sides(r.flat, order, first, kb.edges, kb.loop_of_edge,
                                    kb.n_loops, r.perm, r.fperm)
 
+    @cached_property
+    def boundary_vertices(self) -> np.ndarray:
+        """(V,) bool: the vertices on an edge with exactly one face (R805's boundary nodes),
+        from the traced boundary when a check traced it, else from the edge table (on the
+        renumbered path its own, not the file-order one)."""
+        if self.computed("boundary"):
+            return self.boundary.vertex_boundary_degree > 0
+        r = self.renumbering
+        if r is None or "incidence" in self.__dict__:
+            edges, counts, to_file = self.edges, self.edge_face_count, None
+        else:
+            edges, counts, to_file = r.table[0], r.table[1], r.inv
+        out = np.zeros(self.n_vertices, bool)
+        out[edges[counts == 1].reshape(-1)] = True
+        return out if to_file is None else out[to_file]
+
     @property
     def boundary_edges(self) -> np.ndarray:
         """(B, 2) vertex positions of the edges with exactly one face."""
-        return self.edges[self.boundary.edges]
+        return self.edge_vertices(self.boundary.edges)
 
     @cached_property
     def _components(self) -> tuple[int, np.ndarray]:

@@ -63,16 +63,9 @@ def coverage(ctx: MeshContext) -> Coverage:
         decl = _decl(ctx)
         dp = segment_edges(decl)
         pairs, owner = dp.pairs, dp.owner
-        n = max(ctx.n_vertices, 1)
-        keys = ctx.edges[:, 0].astype(np.int64) * n + ctx.edges[:, 1]
-        pk = pairs[:, 0] * n + pairs[:, 1]
-        pos = np.clip(np.searchsorted(keys, pk), 0, max(len(keys) - 1, 0))
-        is_edge = (keys[pos] == pk) if len(keys) else np.zeros(len(pk), bool)
-        edge_id = np.where(is_edge, pos, -1)
+        edge_id = ctx.find_edges(pairs)[0]
         b = ctx.boundary
-        bmap = np.full(ctx.n_edges, -1, np.int64)
-        bmap[b.edges] = np.arange(len(b.edges))
-        bpos = np.where(is_edge, bmap[np.maximum(edge_id, 0)], -1)
+        bpos = _positions(b.edges, edge_id)
         on_b = bpos >= 0
         # a barrier's end link is a boundary edge only where the barrier is a slit; else it
         # is the step across the barrier that the pair itself explains
@@ -84,10 +77,8 @@ def coverage(ctx: MeshContext) -> Coverage:
         tips = vew_slit_tips(decl, ctx.mesh)
         if tips:
             tp = np.sort(np.vstack(list(tips.values())), axis=1)
-            tk = tp[:, 0] * n + tp[:, 1]
-            tpos = np.clip(np.searchsorted(keys, tk), 0, max(len(keys) - 1, 0))
-            t_edge = np.where(keys[tpos] == tk, tpos, -1)
-            t_bpos = np.where(t_edge >= 0, bmap[np.maximum(t_edge, 0)], -1)
+            t_edge = ctx.find_edges(tp)[0]
+            t_bpos = _positions(b.edges, t_edge)
             t_owner = np.repeat(list(tips), [len(t) for t in tips.values()])
             first_chain = {int(k): i for i, k in reversed(list(enumerate(
                 decl.chains()[1].tolist())))}
@@ -101,6 +92,14 @@ def coverage(ctx: MeshContext) -> Coverage:
         return Coverage(pairs, owner, chain, edge_id, on_b, bpos, cover)
 
     return ctx.cached("boundary.coverage", compute)
+
+
+def _positions(sorted_ids: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Where each of ``ids`` stands in the ascending ``sorted_ids`` (the boundary's edge
+    ids), -1 where it is not there (a negative id, an edge that is no boundary edge)."""
+    pos = np.minimum(np.searchsorted(sorted_ids, ids), max(len(sorted_ids) - 1, 0))
+    hit = (sorted_ids[pos] == ids) & (ids >= 0) if len(sorted_ids) else np.zeros(len(ids), bool)
+    return np.where(hit, pos, -1)
 
 
 def _names(decl: BoundaryDeclarations, seg_idx: np.ndarray) -> list[str]:
@@ -797,7 +796,7 @@ class UndeclaredBoundaryEdge(Check):
         sets = [FindingSet("edge", b.edges[unc], note=[
             "boundary edge not declared by any segment (taken as land by default)"]
             * len(unc))] if len(unc) else []
-        walk = _schism_incomplete_balls(ctx, d, ctx.edges[b.edges[unc]].reshape(-1))
+        walk = _schism_incomplete_balls(ctx, d, ctx.edge_vertices(b.edges[unc]).reshape(-1))
         if len(walk):
             sets.append(FindingSet("vertex", walk, note=[
                 "node on the mesh boundary that no open or land segment lists: SCHISM walks "
@@ -836,10 +835,7 @@ def _schism_incomplete_balls(ctx: MeshContext, d: BoundaryDeclarations,
     f = faces[first[cand]]
     local = np.argmax(f == cand[:, None], axis=1)
     succ = f[np.arange(len(cand)), (local + 1) % 3]
-    lo, hi = np.minimum(cand, succ), np.maximum(cand, succ)
-    keys = ctx.edges[:, 0].astype(np.int64) * n + ctx.edges[:, 1]
-    pos = np.clip(np.searchsorted(keys, lo * n + hi), 0, len(keys) - 1)
-    side_on_boundary = (keys[pos] == lo * n + hi) & (ctx.edge_face_count[pos] == 1)
+    side_on_boundary = ctx.find_edges(np.column_stack([cand, succ]))[1] == 1
     fans = ctx.boundary.vertex_boundary_degree[cand] > 2
     return np.sort(cand[fans | ~side_on_boundary])
 
@@ -887,15 +883,10 @@ class BoundaryLines(Check):
         what = lines.what
         e = np.sort(np.asarray(lines.edges, np.int64).reshape(-1, 2), axis=1)
         e = np.unique(e[e[:, 0] != e[:, 1]], axis=0)  # a line two curves share counts once
-        n = max(ctx.n_vertices, 1)
-        keys = ctx.edges[:, 0].astype(np.int64) * n + ctx.edges[:, 1]
-        lk = e[:, 0] * n + e[:, 1]
-        pos = np.clip(np.searchsorted(keys, lk), 0, max(len(keys) - 1, 0))
-        is_edge = (keys[pos] == lk) if len(keys) else np.zeros(len(lk), bool)
+        pos = ctx.find_edges(e)[0]
+        is_edge = pos >= 0
         b = ctx.boundary
-        bmap = np.full(ctx.n_edges, -1, np.int64)
-        bmap[b.edges] = np.arange(len(b.edges))
-        bpos = np.where(is_edge, bmap[pos], -1)
+        bpos = _positions(b.edges, pos)
         covered = np.zeros(len(b.edges), bool)
         covered[bpos[bpos >= 0]] = True
         interior = np.unique(pos[is_edge & (bpos < 0)])

@@ -450,11 +450,7 @@ class NodeValence(Check["NodeValence.Params"]):
     def run(self, ctx: MeshContext, p: Params) -> Outcome:
         t = ctx.face_count
         used = t > 0
-        if ctx.computed("boundary"):  # the T layer's boundary edges per vertex
-            boundary = ctx.boundary.vertex_boundary_degree > 0
-        else:
-            boundary = np.zeros(ctx.n_vertices, bool)
-            boundary[ctx.edges[ctx.edge_face_count == 1].reshape(-1)] = True
+        boundary = ctx.boundary_vertices
         high = np.flatnonzero(t > p.max_elements)
         low = np.flatnonzero(used & ~boundary & (t < p.min_interior_elements))
         bad = np.concatenate([high[np.argsort(-t[high], kind="stable")],
