@@ -322,10 +322,10 @@ def test_reported_products_are_mapped_lazily_and_equal_numpy_and_brute_force(mon
 
 
 def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
-    """A clean mesh in random vertex and face order: every check of the strict rules but
-    the library cross-checks (S, M, T, G406's embedding certificate, G407, B704, B706,
-    F501's points ensemble, ...) runs without the file-order edge table or per-vertex
-    arrays, and says what the plain path says."""
+    """A clean mesh in random vertex and face order: every check of the strict rules (S, M,
+    T, G406's embedding certificate, G407, B704, B706, F501's points ensemble, X601's and
+    X602's models, ...) runs without the file-order edge table or per-vertex arrays, and
+    says what the plain path says."""
     v, f = _grid(12)
     rng = np.random.default_rng(5)
     vp = rng.permutation(len(v))
@@ -342,8 +342,14 @@ def test_clean_scattered_mesh_never_builds_the_file_order_tables(monkeypatch):
         if ren == "1":  # the mappings to file order must not run
             for name in ("_records", "_per_vertex_back", "_edges_back"):
                 monkeypatch.setattr(ren_mod, name, None)
-        rep = validate(TriMesh(v, f), "strict", ignore=["X601", "X602"])
+        rep = validate(TriMesh(v, f), "strict")
         assert rep.summary.check_errors == 0 and rep.mesh.chi == 1
+        x = {c.code: c for ly in rep.layers for c in ly.checks if c.code in ("X601", "X602")}
+        for code, lib in (("X601", "pymeshlab"), ("X602", "manifold3d")):
+            if importlib.util.find_spec(lib) is not None:
+                assert x[code].status == "pass", (code, x[code].message)
+        if importlib.util.find_spec("manifold3d") is not None:  # a disc: genus 0
+            assert x["X602"].message.startswith("manifold3d agrees: NoError, genus 0")
         assert rep.mesh.boundary_loops == 1
         g406 = next(c for ly in rep.layers for c in ly.checks if c.code == "G406")
         assert g406.status == "pass" and "embedding" in g406.message

@@ -11,16 +11,10 @@ import numpy as np
 
 from ..context import MeshContext
 from ..mesh import TriMesh
-from ..topology import twin_pairs
 from .common import _next_in_face, as_context, degenerate_face_mask, spatial_order
 from .proxy import SkirtedProxy, _reduced_context
 
 MANIFOLD3D_BYTES_PER_FACE = 430
-
-
-def _twins(ctx: MeshContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``twin_pairs`` of the context's incidence, computed once."""
-    return ctx.cached("crosscheck.twins", lambda: twin_pairs(ctx.incidence))
 
 
 @dataclass(frozen=True)
@@ -44,16 +38,17 @@ def manifold3d_model(mesh: TriMesh | MeshContext) -> Manifold3dModel:
     some edge has more than two faces (how manifold3d pairs them is its own choice).
     """
     ctx, k = _reduced_context(as_context(mesh))
-    inc = ctx.incidence
     if ctx.n_faces == 0:
         return Manifold3dModel("NoError", 1, np.zeros(0, np.int64), 0, k, ctx)
-    cnt = inc.face_count
-    e2, h1, h2 = _twins(ctx)
-    flat = ctx.faces.reshape(-1)
-    bad = [e2[flat[h1] == flat[h2]]]  # two faces running the edge the same way
-    many = np.flatnonzero(cnt > 2)
+    # M203's and M201's edges (on the renumbered path without the file-order edge table
+    # unless an edge has more than two faces: only then are the half-edges' signs counted)
+    bad = [ctx.inconsistent_edges]  # two faces running the edge the same way
+    many = ctx.nonmanifold_edges[0]
     n_nm = len(many)
+    flat = ctx.faces.reshape(-1)
     if n_nm:
+        inc = ctx.incidence
+        cnt = inc.face_count
         n = cnt[many]
         pos = np.repeat(inc.first[many], n) + (np.arange(int(n.sum()))
                                               - np.repeat(np.cumsum(n) - n, n))
@@ -65,7 +60,11 @@ def manifold3d_model(mesh: TriMesh | MeshContext) -> Manifold3dModel:
     status = "NoError" if len(unbalanced) == 0 else "NotManifold"
     genus: int | float | None = None
     if status == "NoError" and n_nm == 0:
-        chi = int(ctx.fans_per_vertex.sum()) - ctx.n_edges + ctx.n_faces + ctx.boundary.n_loops
+        # one vertex per fan: a used vertex has one, M202's vertices (every vertex of
+        # several fans, with no non-manifold edge) have their extra ones
+        fans = (ctx.n_vertices - len(ctx.orphan_vertices)
+                + int(ctx.nonmanifold_vertices[1].sum()) - len(ctx.nonmanifold_vertices[0]))
+        chi = fans - ctx.n_edges + ctx.n_faces + ctx.boundary_summary.n_loops
         genus = 1 - chi // 2 if chi % 2 == 0 else 1 - chi / 2
     return Manifold3dModel(status, genus, unbalanced, n_nm, k, ctx)
 
@@ -165,12 +164,10 @@ def verdict_on_input(mesh: Any, proxy_faces: int, t0: float) -> Manifold3dVerdic
 def our_manifold_verdict(mesh: TriMesh | MeshContext) -> dict[str, Any]:
     """Our own verdict as M201-M203 define it, on the mesh as given."""
     ctx = as_context(mesh)
-    n_nm_e = int(np.count_nonzero(ctx.edge_face_count > 2))
+    n_nm_e = len(ctx.nonmanifold_edges[0])
     deg = int(np.count_nonzero(degenerate_face_mask(ctx.faces))) if ctx.n_faces else 0
-    nm_v = int(np.count_nonzero((ctx.fans_per_vertex > 1) & ~ctx.on_nonmanifold_edge))
-    _, h1, h2 = _twins(ctx)
-    flat = ctx.faces.reshape(-1)
-    inconsistent = int(np.count_nonzero(flat[h1] == flat[h2]))
+    nm_v = len(ctx.nonmanifold_vertices[0])
+    inconsistent = len(ctx.inconsistent_edges)
     return {"manifold": n_nm_e == 0 and nm_v == 0 and inconsistent == 0,
             "nonmanifold_edges": n_nm_e, "nonmanifold_vertices": nm_v,
             "inconsistent_edges": inconsistent, "degenerate_faces": deg}
