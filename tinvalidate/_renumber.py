@@ -347,13 +347,30 @@ def _edges_back(rec, fin_h, fin_start, flat, n_vertices):  # pragma: no cover - 
 
 
 @njit(cache=True, nogil=True)
-def _file_edge_ids(edges, perm, inv, ks, n_vertices):  # pragma: no cover - compiled
+def _file_lo_starts(edges, perm, n_vertices):  # pragma: no cover - compiled
+    """Per file vertex ``a``, the number of edges whose lower file end is below ``a``
+    (``n_vertices + 1`` entries): where the file-order edge table, sorted by (lo, hi) of
+    file numbers, starts the edges of lo ``a``. One pass over the edges counts per new
+    vertex (local writes), one pass over the vertices moves the counts to file numbers."""
+    ups = np.zeros(n_vertices, np.int32)  # per new vertex: the edges it is the file lo of
+    for e in range(edges.shape[0]):
+        x, y = edges[e, 0], edges[e, 1]
+        ups[x if perm[x] < perm[y] else y] += 1
+    starts = np.zeros(n_vertices + 1, np.int64)
+    for x in range(n_vertices):
+        starts[perm[x] + 1] = ups[x]
+    for a in range(n_vertices):
+        starts[a + 1] += starts[a]
+    return starts
+
+
+@njit(cache=True, nogil=True)
+def _file_edge_ids(edges, perm, inv, ks, n_vertices, starts):  # pragma: no cover - compiled
     """(file-order edge ids, ascending; their lo and hi file vertex numbers; the order that
     sorts ``ks`` so) of the renumbered edges ``ks``, without the file-order table. That
     table is sorted by (lo, hi) of file numbers, so an edge's id is the number of edges
-    whose lo is smaller plus those with its lo and a smaller hi: one pass over the edges
-    counts, per new vertex, the edges it is the lo of (local writes), and one pass over the
-    vertices sums those below each query's lo (a binary search among the queries)."""
+    whose lo is smaller (``starts``, ``_file_lo_starts``) plus those with its lo and a
+    smaller hi: one pass over the edges looks up only those at a query's lo."""
     m = ks.shape[0]
     qlo = np.empty(m, np.int64)
     qhi = np.empty(m, np.int64)
@@ -362,31 +379,25 @@ def _file_edge_ids(edges, perm, inv, ks, n_vertices):  # pragma: no cover - comp
         qlo[j], qhi[j] = min(a, b), max(a, b)
     o = np.argsort(qlo * n_vertices + qhi)
     qlo, qhi = qlo[o], qhi[o]
-    ups = np.zeros(n_vertices, np.int32)  # per new vertex: the edges it is the file lo of
     mark = np.zeros(n_vertices, np.bool_)  # new vertices that are some query's lo
     for j in range(m):
         mark[inv[qlo[j]]] = True
     ids = np.zeros(m, np.int64)
     for e in range(edges.shape[0] if m else 0):
         x, y = edges[e, 0], edges[e, 1]
+        if not (mark[x] or mark[y]):
+            continue
         a, b = np.int64(perm[x]), np.int64(perm[y])
         if b < a:
             x, a, b = y, b, a
-        ups[x] += 1
         if mark[x]:  # an edge from a query's lo: count it where its hi is smaller
             for j in range(np.searchsorted(qlo, a), m):
                 if qlo[j] != a:
                     break
                 if b < qhi[j]:
                     ids[j] += 1
-    below = np.zeros(m + 1, np.int64)
-    for x in range(n_vertices if m else 0):
-        if ups[x]:
-            below[np.searchsorted(qlo, np.int64(perm[x]), side="right")] += ups[x]
-    run = np.int64(0)
     for j in range(m):
-        run += below[j]
-        ids[j] += run
+        ids[j] += starts[qlo[j]]
     return ids, qlo, qhi, o
 
 
@@ -471,8 +482,15 @@ class Renumbering:
         that sorts ``ks`` so) of renumbered edges ``ks``, without building the file-order
         edge table (``_file_edge_ids``): M201's and M203's findings on a scattered mesh."""
         ids, lo, hi, o = _file_edge_ids(self.table[0], self.perm, self.inv,
-                                        np.asarray(ks, np.int64), self.n_vertices)
+                                        np.asarray(ks, np.int64), self.n_vertices,
+                                        self._file_lo_starts)
         return ids, np.column_stack([lo, hi]), o
+
+    @cached_property
+    def _file_lo_starts(self) -> np.ndarray:
+        """``_file_lo_starts``: one pass for every later ``file_edges`` (the boundary's,
+        the declared segments', M201's, M203's)."""
+        return _file_lo_starts(self.table[0], self.perm, self.n_vertices)
 
     @cached_property
     def _file_table(self) -> tuple:
