@@ -12,9 +12,12 @@ in full) with the checks that did not run. ``--cache DIR`` takes the unstructure
 --cache /tmp/order/cache``: the shared 10M-face mesh). ``--base TREE`` adds a third run to
 each round, strict from another source tree (``git archive COMMIT | tar -x -C TREE``, put
 first on ``PYTHONPATH``; warm its numba cache first, ``python -m tinvalidate.warm``), and
-prints this tree's strict over it pair by pair.
+prints this tree's strict over it pair by pair. ``--boundaries`` gives the fort.14
+meshgen's boundary section (an open and a mainland boundary, as a coastal grid declares), so
+the boundary layer runs as on a real grid; ``--rules A,B`` compares two other rule sets
+(``default,coastal``; every "strict" above is then B).
 Run: ``python benchmarks/bench_strict.py [--vertices 50000] [--repeat 3] [--cache DIR]
-[--base TREE]``
+[--base TREE] [--boundaries] [--rules default,strict]``
 """
 
 from __future__ import annotations
@@ -91,6 +94,11 @@ def main() -> None:
     ap.add_argument("--cache", help="folder keeping the unstructured mesh between runs")
     ap.add_argument("--base", metavar="TREE",
                     help="also run strict from this source tree, paired with this one's")
+    ap.add_argument("--boundaries", action="store_true",
+                    help="give the fort.14 meshgen's boundary section (an open and a mainland "
+                         "boundary), so the boundary layer runs as on a real coastal grid")
+    ap.add_argument("--rules", default="default,strict",
+                    help="the two rule sets to compare, base first (default: default,strict)")
     ap.add_argument("--timings", type=float, metavar="S",
                     help="also print every timing of the last strict report above S seconds")
     a = ap.parse_args()
@@ -99,14 +107,15 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "coastal.14"
         v, f = mesh(a.vertices, a.cache)
-        size = write_fort14(str(path), v, f)
+        size = write_fort14(str(path), v, f, boundaries=a.boundaries)
         nv, nf = len(v), len(f)
         del v, f
         print(f"mesh: {nv:,} vertices, {nf:,} faces, {size / 1e6:.1f} MB fort.14; "
               f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        runs: dict[str, list[tuple[float, float, float]]] = {"default": [], "strict": []}
+        base, other = a.rules.split(",")
+        runs: dict[str, list[tuple[float, float, float]]] = {base: [], other: []}
         if a.base:
-            runs["base strict"] = []
+            runs[f"base {other}"] = []
         timings: dict[str, dict[str, float]] = {}
         skipped: dict[str, dict[str, str]] = {}
         for _ in range(a.repeat):
@@ -114,7 +123,7 @@ def main() -> None:
                 out = Path(d) / f"{rules.replace(' ', '-')}.json"
                 runs[rules].append(fresh(["run", str(path), "--rules", rules.split()[-1],
                                           "-q", "-o", str(out)],
-                                         a.base if rules == "base strict" else None))
+                                         a.base if rules == f"base {other}" else None))
                 LAST_LINE[rules] = LAST_LINE.pop("last")
                 report = json.loads(out.read_text())
                 timings[rules] = report["timings"]
@@ -130,19 +139,19 @@ def main() -> None:
               f"{statistics.median(r[1] for r in rs):7.2f} s  peak RSS "
               f"{statistics.median(r[2] for r in rs):.2f} GiB  (median of {a.repeat}); "
               f"slowest: {', '.join(f'{k} {s:.2f} s' for k, s in slow)}")
-    print(f"strict / default: {med['strict'] / med['default']:.1f}x wall, "
-          f"{cpu['strict'] / cpu['default']:.1f}x CPU")
+    print(f"{other} / {base}: {med[other] / med[base]:.1f}x wall, "
+          f"{cpu[other] / cpu[base]:.1f}x CPU")
     if a.base:
-        pairs = list(zip(runs["strict"], runs["base strict"], strict=True))
-        print("strict / base strict, pair by pair: wall "
+        pairs = list(zip(runs[other], runs[f"base {other}"], strict=True))
+        print(f"{other} / base {other}, pair by pair: wall "
               + ", ".join(f"{n[0] / b[0]:.2f}" for n, b in pairs) + "; CPU "
               + ", ".join(f"{n[1] / b[1]:.2f}" for n, b in pairs))
-    print(f"strict verdict line: {LAST_LINE['strict']}")
+    print(f"{other} verdict line: {LAST_LINE[other]}")
     if a.timings is not None:
-        print("strict timings: " + ", ".join(
-            f"{k} {s:.2f}" for k, s in timings["strict"].items() if s > a.timings))
-    for code, why in skipped["strict"].items():
-        print(f"strict skipped {code}: {why}")
+        print(f"{other} timings: " + ", ".join(
+            f"{k} {s:.2f}" for k, s in timings[other].items() if s > a.timings))
+    for code, why in skipped[other].items():
+        print(f"{other} skipped {code}: {why}")
 
 
 if __name__ == "__main__":
