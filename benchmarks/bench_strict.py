@@ -87,6 +87,19 @@ def mesh(n_vertices: int, cache: str | None) -> tuple[np.ndarray, np.ndarray]:
     return np.load(vp), np.load(fp)
 
 
+def write_mesh(path: Path, a: argparse.Namespace) -> tuple[int, int, int]:
+    """(vertices, faces, bytes) of the fort.14 written to ``path`` by a child process, so
+    this one stays small: Linux carries a process's peak RSS across ``exec``, so every run
+    this process starts would report at least the RSS this process had when it started it
+    (2.8 GiB after writing the 10M-face file here, which every run's peak then showed)."""
+    argv = [sys.executable, __file__, "--write-only", str(path), "--vertices",
+            str(a.vertices)] + (["--cache", a.cache] if a.cache else []) + (
+            ["--boundaries"] if a.boundaries else [])
+    out = subprocess.run(argv, check=True, capture_output=True, text=True).stdout.split()
+    nv, nf, size = (int(x) for x in out[-3:])
+    return nv, nf, size
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--vertices", type=int, default=50_000)
@@ -101,15 +114,17 @@ def main() -> None:
                     help="the two rule sets to compare, base first (default: default,strict)")
     ap.add_argument("--timings", type=float, metavar="S",
                     help="also print every timing of the last strict report above S seconds")
+    ap.add_argument("--write-only", metavar="PATH", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.write_only:  # the child of write_mesh
+        v, f = mesh(a.vertices, a.cache)
+        print(len(v), len(f), write_fort14(a.write_only, v, f, boundaries=a.boundaries))
+        return
     _subreaper()
     os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "coastal.14"
-        v, f = mesh(a.vertices, a.cache)
-        size = write_fort14(str(path), v, f, boundaries=a.boundaries)
-        nv, nf = len(v), len(f)
-        del v, f
+        nv, nf, size = write_mesh(path, a)
         print(f"mesh: {nv:,} vertices, {nf:,} faces, {size / 1e6:.1f} MB fort.14; "
               f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
         base, other = a.rules.split(",")
