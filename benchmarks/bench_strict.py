@@ -37,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np
 from meshgen import mesh_files, unstructured, write_fort14
 
+ROOT = Path(__file__).resolve().parent.parent
 LAST_LINE: dict[str, str] = {}
 
 
@@ -59,8 +60,11 @@ def fresh(argv: list[str], tree: str | None = None) -> tuple[float, float, float
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [tree, *filter(None, [os.environ.get("PYTHONPATH")])]))
     t0 = time.perf_counter()
+    # run in the tree: ``-m`` puts the working directory first on sys.path, before
+    # PYTHONPATH, so from this repository's root every run would be this tree's
     p = subprocess.Popen([sys.executable, "-m", "tinvalidate", *argv], env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+                         cwd=tree or ROOT, stdout=subprocess.PIPE,
+                         stderr=subprocess.DEVNULL, text=True)
     out = p.stdout.read()
     _, status, ru = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
