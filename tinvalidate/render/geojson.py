@@ -74,7 +74,7 @@ class LoopGeometry:
             b = self._ctx.boundary
             if loop < 0 or loop >= b.n_loops:
                 return None
-            es = self._ctx.edges[b.edges[b.loop_of_edge == loop]]
+            es = self._ctx.edge_vertices(b.edges[b.loop_of_edge == loop])
         except Exception:  # a mesh the boundary tracer cannot handle: no order known
             return None
         xy = self.mesh.vertices[:, :2]
