@@ -74,3 +74,32 @@ def test_skirt_closed_from_the_shared_mesh_is_the_proxy(make):
     # vertices, one base vertex per boundary edge, one cap centre per loop
     assert (here.n_top_faces, here.n_boundary_edges, here.n_loops) == (48, 24, 2)
     assert here.n_faces == 48 + 3 * 24 and len(here.vertices) == 36 + 24 + 2
+
+
+UNGUARDED = """
+import os, sys
+with open(sys.argv[1], "a") as fh:
+    fh.write("ran\\n")
+from tinvalidate.crosscheck.common import ChildCall
+call = ChildCall(os.getpid, (), "probe", fresh=True)
+print("child", call.result() != os.getpid())
+"""
+
+
+@pytest.mark.skipif("forkserver" not in __import__("multiprocessing").get_all_start_methods(),
+                    reason="no forkserver here")
+def test_a_fresh_child_does_not_run_an_unguarded_script_again(tmp_path):
+    """A script without ``if __name__ == "__main__":`` that starts a cross-check child (a
+    strict ``validate`` from 500k faces does): the forkserver's child used to import the
+    script as ``__mp_main__`` first, so the script ran twice and the child died starting
+    its own child; now the script runs once and the child answers."""
+    import subprocess
+    import sys
+
+    script, marker = tmp_path / "unguarded.py", tmp_path / "runs.txt"
+    script.write_text(UNGUARDED)
+    out = subprocess.run([sys.executable, str(script), str(marker)], capture_output=True,
+                         text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["child", "True"]
+    assert marker.read_text() == "ran\n"

@@ -3,8 +3,11 @@ half-edge stepping, a library call in a child process."""
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
-from collections.abc import Callable
+import types
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -76,11 +79,29 @@ def _usage() -> tuple[int, float, float, int]:
         import resource
     except ImportError:
         return 0, 0.0, 0.0, 0
-    import sys
-
     ru = resource.getrusage(resource.RUSAGE_SELF)
     peak = ru.ru_maxrss * (1 if sys.platform == "darwin" else 1024)  # bytes on macOS, else KiB
     return int(ru.ru_minflt), ru.ru_utime, ru.ru_stime, int(peak)
+
+
+@contextlib.contextmanager
+def _main_hidden() -> Iterator[None]:
+    """A bare ``__main__`` while a spawned or forkserver child is started.
+
+    Such a child first imports the parent's main script or module (as ``__mp_main__``), so
+    a script that calls ``validate`` without an ``if __name__ == "__main__":`` guard ran
+    again, whole, in every cross-check child: a strict run on a 1M-face fort.14 took 55-58 s
+    from such a script against 16-21 s guarded. The children run tinvalidate's own
+    functions on pickled arrays and need nothing from the parent's main."""
+    main = sys.modules.get("__main__")
+    sys.modules["__main__"] = types.ModuleType("__main__")
+    try:
+        yield
+    finally:
+        if main is None:
+            del sys.modules["__main__"]
+        else:
+            sys.modules["__main__"] = main
 
 
 def _child_main(fn: Callable[..., Any], args: tuple, conn: Any) -> None:
@@ -199,7 +220,11 @@ class ChildCall:
             mpc.set_forkserver_preload(["tinvalidate.checks.crosscheck"])
         self._recv, send = mpc.Pipe(duplex=False)
         self._proc = mpc.Process(target=_child_main, args=(fn, args, send), daemon=True)
-        self._proc.start()
+        if method == "fork":
+            self._proc.start()
+        else:
+            with _main_hidden():
+                self._proc.start()
         self._args = args  # alive until the answer (shared memory the child maps, see above)
         send.close()
         self.seconds: float | None = None  # wall time seen from here, start to result
