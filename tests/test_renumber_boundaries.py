@@ -6,6 +6,8 @@ build the file-order edge table (it cost seconds at 10M faces on every coastal r
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -115,7 +117,7 @@ def test_boundary_lines_on_a_scattered_mesh_need_no_file_order_table(monkeypatch
     ring = ([_node(i, 0) for i in range(N)] + [_node(N - 1, j) for j in range(1, N)]
             + [_node(i, N - 1) for i in range(N - 2, -1, -1)]
             + [_node(0, j) for j in range(N - 2, -1, -1)])
-    outer = list(zip(ring[:-1], ring[1:], strict=True))
+    outer = list(itertools.pairwise(ring))
     lines = [*outer[2:], (_node(4, 4), _node(5, 4)), (_node(1, 1), _node(8, 8))]
     ln = BoundaryLines(new[np.array(lines)], "gmsh line elements")
     texts = []
