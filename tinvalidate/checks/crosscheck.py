@@ -266,7 +266,8 @@ class Manifold3dAgreement(Check["Manifold3dAgreement.Params"]):
         if not status_ok and said.status == "NoError" and len(model.unbalanced_edges):
             # it accepted edges we find unpaired: name them (edges of the mesh it was shown)
             red = model.reduced
-            eids = _edge_ids_in(ctx, red.edges[model.unbalanced_edges])
+            found = ctx.find_edges(red.edge_vertices(model.unbalanced_edges))[0]
+            eids = np.sort(found[found >= 0])
             findings.append(FindingSet("edge", eids, note=["manifold3d accepted this edge, "
                                                            "which cannot be paired"]
                                        * len(eids)))
@@ -349,16 +350,6 @@ def _overlap_manifold3d(ctx: MeshContext) -> None:
         _manifold3d_said(ctx)
     except Exception:  # X602 asks again and reports it as its own error
         return
-
-
-def _edge_ids_in(ctx: MeshContext, pairs: np.ndarray) -> np.ndarray:
-    """Positions in ``ctx.edges`` of (lo, hi) vertex pairs (both sorted lexicographically)."""
-    e = ctx.edges
-    n = int(ctx.n_vertices) + 1
-    keys = e[:, 0] * n + e[:, 1]
-    want = pairs[:, 0] * n + pairs[:, 1]
-    pos = np.searchsorted(keys, want)
-    return np.sort(pos[(pos < len(keys)) & (keys[np.minimum(pos, len(keys) - 1)] == want)])
 
 
 class SkimageAgreement(Check["SkimageAgreement.Params"]):

@@ -45,8 +45,8 @@ def manifold3d_model(mesh: TriMesh | MeshContext) -> Manifold3dModel:
     bad = [ctx.inconsistent_edges]  # two faces running the edge the same way
     many = ctx.nonmanifold_edges[0]
     n_nm = len(many)
-    flat = ctx.faces.reshape(-1)
     if n_nm:
+        flat = ctx.faces.reshape(-1)
         inc = ctx.incidence
         cnt = inc.face_count
         n = cnt[many]
